@@ -1,0 +1,472 @@
+//! A validated camera: thin-lens geometry, defocus and spherical aberration at each object distance, the mask, the
+//! sensor, and the PSF engine that images through them.
+
+use crate::error::{finite, positive, OpticsError, Result};
+use crate::mask::{MaskStats, SeparablePolynomial};
+use crate::material::Material;
+use crate::otf::pixel_mtf;
+use crate::psf::{Psf, PsfEngine};
+use crate::pupil::{PhaseTerm, PupilPhase};
+use crate::spec::{CameraSpec, MaskSpec, SphericalSpec};
+use crate::units::{format_length, parse_length_mm, LengthUnit};
+
+/// A camera ready to image: built from a [`CameraSpec`] by [`Camera::from_spec`], which checks every field.
+#[derive(Debug, Clone)]
+pub struct Camera {
+    spec: CameraSpec,
+    efl_mm: f64,
+    f_number: f64,
+    wavelength_nm: f64,
+    focus_distance_mm: f64,
+    spherical: Spherical,
+    mask: Option<Mask>,
+    sensor: Sensor,
+}
+
+/// The mask as the optics sees it: phase in waves at the working wavelength, plus how it is made.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mask {
+    pub phase: SeparablePolynomial,
+    pub material: Material,
+    /// µm of sag per wave of phase at the working wavelength.
+    pub sag_um_per_wave: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Spherical {
+    Constant(f64),
+    /// (distance_mm, w040_waves), sorted by distance.
+    Table(Vec<(f64, f64)>),
+}
+
+/// The detector's geometry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sensor {
+    pub width_px: u32,
+    pub height_px: u32,
+    pub pitch_um: f64,
+    pub fill_factor: f64,
+}
+
+impl Sensor {
+    /// Side of the square light-collecting area, µm: pitch·√(fill factor).
+    pub fn aperture_um(&self) -> f64 {
+        self.pitch_um * self.fill_factor.sqrt()
+    }
+
+    /// Nyquist frequency of the pixel grid, cycles/mm: 1/(2·pitch).
+    pub fn nyquist_lpmm(&self) -> f64 {
+        1.0 / (2.0 * self.pitch_um * 1e-3)
+    }
+}
+
+impl Camera {
+    /// A built-in camera by name.
+    pub fn preset(name: &str) -> Result<Self> {
+        Self::from_spec(&CameraSpec::preset(name)?)
+    }
+
+    /// A preset name or a camera file path.
+    pub fn resolve(name_or_path: &str) -> Result<Self> {
+        Self::from_spec(&CameraSpec::resolve(name_or_path)?)
+    }
+
+    /// Validates `spec`; every error names the field at fault.
+    pub fn from_spec(spec: &CameraSpec) -> Result<Self> {
+        if spec.name.trim().is_empty() {
+            return Err(OpticsError::field("name", "must not be empty"));
+        }
+        let lens = &spec.lens;
+        let efl_mm = positive("lens.efl", parse_length_mm("lens.efl", &lens.efl, None)?)?;
+        let f_number = positive("lens.f_number", lens.f_number)?;
+        let wavelength_nm = positive("lens.wavelength_nm", lens.wavelength_nm)?;
+        if !(100.0..=20_000.0).contains(&wavelength_nm) {
+            return Err(OpticsError::field(
+                "lens.wavelength_nm",
+                format!("{wavelength_nm} nm is outside 100..=20000 nm"),
+            ));
+        }
+        let focus_distance_mm = positive(
+            "lens.focus_distance",
+            parse_length_mm("lens.focus_distance", &lens.focus_distance, None)?,
+        )?;
+        if focus_distance_mm <= efl_mm {
+            return Err(OpticsError::field(
+                "lens.focus_distance",
+                format!("must be beyond the focal length ({efl_mm} mm) to form a real image"),
+            ));
+        }
+        let spherical = parse_spherical(&lens.spherical)?;
+        let mask = spec
+            .mask
+            .as_ref()
+            .map(|m| parse_mask(m, wavelength_nm))
+            .transpose()?;
+        let s = &spec.sensor;
+        if s.width_px == 0 || s.height_px == 0 {
+            return Err(OpticsError::field(
+                "sensor.width_px",
+                "sensor must have at least one pixel in each direction",
+            ));
+        }
+        let pitch_um = positive(
+            "sensor.pitch",
+            parse_length_mm("sensor.pitch", &s.pitch, None)? * 1e3,
+        )?;
+        let fill_factor = positive("sensor.fill_factor", s.fill_factor)?;
+        if fill_factor > 1.0 {
+            return Err(OpticsError::field(
+                "sensor.fill_factor",
+                format!("must be in (0, 1], got {fill_factor}"),
+            ));
+        }
+        let camera = Camera {
+            spec: spec.clone(),
+            efl_mm,
+            f_number,
+            wavelength_nm,
+            focus_distance_mm,
+            spherical,
+            mask,
+            sensor: crate::camera::Sensor {
+                width_px: s.width_px,
+                height_px: s.height_px,
+                pitch_um,
+                fill_factor,
+            },
+        };
+        // Validate the sampling now so that later calls cannot fail on it.
+        camera.psf_engine()?;
+        Ok(camera)
+    }
+
+    pub fn name(&self) -> &str {
+        &self.spec.name
+    }
+
+    /// The file this camera came from, normalised.
+    pub fn spec(&self) -> &CameraSpec {
+        &self.spec
+    }
+
+    pub fn efl_mm(&self) -> f64 {
+        self.efl_mm
+    }
+
+    pub fn f_number(&self) -> f64 {
+        self.f_number
+    }
+
+    pub fn wavelength_nm(&self) -> f64 {
+        self.wavelength_nm
+    }
+
+    pub fn focus_distance_mm(&self) -> f64 {
+        self.focus_distance_mm
+    }
+
+    pub fn sensor(&self) -> &Sensor {
+        &self.sensor
+    }
+
+    pub fn mask(&self) -> Option<&Mask> {
+        self.mask.as_ref()
+    }
+
+    /// Entrance pupil diameter, mm: EFL / F#.
+    pub fn epd_mm(&self) -> f64 {
+        self.efl_mm / self.f_number
+    }
+
+    /// Incoherent diffraction cutoff at the sensor, cycles/mm: 1/(λ·F#) (Goodman §6.3).
+    pub fn cutoff_lpmm(&self) -> f64 {
+        1.0 / (self.wavelength_nm * 1e-6 * self.f_number)
+    }
+
+    /// Checks an object distance: finite and beyond the focal length.
+    pub fn check_distance(&self, distance_mm: f64) -> Result<f64> {
+        finite("distance", distance_mm)?;
+        if distance_mm <= self.efl_mm {
+            return Err(OpticsError::field(
+                "distance",
+                format!(
+                    "{} is not beyond the focal length ({} mm)",
+                    format_length(distance_mm, LengthUnit::Millimetre),
+                    self.efl_mm
+                ),
+            ));
+        }
+        Ok(distance_mm)
+    }
+
+    /// Thin-lens lateral magnification (image/object size) at `distance_mm`: m = f / (d − f).
+    pub fn magnification(&self, distance_mm: f64) -> Result<f64> {
+        let d = self.check_distance(distance_mm)?;
+        Ok(self.efl_mm / (d - self.efl_mm))
+    }
+
+    /// Defocus W020(d) = EPD²/8 · (1/d − 1/d_focus), in waves; positive for nearer objects (sensor fixed at the
+    /// focus conjugate; Hopkins' coefficient referred to the entrance pupil).
+    pub fn w020_waves(&self, distance_mm: f64) -> Result<f64> {
+        let d = self.check_distance(distance_mm)?;
+        let epd = self.epd_mm();
+        let w020_mm = epd * epd / 8.0 * (1.0 / d - 1.0 / self.focus_distance_mm);
+        Ok(w020_mm / (self.wavelength_nm * 1e-6))
+    }
+
+    /// Spherical aberration W040 at `distance_mm`, in waves (constant, or interpolated in the file's table).
+    pub fn w040_waves(&self, distance_mm: f64) -> Result<f64> {
+        let d = self.check_distance(distance_mm)?;
+        Ok(match &self.spherical {
+            Spherical::Constant(w) => *w,
+            Spherical::Table(t) => interpolate_clamped(t, d),
+        })
+    }
+
+    /// The pupil phase at `distance_mm`: defocus, spherical aberration and the mask.
+    pub fn pupil_phase(&self, distance_mm: f64) -> Result<PupilPhase> {
+        let mut terms = vec![PhaseTerm::Defocus {
+            w020_waves: self.w020_waves(distance_mm)?,
+        }];
+        let w040 = self.w040_waves(distance_mm)?;
+        if w040 != 0.0 {
+            terms.push(PhaseTerm::Spherical { w040_waves: w040 });
+        }
+        if let Some(mask) = &self.mask {
+            terms.push(PhaseTerm::Separable(mask.phase.clone()));
+        }
+        Ok(PupilPhase::new(terms))
+    }
+
+    /// The PSF engine for this camera's sampling.
+    pub fn psf_engine(&self) -> Result<PsfEngine> {
+        PsfEngine::new(
+            self.spec.sampling.pupil_samples,
+            self.spec.sampling.oversampling,
+            self.wavelength_nm * 1e-3,
+            self.f_number,
+        )
+    }
+
+    /// The PSF at `distance_mm` (plans a new engine; use [`Camera::psf_engine`] in loops).
+    pub fn psf(&self, distance_mm: f64) -> Result<Psf> {
+        Ok(self.psf_engine()?.psf(&self.pupil_phase(distance_mm)?))
+    }
+
+    /// MTF of the pixel aperture along one axis at `freq_lpmm`.
+    pub fn pixel_mtf(&self, freq_lpmm: f64) -> f64 {
+        pixel_mtf(freq_lpmm, self.sensor.aperture_um())
+    }
+
+    /// Peak-to-valley and slope of the mask, if there is one.
+    pub fn mask_stats(&self) -> Option<MaskStats> {
+        self.mask.as_ref().map(|m| {
+            m.phase
+                .stats(m.sag_um_per_wave, self.epd_mm() / 2.0, 1001)
+        })
+    }
+
+    /// Mask sag in µm at normalised pupil coordinates (x, y), 0 without a mask.
+    pub fn mask_sag_um(&self, x: f64, y: f64) -> f64 {
+        self.mask
+            .as_ref()
+            .map_or(0.0, |m| m.phase.waves(x, y) * m.sag_um_per_wave)
+    }
+}
+
+fn parse_spherical(s: &SphericalSpec) -> Result<Spherical> {
+    finite("lens.spherical.w040_waves", s.w040_waves)?;
+    if s.distances.is_empty() && s.w040_waves_at.is_empty() {
+        return Ok(Spherical::Constant(s.w040_waves));
+    }
+    if s.distances.len() != s.w040_waves_at.len() {
+        return Err(OpticsError::field(
+            "lens.spherical.w040_waves_at",
+            format!(
+                "has {} values for {} distances",
+                s.w040_waves_at.len(),
+                s.distances.len()
+            ),
+        ));
+    }
+    let mut table = Vec::with_capacity(s.distances.len());
+    for (i, (d, &w)) in s.distances.iter().zip(&s.w040_waves_at).enumerate() {
+        let d_mm = positive(
+            &format!("lens.spherical.distances[{i}]"),
+            parse_length_mm(&format!("lens.spherical.distances[{i}]"), d, None)?,
+        )?;
+        finite(&format!("lens.spherical.w040_waves_at[{i}]"), w)?;
+        table.push((d_mm, w));
+    }
+    table.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(Spherical::Table(table))
+}
+
+fn parse_mask(m: &MaskSpec, wavelength_nm: f64) -> Result<Mask> {
+    if m.kind != "separable-polynomial" {
+        return Err(OpticsError::field(
+            "mask.kind",
+            format!("unknown mask kind '{}' (known: separable-polynomial)", m.kind),
+        ));
+    }
+    if m.coefficients.len() > 64 {
+        return Err(OpticsError::field(
+            "mask.coefficients",
+            "more than 64 coefficients",
+        ));
+    }
+    for (i, &c) in m.coefficients.iter().enumerate() {
+        finite(&format!("mask.coefficients[{i}]"), c)?;
+    }
+    let material = Material::parse("mask.material", &m.material)?;
+    let sag_um_per_wave = material.waves_to_sag_um(1.0, wavelength_nm);
+    let to_working_waves = match m.unit.as_str() {
+        "waves" => {
+            let reference_nm = match m.reference_wavelength_nm {
+                Some(l) => positive("mask.reference_wavelength_nm", l)?,
+                None => wavelength_nm,
+            };
+            // Same sag, seen at the working wavelength.
+            material.waves_to_sag_um(1.0, reference_nm) / sag_um_per_wave
+        }
+        "sag-um" => 1.0 / sag_um_per_wave,
+        other => {
+            return Err(OpticsError::UnknownUnit {
+                field: "mask.unit".into(),
+                unit: other.into(),
+                known: "waves, sag-um",
+            })
+        }
+    };
+    let phase = SeparablePolynomial::new(
+        m.coefficients.iter().map(|c| c * to_working_waves).collect(),
+    );
+    Ok(Mask {
+        phase,
+        material,
+        sag_um_per_wave,
+    })
+}
+
+fn interpolate_clamped(table: &[(f64, f64)], x: f64) -> f64 {
+    match table {
+        [] => 0.0,
+        [only] => only.1,
+        _ => {
+            if x <= table[0].0 {
+                return table[0].1;
+            }
+            for w in table.windows(2) {
+                let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+                if x <= x1 {
+                    return y0 + (y1 - y0) * (x - x0) / (x1 - x0);
+                }
+            }
+            table[table.len() - 1].1
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn traditional() -> Camera {
+        Camera::preset("traditional").unwrap()
+    }
+
+    #[test]
+    fn geometry_matches_the_domain_notes() {
+        let c = traditional();
+        assert!((c.epd_mm() - 14.2857).abs() < 1e-3);
+        assert!((c.cutoff_lpmm() - 366.3).abs() < 0.1);
+        let m = c.magnification(546.1).unwrap();
+        assert!((m - 0.1009).abs() < 1e-3, "m {m}");
+        // An 11 mm iris at 21.5 in spans ≈ 240 px of 4.65 µm.
+        assert!((11.0 * m / 4.65e-3 - 239.0).abs() < 2.0);
+        for (d_in, w) in [(18.0, 11.645), (20.0, 4.5), (23.0, -3.9), (28.0, -13.9)] {
+            let got = c.w020_waves(d_in * 25.4).unwrap();
+            assert!((got - w).abs() < 0.05, "{d_in} in: {got} vs {w}");
+        }
+        assert!(c.w020_waves(546.1).unwrap().abs() < 1e-12);
+    }
+
+    #[test]
+    fn cubic_preset_is_19_6_waves_at_780() {
+        let c = Camera::preset("wfc-cubic").unwrap();
+        let stats = c.mask_stats().unwrap();
+        assert!((stats.pv_waves - 39.2).abs() < 1e-6, "{stats:?}");
+        assert!((stats.pv_sag_um - 62.9).abs() < 0.3, "{stats:?}");
+    }
+
+    #[test]
+    fn mask_units_convert_through_the_material() {
+        let mut spec = CameraSpec::wfc_cubic();
+        let m = spec.mask.as_mut().unwrap();
+        // 28.5 waves of cubic at 546 nm is the same element as 19.6 at 780 nm.
+        m.coefficients = vec![0.0, 0.0, 0.0, 28.5];
+        m.reference_wavelength_nm = Some(546.1);
+        let a = Camera::from_spec(&spec).unwrap().mask().unwrap().phase.coefficients_waves()[3];
+        assert!((a - 19.6).abs() < 0.1, "{a}");
+        let m = spec.mask.as_mut().unwrap();
+        m.unit = "sag-um".into();
+        m.coefficients = vec![0.0, 0.0, 0.0, 31.5];
+        let c = Camera::from_spec(&spec).unwrap();
+        assert!((c.mask_stats().unwrap().pv_sag_um - 63.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn spherical_table_interpolates_and_clamps() {
+        let mut spec = CameraSpec::traditional();
+        spec.lens.spherical = SphericalSpec {
+            w040_waves: 0.0,
+            distances: vec!["18 in".into(), "28 in".into()],
+            w040_waves_at: vec![2.0, 1.0],
+        };
+        let c = Camera::from_spec(&spec).unwrap();
+        assert_eq!(c.w040_waves(10.0 * 25.4).unwrap(), 2.0);
+        assert!((c.w040_waves(23.0 * 25.4).unwrap() - 1.5).abs() < 1e-12);
+        assert_eq!(c.w040_waves(40.0 * 25.4).unwrap(), 1.0);
+    }
+
+    #[test]
+    fn bad_values_name_their_field() {
+        let cases: Vec<(Box<dyn Fn(&mut CameraSpec)>, &str)> = vec![
+            (Box::new(|s| s.lens.f_number = 0.0), "lens.f_number"),
+            (Box::new(|s| s.lens.f_number = -2.0), "lens.f_number"),
+            (Box::new(|s| s.lens.f_number = f64::NAN), "lens.f_number"),
+            (Box::new(|s| s.lens.wavelength_nm = f64::INFINITY), "lens.wavelength_nm"),
+            (Box::new(|s| s.lens.efl = "50 furlongs".into()), "lens.efl"),
+            (Box::new(|s| s.lens.focus_distance = "-3 in".into()), "lens.focus_distance"),
+            (Box::new(|s| s.lens.focus_distance = "40 mm".into()), "lens.focus_distance"),
+            (Box::new(|s| s.sensor.pitch = "0 um".into()), "sensor.pitch"),
+            (Box::new(|s| s.sensor.fill_factor = 1.5), "sensor.fill_factor"),
+            (Box::new(|s| s.sampling.pupil_samples = 7), "sampling.pupil_samples"),
+            (Box::new(|s| s.sampling.oversampling = f64::NAN), "sampling.oversampling"),
+            (Box::new(|s| s.lens.spherical.w040_waves = f64::NAN), "lens.spherical.w040_waves"),
+        ];
+        for (mutate, field) in cases {
+            let mut spec = CameraSpec::traditional();
+            mutate(&mut spec);
+            let e = Camera::from_spec(&spec).unwrap_err().to_string();
+            assert!(e.starts_with(field), "expected {field}: {e}");
+        }
+        let mut spec = CameraSpec::wfc_cubic();
+        spec.mask.as_mut().unwrap().coefficients[3] = f64::NAN;
+        let e = Camera::from_spec(&spec).unwrap_err().to_string();
+        assert!(e.starts_with("mask.coefficients[3]"), "{e}");
+        spec.mask.as_mut().unwrap().coefficients[3] = 1.0;
+        spec.mask.as_mut().unwrap().unit = "radians".into();
+        let e = Camera::from_spec(&spec).unwrap_err().to_string();
+        assert!(e.starts_with("mask.unit") && e.contains("radians"), "{e}");
+    }
+
+    #[test]
+    fn distances_inside_the_focal_length_are_refused() {
+        let c = traditional();
+        for d in [0.0, -10.0, 50.0, f64::NAN] {
+            assert!(c.w020_waves(d).is_err(), "{d}");
+            assert!(c.magnification(d).is_err(), "{d}");
+        }
+    }
+}

@@ -1,0 +1,41 @@
+//! Fourier-optics model of a Wavefront Coded iris camera.
+//!
+//! A [`CameraSpec`] (a TOML camera file, or a built-in preset) is validated into a [`Camera`]: a thin lens with a
+//! circular pupil, defocus W020 and spherical aberration W040 that follow the object distance, an optional
+//! separable phase mask, and a sensor. [`Camera::pupil_phase`] gives the pupil phase at a distance as a sum of
+//! [`PhaseTerm`]s; a [`PsfEngine`], planned once per camera, turns it into a [`Psf`]; a PSF gives the OTF along x
+//! ([`Psf::otf_x`]) or, through an [`OtfEngine`], in 2-D. [`through_focus`] does this over a list of distances on
+//! all cores.
+//!
+//! ```
+//! use wfiris_optics::{Camera, units::MM_PER_IN};
+//! let camera = Camera::preset("traditional").unwrap();
+//! let psf = camera.psf(21.5 * MM_PER_IN).unwrap();
+//! let mtf = psf.mtf_x(&[0.0, 100.0]);
+//! assert!((mtf[0] - 1.0).abs() < 1e-6);
+//! // In focus, the MTF is the diffraction-limited one: 100 lp/mm is 0.273 of the 366 lp/mm cutoff.
+//! let nu = 100.0 / camera.cutoff_lpmm();
+//! assert!((mtf[1] - wfiris_optics::otf::diffraction_limited_mtf(nu)).abs() < 0.005);
+//! ```
+
+pub mod camera;
+pub mod error;
+pub mod focus;
+pub mod mask;
+pub mod material;
+pub mod otf;
+pub mod psf;
+pub mod pupil;
+pub mod range;
+pub mod spec;
+pub mod units;
+
+pub use camera::{Camera, Mask, Sensor};
+pub use error::{OpticsError, Result};
+pub use focus::{through_focus, FocusPlane};
+pub use mask::{MaskStats, SeparablePolynomial};
+pub use material::Material;
+pub use otf::{Otf2d, OtfEngine};
+pub use psf::{Psf, PsfEngine, PsfWorkspace};
+pub use pupil::{PhaseTerm, PupilPhase};
+pub use spec::CameraSpec;

@@ -1,0 +1,110 @@
+//! Phase masks: the separable polynomial family P(x, y) = exp{i 2π [f(x) + f(y)]} of the paper (Sec. 5.B).
+
+/// A separable polynomial phase f(x) + f(y), f(x) = Σ c_k x^k, in waves at the working wavelength, with x and y
+/// normalised to the pupil radius.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeparablePolynomial {
+    coefficients_waves: Vec<f64>,
+}
+
+/// Peak-to-valley and slope of a mask, as a fabricator needs them.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct MaskStats {
+    /// Peak-to-valley phase over the clear aperture, waves at the working wavelength.
+    pub pv_waves: f64,
+    /// Peak-to-valley sag over the clear aperture, µm of the mask material.
+    pub pv_sag_um: f64,
+    /// Largest surface slope |∇h| over the clear aperture, mrad (µm of sag per mm).
+    pub max_slope_mrad: f64,
+}
+
+impl SeparablePolynomial {
+    /// `coefficients_waves[k]` multiplies x^k.
+    pub fn new(coefficients_waves: Vec<f64>) -> Self {
+        Self { coefficients_waves }
+    }
+
+    /// The off-the-shelf cubic a·(x³ + y³).
+    pub fn cubic(a_waves: f64) -> Self {
+        Self::new(vec![0.0, 0.0, 0.0, a_waves])
+    }
+
+    pub fn coefficients_waves(&self) -> &[f64] {
+        &self.coefficients_waves
+    }
+
+    /// f(x) in waves (Horner).
+    pub fn f(&self, x: f64) -> f64 {
+        self.coefficients_waves
+            .iter()
+            .rev()
+            .fold(0.0, |acc, &c| acc * x + c)
+    }
+
+    /// f′(x) in waves per unit normalised coordinate.
+    pub fn df(&self, x: f64) -> f64 {
+        self.coefficients_waves
+            .iter()
+            .enumerate()
+            .skip(1)
+            .rev()
+            .fold(0.0, |acc, (k, &c)| acc * x + k as f64 * c)
+    }
+
+    /// Phase f(x) + f(y) in waves.
+    pub fn waves(&self, x: f64, y: f64) -> f64 {
+        self.f(x) + self.f(y)
+    }
+
+    /// Peak-to-valley phase and slope over the unit disk, sampled on a `samples`² grid (1001 is ample for
+    /// polynomials up to order ~20). `waves_to_sag_um` converts waves to sag; `radius_mm` is the pupil radius.
+    pub fn stats(&self, waves_to_sag_um: f64, radius_mm: f64, samples: usize) -> MaskStats {
+        let samples = samples.max(3);
+        let (mut lo, mut hi, mut slope2) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+        let step = 2.0 / (samples - 1) as f64;
+        let coords: Vec<f64> = (0..samples).map(|i| -1.0 + step * i as f64).collect();
+        let fx: Vec<f64> = coords.iter().map(|&x| self.f(x)).collect();
+        let dfx: Vec<f64> = coords.iter().map(|&x| self.df(x)).collect();
+        for (j, &y) in coords.iter().enumerate() {
+            for (i, &x) in coords.iter().enumerate() {
+                if x * x + y * y <= 1.0 + 1e-12 {
+                    let v = fx[i] + fx[j];
+                    lo = lo.min(v);
+                    hi = hi.max(v);
+                    slope2 = slope2.max(dfx[i] * dfx[i] + dfx[j] * dfx[j]);
+                }
+            }
+        }
+        let pv_waves = hi - lo;
+        MaskStats {
+            pv_waves,
+            pv_sag_um: pv_waves * waves_to_sag_um,
+            max_slope_mrad: slope2.sqrt() * waves_to_sag_um / radius_mm,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cubic_pv_over_disk_is_2a() {
+        let m = SeparablePolynomial::cubic(19.6);
+        let s = m.stats(1.0, 1.0, 1001);
+        assert!((s.pv_waves - 39.2).abs() < 1e-9, "{s:?}");
+        // |∇(a(x³+y³))| = 3a·sqrt(x⁴+y⁴) is largest at (±1, 0): 3a.
+        assert!((s.max_slope_mrad - 3.0 * 19.6).abs() < 1e-9, "{s:?}");
+    }
+
+    #[test]
+    fn horner_and_derivative_agree_with_direct_sums() {
+        let m = SeparablePolynomial::new(vec![0.5, -1.0, 2.0, 0.0, 3.0]);
+        for &x in &[-1.0f64, -0.3, 0.0, 0.7, 1.0] {
+            let f = 0.5 - x + 2.0 * x * x + 3.0 * x.powi(4);
+            let df = -1.0 + 4.0 * x + 12.0 * x.powi(3);
+            assert!((m.f(x) - f).abs() < 1e-12);
+            assert!((m.df(x) - df).abs() < 1e-12);
+        }
+    }
+}

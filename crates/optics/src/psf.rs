@@ -1,0 +1,323 @@
+//! Point-spread functions by FFT of the zero-padded pupil (Goodman, *Introduction to Fourier Optics*, §6.2).
+//!
+//! A [`PsfEngine`] is planned once per pupil grid (aperture, coordinates, FFT plan) and reused over distances; a
+//! [`PsfWorkspace`] holds the buffers of one thread so that the loop over planes allocates nothing but results.
+
+use std::sync::Arc;
+
+use num_complex::{Complex32, Complex64};
+use rustfft::{Fft, FftPlanner};
+
+use crate::error::{OpticsError, Result};
+use crate::pupil::PupilPhase;
+
+/// The pupil grid and FFT plan shared by every PSF of one camera.
+#[derive(Clone)]
+pub struct PsfEngine {
+    pupil_samples: usize,
+    fft_size: usize,
+    dx_um: f64,
+    /// Normalised pupil coordinate of sample i: (i + ½ − N/2)·2/N, symmetric about the optical axis.
+    coords: Vec<f64>,
+    /// Per pupil row, the half-open range of columns inside the unit circle.
+    chords: Vec<(usize, usize)>,
+    fft: Arc<dyn Fft<f32>>,
+}
+
+impl std::fmt::Debug for PsfEngine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PsfEngine")
+            .field("pupil_samples", &self.pupil_samples)
+            .field("fft_size", &self.fft_size)
+            .field("dx_um", &self.dx_um)
+            .finish()
+    }
+}
+
+/// Per-thread buffers for [`PsfEngine::psf_with`].
+#[derive(Default)]
+pub struct PsfWorkspace {
+    a: Vec<Complex32>,
+    b: Vec<Complex32>,
+    scratch: Vec<Complex32>,
+    intensity_t: Vec<f32>,
+}
+
+impl PsfEngine {
+    /// Plans PSFs for `pupil_samples` across the pupil diameter, padded by `oversampling` (Q), at `wavelength_um`
+    /// and `f_number`. The PSF is sampled at λ·F#·N/M ≈ λ·F#/Q (Goodman §6.2).
+    pub fn new(
+        pupil_samples: usize,
+        oversampling: f64,
+        wavelength_um: f64,
+        f_number: f64,
+    ) -> Result<Self> {
+        if !(16..=8192).contains(&pupil_samples) || pupil_samples % 2 != 0 {
+            return Err(OpticsError::field(
+                "sampling.pupil_samples",
+                format!("must be an even number in 16..=8192, got {pupil_samples}"),
+            ));
+        }
+        if !(oversampling.is_finite() && (1.0..=16.0).contains(&oversampling)) {
+            return Err(OpticsError::field(
+                "sampling.oversampling",
+                format!("must be in 1..=16, got {oversampling}"),
+            ));
+        }
+        let n = pupil_samples;
+        let mut m = (n as f64 * oversampling).round() as usize;
+        m += m % 2;
+        let dx_um = wavelength_um * f_number * n as f64 / m as f64;
+        let coords: Vec<f64> = (0..n)
+            .map(|i| (i as f64 + 0.5 - n as f64 / 2.0) * 2.0 / n as f64)
+            .collect();
+        let chords = coords
+            .iter()
+            .map(|&y| {
+                let inside = |x: f64| x * x + y * y <= 1.0;
+                let lo = coords.iter().position(|&x| inside(x)).unwrap_or(n);
+                let hi = coords.iter().rposition(|&x| inside(x)).map_or(lo, |i| i + 1);
+                (lo, hi.max(lo))
+            })
+            .collect();
+        let fft = FftPlanner::<f32>::new().plan_fft_forward(m);
+        Ok(Self {
+            pupil_samples: n,
+            fft_size: m,
+            dx_um,
+            coords,
+            chords,
+            fft,
+        })
+    }
+
+    pub fn pupil_samples(&self) -> usize {
+        self.pupil_samples
+    }
+
+    /// Side of the PSF array, M.
+    pub fn fft_size(&self) -> usize {
+        self.fft_size
+    }
+
+    /// PSF sample spacing at the sensor, µm.
+    pub fn dx_um(&self) -> f64 {
+        self.dx_um
+    }
+
+    /// The pupil function's sampled transmission: 1 inside the unit circle, 0 outside (row-major N×N).
+    pub fn aperture(&self) -> Vec<f32> {
+        let n = self.pupil_samples;
+        let mut out = vec![0.0; n * n];
+        for (iy, &(lo, hi)) in self.chords.iter().enumerate() {
+            out[iy * n + lo..iy * n + hi].fill(1.0);
+        }
+        out
+    }
+
+    /// The PSF for `phase`, allocating its own buffers.
+    pub fn psf(&self, phase: &PupilPhase) -> Psf {
+        self.psf_with(phase, &mut PsfWorkspace::default())
+    }
+
+    /// The PSF for `phase`, normalised to unit sum, centred on the chief ray at (M/2, M/2).
+    pub fn psf_with(&self, phase: &PupilPhase, ws: &mut PsfWorkspace) -> Psf {
+        let (n, m) = (self.pupil_samples, self.fft_size);
+        let (separable, rest) = phase.split();
+        // exp(i2π f(x)) once per axis; (−1)^i moves the PSF centre from index 0 to M/2.
+        let axis: Vec<Complex64> = self
+            .coords
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| {
+                let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+                Complex64::cis(std::f64::consts::TAU * separable.f(x)) * sign
+            })
+            .collect();
+
+        ws.a.resize(m * m, Complex32::default());
+        ws.b.resize(m * n, Complex32::default());
+        let scratch_len = self.fft.get_inplace_scratch_len();
+        ws.scratch.resize(scratch_len, Complex32::default());
+
+        for (iy, &(lo, hi)) in self.chords.iter().enumerate() {
+            let row = &mut ws.a[iy * m..(iy + 1) * m];
+            row.fill(Complex32::default());
+            let y = self.coords[iy];
+            for ix in lo..hi {
+                let mut v = axis[ix] * axis[iy];
+                if !rest.is_empty() {
+                    let x = self.coords[ix];
+                    let w: f64 = rest.iter().map(|t| t.waves(x, y)).sum();
+                    v *= Complex64::cis(std::f64::consts::TAU * w);
+                }
+                row[ix] = Complex32::new(v.re as f32, v.im as f32);
+            }
+        }
+        // Rows of the pupil (only N of the M padded rows are non-zero), then columns.
+        self.fft
+            .process_with_scratch(&mut ws.a[..n * m], &mut ws.scratch);
+        transpose::transpose(&ws.a[..n * m], &mut ws.b, m, n);
+        for r in 0..m {
+            let dst = &mut ws.a[r * m..(r + 1) * m];
+            dst[..n].copy_from_slice(&ws.b[r * n..(r + 1) * n]);
+            dst[n..].fill(Complex32::default());
+        }
+        self.fft.process_with_scratch(&mut ws.a, &mut ws.scratch);
+
+        ws.intensity_t.resize(m * m, 0.0);
+        let mut total = 0.0f64;
+        for (dst, v) in ws.intensity_t.iter_mut().zip(&ws.a) {
+            let i = v.norm_sqr();
+            *dst = i;
+            total += i as f64;
+        }
+        let mut data = vec![0.0f32; m * m];
+        transpose::transpose(&ws.intensity_t, &mut data, m, m);
+        let scale = if total > 0.0 { (1.0 / total) as f32 } else { 0.0 };
+        data.iter_mut().for_each(|v| *v *= scale);
+        Psf {
+            size: m,
+            dx_um: self.dx_um,
+            data,
+        }
+    }
+}
+
+/// A sampled intensity PSF: `size`² samples at `dx_um`, row-major (`data[iy·size + ix]`), unit sum, the chief ray at
+/// (size/2, size/2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Psf {
+    size: usize,
+    dx_um: f64,
+    data: Vec<f32>,
+}
+
+impl Psf {
+    /// Wraps samples; `data.len()` must be `size²`.
+    pub fn from_samples(size: usize, dx_um: f64, data: Vec<f32>) -> Result<Self> {
+        if data.len() != size * size || size == 0 {
+            return Err(OpticsError::field(
+                "psf",
+                format!("{} samples do not make a {size}×{size} PSF", data.len()),
+            ));
+        }
+        Ok(Self { size, dx_um, data })
+    }
+
+    pub fn size(&self) -> usize {
+        self.size
+    }
+
+    pub fn dx_um(&self) -> f64 {
+        self.dx_um
+    }
+
+    pub fn data(&self) -> &[f32] {
+        &self.data
+    }
+
+    /// Position of sample index i relative to the chief ray, µm.
+    pub fn coord_um(&self, i: usize) -> f64 {
+        (i as f64 - (self.size / 2) as f64) * self.dx_um
+    }
+
+    /// Sum of all samples (1 for an engine's PSF).
+    pub fn total(&self) -> f64 {
+        self.data.iter().map(|&v| v as f64).sum()
+    }
+
+    /// Line-spread function along x: the PSF summed over y.
+    pub fn lsf_x(&self) -> Vec<f64> {
+        let mut lsf = vec![0.0f64; self.size];
+        for row in self.data.chunks_exact(self.size) {
+            for (acc, &v) in lsf.iter_mut().zip(row) {
+                *acc += v as f64;
+            }
+        }
+        lsf
+    }
+
+    /// OTF along fx (fy = 0) at arbitrary `freqs_lpmm`, normalised to 1 at zero frequency, phase referred to the
+    /// chief ray: the Fourier transform of the line-spread function (projection-slice theorem), evaluated exactly
+    /// rather than interpolated.
+    pub fn otf_x(&self, freqs_lpmm: &[f64]) -> Vec<Complex64> {
+        let lsf = self.lsf_x();
+        let total: f64 = lsf.iter().sum();
+        let xs_mm: Vec<f64> = (0..self.size).map(|i| self.coord_um(i) * 1e-3).collect();
+        freqs_lpmm
+            .iter()
+            .map(|&f| {
+                let mut acc = Complex64::default();
+                let w = -std::f64::consts::TAU * f;
+                for (&v, &x) in lsf.iter().zip(&xs_mm) {
+                    if v != 0.0 {
+                        acc += Complex64::cis(w * x) * v;
+                    }
+                }
+                if total > 0.0 {
+                    acc / total
+                } else {
+                    acc
+                }
+            })
+            .collect()
+    }
+
+    /// |OTF| along fx at `freqs_lpmm`.
+    pub fn mtf_x(&self, freqs_lpmm: &[f64]) -> Vec<f64> {
+        self.otf_x(freqs_lpmm).iter().map(|c| c.norm()).collect()
+    }
+
+    /// Intensity-weighted centroid (x, y) relative to the chief ray, µm.
+    pub fn centroid_um(&self) -> (f64, f64) {
+        let (mut sx, mut sy, mut s) = (0.0, 0.0, 0.0);
+        for (iy, row) in self.data.chunks_exact(self.size).enumerate() {
+            for (ix, &v) in row.iter().enumerate() {
+                let v = v as f64;
+                sx += v * self.coord_um(ix);
+                sy += v * self.coord_um(iy);
+                s += v;
+            }
+        }
+        if s > 0.0 {
+            (sx / s, sy / s)
+        } else {
+            (0.0, 0.0)
+        }
+    }
+
+    /// RMS radius about the centroid, µm (the "RMS spot size" of the paper's merit function).
+    pub fn rms_radius_um(&self) -> f64 {
+        let (cx, cy) = self.centroid_um();
+        let (mut acc, mut s) = (0.0, 0.0);
+        for (iy, row) in self.data.chunks_exact(self.size).enumerate() {
+            let dy = self.coord_um(iy) - cy;
+            for (ix, &v) in row.iter().enumerate() {
+                let dx = self.coord_um(ix) - cx;
+                acc += v as f64 * (dx * dx + dy * dy);
+                s += v as f64;
+            }
+        }
+        if s > 0.0 {
+            (acc / s).sqrt()
+        } else {
+            0.0
+        }
+    }
+
+    /// The central `side`×`side` samples (clamped to the array), centred on the chief ray.
+    pub fn crop(&self, side: usize) -> Psf {
+        let side = side.clamp(1, self.size);
+        let start = self.size / 2 - side / 2;
+        let mut data = Vec::with_capacity(side * side);
+        for iy in start..start + side {
+            data.extend_from_slice(&self.data[iy * self.size + start..iy * self.size + start + side]);
+        }
+        Psf {
+            size: side,
+            dx_um: self.dx_um,
+            data,
+        }
+    }
+}

@@ -1,0 +1,272 @@
+//! Camera files: the TOML description of a lens, its phase mask and its sensor, and the built-in presets.
+//!
+//! A [`CameraSpec`] is what the file says, strings and all; [`crate::Camera::from_spec`] validates it. Distances
+//! are strings with a unit (`"50 mm"`, `"21.5 in"`, `"4.65 um"`); other quantities carry their unit in their name.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{OpticsError, Result};
+
+/// A camera file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSpec {
+    pub name: String,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    pub lens: LensSpec,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mask: Option<MaskSpec>,
+    pub sensor: SensorSpec,
+    #[serde(default)]
+    pub sampling: SamplingSpec,
+}
+
+/// The lens: a thin lens with a circular entrance pupil of diameter EFL/F#.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LensSpec {
+    /// Effective focal length, a length with a unit.
+    pub efl: String,
+    /// F-number; the entrance pupil diameter is EFL / F#.
+    pub f_number: f64,
+    pub wavelength_nm: f64,
+    /// Object distance the sensor is focused at, a length with a unit.
+    pub focus_distance: String,
+    #[serde(default, skip_serializing_if = "SphericalSpec::is_zero")]
+    pub spherical: SphericalSpec,
+}
+
+/// Spherical aberration W040·ρ⁴: constant, or piecewise linear in object distance (clamped at the ends).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphericalSpec {
+    #[serde(default)]
+    pub w040_waves: f64,
+    /// Object distances of the table, lengths with a unit; empty for a constant W040.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub distances: Vec<String>,
+    /// W040 in waves at each of `distances`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub w040_waves_at: Vec<f64>,
+}
+
+impl SphericalSpec {
+    fn is_zero(&self) -> bool {
+        self.w040_waves == 0.0 && self.distances.is_empty() && self.w040_waves_at.is_empty()
+    }
+}
+
+/// A phase mask in the pupil.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaskSpec {
+    /// Only `"separable-polynomial"` for now: f(x) + f(y), x, y normalised to the pupil radius.
+    pub kind: String,
+    /// Ascending coefficients: `coefficients[k]` multiplies x^k.
+    pub coefficients: Vec<f64>,
+    /// `"waves"` (phase, at `reference_wavelength_nm`) or `"sag-um"` (surface sag of `material`, µm).
+    pub unit: String,
+    /// Wavelength the phase coefficients are given at (unit = "waves"); defaults to the lens wavelength.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_wavelength_nm: Option<f64>,
+    #[serde(default = "default_material")]
+    pub material: String,
+}
+
+fn default_material() -> String {
+    "PMMA".to_string()
+}
+
+/// The detector.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    pub width_px: u32,
+    pub height_px: u32,
+    /// Pixel pitch, a length with a unit (square pixels).
+    pub pitch: String,
+    /// Fraction of the pixel area that collects light, in (0, 1]; the active area is a centred square.
+    #[serde(default = "one")]
+    pub fill_factor: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// How finely the pupil and the PSF are sampled.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SamplingSpec {
+    /// Samples across the pupil diameter.
+    #[serde(default = "default_pupil_samples")]
+    pub pupil_samples: usize,
+    /// Q: FFT size / pupil samples. The PSF is sampled at λ·F#/Q; Q ≥ 2 is Nyquist for the intensity.
+    #[serde(default = "default_oversampling")]
+    pub oversampling: f64,
+}
+
+/// Default pupil samples: enough for ~14 waves of defocus plus a ~40-wave cubic (see docs/optics.md).
+pub const DEFAULT_PUPIL_SAMPLES: usize = 512;
+pub const DEFAULT_OVERSAMPLING: f64 = 2.0;
+
+fn default_pupil_samples() -> usize {
+    DEFAULT_PUPIL_SAMPLES
+}
+
+fn default_oversampling() -> f64 {
+    DEFAULT_OVERSAMPLING
+}
+
+impl Default for SamplingSpec {
+    fn default() -> Self {
+        Self {
+            pupil_samples: DEFAULT_PUPIL_SAMPLES,
+            oversampling: DEFAULT_OVERSAMPLING,
+        }
+    }
+}
+
+/// Names of the built-in cameras.
+pub const PRESETS: [&str; 3] = ["traditional", "commercial-f8", "wfc-cubic"];
+
+impl CameraSpec {
+    /// The paper's 50 mm CCTV lens at F/3.5, 780 nm, focused at 21.5 in, on a 1024×768 sensor of 4.65 µm pixels.
+    pub fn traditional() -> Self {
+        CameraSpec {
+            name: "traditional".into(),
+            description: "50 mm CCTV lens at F/3.5, 780 nm NIR, focused at 21.5 in, clear pupil \
+                          (Narayanswamy et al. 2005, Sec. 4)"
+                .into(),
+            lens: LensSpec {
+                efl: "50 mm".into(),
+                f_number: 3.5,
+                wavelength_nm: 780.0,
+                focus_distance: "21.5 in".into(),
+                spherical: SphericalSpec::default(),
+            },
+            mask: None,
+            sensor: SensorSpec {
+                width_px: 1024,
+                height_px: 768,
+                pitch: "4.65 um".into(),
+                fill_factor: 1.0,
+            },
+            sampling: SamplingSpec::default(),
+        }
+    }
+
+    /// A commercial iris camera: the same lens stopped down to F/8.
+    pub fn commercial_f8() -> Self {
+        let mut spec = Self::traditional();
+        spec.name = "commercial-f8".into();
+        spec.description = "the traditional lens stopped down to F/8, as in commercial iris cameras".into();
+        spec.lens.f_number = 8.0;
+        spec
+    }
+
+    /// `traditional` with the off-the-shelf cubic element, a·(x³ + y³), a = 19.6 waves at 780 nm
+    /// (57 waves peak-to-valley over the disk at 546 nm, in PMMA).
+    pub fn wfc_cubic() -> Self {
+        let mut spec = Self::traditional();
+        spec.name = "wfc-cubic".into();
+        spec.description = "traditional + off-the-shelf separable cubic Wavefront Coding element, \
+                            57 waves PV at 546 nm (paper Sec. 4)"
+            .into();
+        spec.mask = Some(MaskSpec {
+            kind: "separable-polynomial".into(),
+            coefficients: vec![0.0, 0.0, 0.0, 19.6],
+            unit: "waves".into(),
+            reference_wavelength_nm: Some(780.0),
+            material: "PMMA".into(),
+        });
+        spec
+    }
+
+    /// A built-in camera by name.
+    pub fn preset(name: &str) -> Result<Self> {
+        match name {
+            "traditional" => Ok(Self::traditional()),
+            "commercial-f8" => Ok(Self::commercial_f8()),
+            "wfc-cubic" => Ok(Self::wfc_cubic()),
+            _ => Err(OpticsError::UnknownPreset {
+                name: name.to_string(),
+                known: PRESETS.join(", "),
+            }),
+        }
+    }
+
+    /// Parses a camera file's text; `origin` (a path, say) prefixes error messages.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self> {
+        toml::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            let reason = e.message().replace('\n', " ");
+            OpticsError::Parse {
+                origin: match line {
+                    Some(l) => format!("{origin}: line {l}"),
+                    None => origin.to_string(),
+                },
+                reason,
+            }
+        })
+    }
+
+    /// Reads a camera file.
+    pub fn from_file(path: &std::path::Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| OpticsError::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        Self::from_toml(&text, &path.display().to_string())
+    }
+
+    /// A preset name or, failing that, a camera file path.
+    pub fn resolve(name_or_path: &str) -> Result<Self> {
+        if PRESETS.contains(&name_or_path) {
+            return Self::preset(name_or_path);
+        }
+        let path = std::path::Path::new(name_or_path);
+        if path.exists() {
+            Self::from_file(path)
+        } else {
+            Self::preset(name_or_path)
+        }
+    }
+
+    /// The file text, ready to copy and edit.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("a CameraSpec always serialises")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_round_trip_through_toml() {
+        for name in PRESETS {
+            let spec = CameraSpec::preset(name).unwrap();
+            let back = CameraSpec::from_toml(&spec.to_toml(), name).unwrap();
+            assert_eq!(spec, back);
+        }
+    }
+
+    #[test]
+    fn parse_errors_are_one_line_with_a_line_number() {
+        let text = CameraSpec::traditional().to_toml().replace("f_number", "f_numbr");
+        let e = CameraSpec::from_toml(&text, "cam.toml").unwrap_err().to_string();
+        assert!(!e.contains('\n'), "{e}");
+        assert!(e.starts_with("cam.toml: line"), "{e}");
+        assert!(e.contains("f_numbr"), "{e}");
+    }
+
+    #[test]
+    fn unknown_preset_lists_the_known_ones() {
+        let e = CameraSpec::preset("nope").unwrap_err().to_string();
+        assert!(e.contains("nope") && e.contains("wfc-cubic"), "{e}");
+    }
+}
