@@ -260,10 +260,9 @@ impl Camera {
 
     /// Peak-to-valley and slope of the mask, if there is one.
     pub fn mask_stats(&self) -> Option<MaskStats> {
-        self.mask.as_ref().map(|m| {
-            m.phase
-                .stats(m.sag_um_per_wave, self.epd_mm() / 2.0, 1001)
-        })
+        self.mask
+            .as_ref()
+            .map(|m| m.phase.stats(m.sag_um_per_wave, self.epd_mm() / 2.0, 1001))
     }
 
     /// Mask sag in µm at normalised pupil coordinates (x, y), 0 without a mask.
@@ -306,7 +305,10 @@ fn parse_mask(m: &MaskSpec, wavelength_nm: f64) -> Result<Mask> {
     if m.kind != "separable-polynomial" {
         return Err(OpticsError::field(
             "mask.kind",
-            format!("unknown mask kind '{}' (known: separable-polynomial)", m.kind),
+            format!(
+                "unknown mask kind '{}' (known: separable-polynomial)",
+                m.kind
+            ),
         ));
     }
     if m.coefficients.len() > 64 {
@@ -339,7 +341,10 @@ fn parse_mask(m: &MaskSpec, wavelength_nm: f64) -> Result<Mask> {
         }
     };
     let phase = SeparablePolynomial::new(
-        m.coefficients.iter().map(|c| c * to_working_waves).collect(),
+        m.coefficients
+            .iter()
+            .map(|c| c * to_working_waves)
+            .collect(),
     );
     Ok(Mask {
         phase,
@@ -406,7 +411,12 @@ mod tests {
         // 28.5 waves of cubic at 546 nm is the same element as 19.6 at 780 nm.
         m.coefficients = vec![0.0, 0.0, 0.0, 28.5];
         m.reference_wavelength_nm = Some(546.1);
-        let a = Camera::from_spec(&spec).unwrap().mask().unwrap().phase.coefficients_waves()[3];
+        let a = Camera::from_spec(&spec)
+            .unwrap()
+            .mask()
+            .unwrap()
+            .phase
+            .coefficients_waves()[3];
         assert!((a - 19.6).abs() < 0.1, "{a}");
         let m = spec.mask.as_mut().unwrap();
         m.unit = "sag-um".into();
@@ -435,15 +445,36 @@ mod tests {
             (Box::new(|s| s.lens.f_number = 0.0), "lens.f_number"),
             (Box::new(|s| s.lens.f_number = -2.0), "lens.f_number"),
             (Box::new(|s| s.lens.f_number = f64::NAN), "lens.f_number"),
-            (Box::new(|s| s.lens.wavelength_nm = f64::INFINITY), "lens.wavelength_nm"),
+            (
+                Box::new(|s| s.lens.wavelength_nm = f64::INFINITY),
+                "lens.wavelength_nm",
+            ),
             (Box::new(|s| s.lens.efl = "50 furlongs".into()), "lens.efl"),
-            (Box::new(|s| s.lens.focus_distance = "-3 in".into()), "lens.focus_distance"),
-            (Box::new(|s| s.lens.focus_distance = "40 mm".into()), "lens.focus_distance"),
+            (
+                Box::new(|s| s.lens.focus_distance = "-3 in".into()),
+                "lens.focus_distance",
+            ),
+            (
+                Box::new(|s| s.lens.focus_distance = "40 mm".into()),
+                "lens.focus_distance",
+            ),
             (Box::new(|s| s.sensor.pitch = "0 um".into()), "sensor.pitch"),
-            (Box::new(|s| s.sensor.fill_factor = 1.5), "sensor.fill_factor"),
-            (Box::new(|s| s.sampling.pupil_samples = 7), "sampling.pupil_samples"),
-            (Box::new(|s| s.sampling.oversampling = f64::NAN), "sampling.oversampling"),
-            (Box::new(|s| s.lens.spherical.w040_waves = f64::NAN), "lens.spherical.w040_waves"),
+            (
+                Box::new(|s| s.sensor.fill_factor = 1.5),
+                "sensor.fill_factor",
+            ),
+            (
+                Box::new(|s| s.sampling.pupil_samples = 7),
+                "sampling.pupil_samples",
+            ),
+            (
+                Box::new(|s| s.sampling.oversampling = f64::NAN),
+                "sampling.oversampling",
+            ),
+            (
+                Box::new(|s| s.lens.spherical.w040_waves = f64::NAN),
+                "lens.spherical.w040_waves",
+            ),
         ];
         for (mutate, field) in cases {
             let mut spec = CameraSpec::traditional();

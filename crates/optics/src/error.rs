@@ -44,7 +44,10 @@ pub(crate) fn positive(field: &str, value: f64) -> Result<f64> {
     if value > 0.0 {
         Ok(value)
     } else {
-        Err(OpticsError::field(field, format!("must be > 0, got {value}")))
+        Err(OpticsError::field(
+            field,
+            format!("must be > 0, got {value}"),
+        ))
     }
 }
 

@@ -19,7 +19,11 @@ pub struct FocusPlane {
 
 /// PSFs at every distance of `distances_mm`, and their 2-D OTFs if `with_otf`, computed on all cores with one PSF
 /// engine and one set of buffers per thread.
-pub fn through_focus(camera: &Camera, distances_mm: &[f64], with_otf: bool) -> Result<Vec<FocusPlane>> {
+pub fn through_focus(
+    camera: &Camera,
+    distances_mm: &[f64],
+    with_otf: bool,
+) -> Result<Vec<FocusPlane>> {
     let phases = distances_mm
         .iter()
         .map(|&d| Ok((d, camera.w020_waves(d)?, camera.pupil_phase(d)?)))

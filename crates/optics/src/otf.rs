@@ -60,11 +60,7 @@ impl OtfEngine {
         ws.scratch_c
             .resize(self.c2c.get_inplace_scratch_len(), Complex32::default());
         // Real-to-complex along x for every row y: half[y][fx].
-        for (row, out) in psf
-            .data()
-            .chunks_exact(m)
-            .zip(ws.half.chunks_exact_mut(h))
-        {
+        for (row, out) in psf.data().chunks_exact(m).zip(ws.half.chunks_exact_mut(h)) {
             ws.row_in.copy_from_slice(row);
             self.r2c
                 .process_with_scratch(&mut ws.row_in, out, &mut ws.scratch_r)
@@ -155,8 +151,8 @@ mod tests {
         assert_eq!(diffraction_limited_mtf(0.0), 1.0);
         assert_eq!(diffraction_limited_mtf(1.0), 0.0);
         // (2/π)(π/3 − ½·√3/2) at ν = 0.5.
-        let expected = 2.0 / std::f64::consts::PI
-            * (std::f64::consts::FRAC_PI_3 - 0.5 * 3f64.sqrt() / 2.0);
+        let expected =
+            2.0 / std::f64::consts::PI * (std::f64::consts::FRAC_PI_3 - 0.5 * 3f64.sqrt() / 2.0);
         assert!((diffraction_limited_mtf(0.5) - expected).abs() < 1e-12);
         // First zero of the pixel sinc at f = 1/w.
         assert!(pixel_mtf(1.0 / 4.65e-3, 4.65) < 1e-12);

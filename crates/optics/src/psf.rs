@@ -76,7 +76,10 @@ impl PsfEngine {
             .map(|&y| {
                 let inside = |x: f64| x * x + y * y <= 1.0;
                 let lo = coords.iter().position(|&x| inside(x)).unwrap_or(n);
-                let hi = coords.iter().rposition(|&x| inside(x)).map_or(lo, |i| i + 1);
+                let hi = coords
+                    .iter()
+                    .rposition(|&x| inside(x))
+                    .map_or(lo, |i| i + 1);
                 (lo, hi.max(lo))
             })
             .collect();
@@ -174,7 +177,11 @@ impl PsfEngine {
         }
         let mut data = vec![0.0f32; m * m];
         transpose::transpose(&ws.intensity_t, &mut data, m, m);
-        let scale = if total > 0.0 { (1.0 / total) as f32 } else { 0.0 };
+        let scale = if total > 0.0 {
+            (1.0 / total) as f32
+        } else {
+            0.0
+        };
         data.iter_mut().for_each(|v| *v *= scale);
         Psf {
             size: m,
@@ -312,7 +319,9 @@ impl Psf {
         let start = self.size / 2 - side / 2;
         let mut data = Vec::with_capacity(side * side);
         for iy in start..start + side {
-            data.extend_from_slice(&self.data[iy * self.size + start..iy * self.size + start + side]);
+            data.extend_from_slice(
+                &self.data[iy * self.size + start..iy * self.size + start + side],
+            );
         }
         Psf {
             size: side,

@@ -161,7 +161,8 @@ impl CameraSpec {
     pub fn commercial_f8() -> Self {
         let mut spec = Self::traditional();
         spec.name = "commercial-f8".into();
-        spec.description = "the traditional lens stopped down to F/8, as in commercial iris cameras".into();
+        spec.description =
+            "the traditional lens stopped down to F/8, as in commercial iris cameras".into();
         spec.lens.f_number = 8.0;
         spec
     }
@@ -257,8 +258,12 @@ mod tests {
 
     #[test]
     fn parse_errors_are_one_line_with_a_line_number() {
-        let text = CameraSpec::traditional().to_toml().replace("f_number", "f_numbr");
-        let e = CameraSpec::from_toml(&text, "cam.toml").unwrap_err().to_string();
+        let text = CameraSpec::traditional()
+            .to_toml()
+            .replace("f_number", "f_numbr");
+        let e = CameraSpec::from_toml(&text, "cam.toml")
+            .unwrap_err()
+            .to_string();
         assert!(!e.contains('\n'), "{e}");
         assert!(e.starts_with("cam.toml: line"), "{e}");
         assert!(e.contains("f_numbr"), "{e}");

@@ -1,0 +1,243 @@
+//! The optics model against independent facts: analytic MTFs, 1-D integrals of the pupil autocorrelation,
+//! Strehl ratios, the Airy pattern, symmetry, and the stationary-phase view of the cubic mask.
+
+use num_complex::Complex64;
+use wfiris_optics::otf::diffraction_limited_mtf;
+use wfiris_optics::units::MM_PER_IN;
+use wfiris_optics::{
+    Camera, CameraSpec, OtfEngine, PhaseTerm, PsfEngine, PupilPhase, SeparablePolynomial,
+};
+
+/// Composite Simpson rule on [a, b] with `n` (even) intervals.
+fn simpson(f: impl Fn(f64) -> Complex64, a: f64, b: f64, n: usize) -> Complex64 {
+    let h = (b - a) / n as f64;
+    let mut acc = f(a) + f(b);
+    for i in 1..n {
+        let w = if i % 2 == 1 { 4.0 } else { 2.0 };
+        acc += f(a + h * i as f64) * w;
+    }
+    acc * (h / 3.0)
+}
+
+/// OTF along fx of a circular pupil (radius 1) whose phase is f(x) + f(y) waves, at normalised frequency
+/// ν/ν_c = h: the autocorrelation reduced to one integral over x, the overlap chord 2√(1 − (|x| + h)²) doing the
+/// integral over y (Hopkins 1955, for f = W020·x²). With U(u) = ∫P(ξ)exp(−i2πuξ/λf)dξ and
+/// OTF(ν) = ∫PSF(u)exp(−i2πνu)du, the OTF is ∫P(ξ)P*(ξ + λfν)dξ: the phase is f(x − h) − f(x + h).
+fn otf_1d_integral(f: impl Fn(f64) -> f64, h: f64) -> Complex64 {
+    if h >= 1.0 {
+        return Complex64::default();
+    }
+    let lim = 1.0 - h;
+    let g = |x: f64| {
+        let chord = 2.0 * (1.0 - (x.abs() + h).powi(2)).max(0.0).sqrt();
+        Complex64::cis(std::f64::consts::TAU * (f(x - h) - f(x + h))) * chord
+    };
+    simpson(g, -lim, lim, 40_000) / std::f64::consts::PI
+}
+
+fn engine(n: usize) -> PsfEngine {
+    PsfEngine::new(n, 2.0, 0.78, 3.5).unwrap()
+}
+
+const FREQS: [f64; 8] = [5.0, 10.0, 20.0, 40.0, 60.0, 80.0, 120.0, 200.0];
+
+#[test]
+fn in_focus_mtf_is_the_diffraction_limited_formula() {
+    let camera = Camera::preset("traditional").unwrap();
+    let psf = camera.psf(camera.focus_distance_mm()).unwrap();
+    let fc = camera.cutoff_lpmm();
+    let freqs: Vec<f64> = (0..=36).map(|i| i as f64 * 10.0).collect();
+    for (f, m) in freqs.iter().zip(psf.mtf_x(&freqs)) {
+        let want = diffraction_limited_mtf(f / fc);
+        assert!((m - want).abs() < 0.004, "{f} lp/mm: {m} vs {want}");
+    }
+}
+
+#[test]
+fn defocused_mtf_matches_hopkins_integral() {
+    let camera = Camera::preset("traditional").unwrap();
+    let engine = camera.psf_engine().unwrap();
+    let fc = camera.cutoff_lpmm();
+    for d_in in [18.0, 19.0, 20.0, 23.0, 26.0, 28.0] {
+        let d = d_in * MM_PER_IN;
+        let w = camera.w020_waves(d).unwrap();
+        let psf = engine.psf(&camera.pupil_phase(d).unwrap());
+        for (f, m) in FREQS.iter().zip(psf.mtf_x(&FREQS)) {
+            let want = otf_1d_integral(|x| w * x * x, f / fc).norm();
+            assert!(
+                (m - want).abs() < 0.005,
+                "{d_in} in, {f} lp/mm: {m} vs {want}"
+            );
+        }
+    }
+}
+
+#[test]
+fn cubic_mask_with_defocus_matches_the_1d_integral_in_modulus_and_phase() {
+    let camera = Camera::preset("wfc-cubic").unwrap();
+    let engine = camera.psf_engine().unwrap();
+    let fc = camera.cutoff_lpmm();
+    let a = camera.mask().unwrap().phase.coefficients_waves()[3];
+    for d_in in [18.0, 21.5, 24.0, 28.0] {
+        let d = d_in * MM_PER_IN;
+        let w = camera.w020_waves(d).unwrap();
+        let otf = engine.psf(&camera.pupil_phase(d).unwrap()).otf_x(&FREQS);
+        for (f, got) in FREQS.iter().zip(otf) {
+            let want = otf_1d_integral(|x| w * x * x + a * x * x * x, f / fc);
+            assert!(
+                (got - want).norm() < 0.005,
+                "{d_in} in, {f} lp/mm: {got} vs {want}"
+            );
+        }
+    }
+}
+
+#[test]
+fn defocus_strehl_ratio_is_sinc_squared() {
+    // Peak of a defocused PSF over the in-focus peak = |⟨exp(i2πW020ρ²)⟩|² = sinc²(W020) (Born & Wolf §9.1).
+    // Both PSFs carry the same energy (Parseval), so the ratio of their normalised peaks is the Strehl ratio.
+    let engine = engine(256);
+    let centre = |w: f64| {
+        let psf = engine.psf(&PupilPhase::new(vec![PhaseTerm::Defocus { w020_waves: w }]));
+        let c = psf.size() / 2;
+        psf.data()[c * psf.size() + c] as f64
+    };
+    let peak0 = centre(0.0);
+    for w in [0.1, 0.25, 0.5, 0.75, 1.5] {
+        let want = ((std::f64::consts::PI * w).sin() / (std::f64::consts::PI * w)).powi(2);
+        let got = centre(w) / peak0;
+        assert!((got - want).abs() < 0.01, "W020 {w}: {got} vs {want}");
+    }
+}
+
+#[test]
+fn airy_core_holds_84_percent_of_the_energy() {
+    // Encircled energy inside the first dark ring, r = 1.22 λF#, is 1 − J0²(3.832) − J1²(3.832) = 0.838.
+    let engine = PsfEngine::new(256, 8.0, 0.78, 3.5).unwrap();
+    let psf = engine.psf(&PupilPhase::default());
+    let r0 = 1.22 * 0.78 * 3.5;
+    let mut inside = 0.0;
+    for iy in 0..psf.size() {
+        for ix in 0..psf.size() {
+            let (x, y) = (psf.coord_um(ix), psf.coord_um(iy));
+            if x * x + y * y <= r0 * r0 {
+                inside += psf.data()[iy * psf.size() + ix] as f64;
+            }
+        }
+    }
+    assert!((inside - 0.838).abs() < 0.01, "{inside}");
+    assert!((psf.total() - 1.0).abs() < 1e-4);
+}
+
+#[test]
+fn psfs_have_the_symmetry_of_their_pupils() {
+    let engine = engine(256);
+    let m = engine.fft_size();
+    let c = m / 2;
+    // Defocus + spherical: rotationally symmetric, so PSF(x, y) = PSF(−x, y) = PSF(y, x).
+    let psf = engine.psf(&PupilPhase::new(vec![
+        PhaseTerm::Defocus { w020_waves: 4.0 },
+        PhaseTerm::Spherical { w040_waves: 1.0 },
+    ]));
+    let v = |ix: usize, iy: usize| psf.data()[iy * m + ix];
+    let peak = psf.data().iter().cloned().fold(0.0, f32::max);
+    for (dx, dy) in [(3usize, 7usize), (20, 1), (40, 33), (0, 50)] {
+        let a = v(c + dx, c + dy);
+        for b in [v(c - dx, c + dy), v(c + dx, c - dy), v(c + dy, c + dx)] {
+            assert!((a - b).abs() < 1e-4 * peak, "({dx},{dy}): {a} vs {b}");
+        }
+    }
+    // A cubic a(x³ + y³) is symmetric under x ↔ y, and flipping its sign mirrors the PSF through the centre.
+    let cubic = |a: f64| {
+        engine.psf(&PupilPhase::new(vec![PhaseTerm::Separable(
+            SeparablePolynomial::cubic(a),
+        )]))
+    };
+    let (p, q) = (cubic(10.0), cubic(-10.0));
+    let peak = p.data().iter().cloned().fold(0.0, f32::max);
+    for (dx, dy) in [(3usize, 7usize), (20, 1), (40, 33)] {
+        let a = p.data()[(c + dy) * m + c + dx];
+        assert!((a - p.data()[(c + dx) * m + c + dy]).abs() < 1e-4 * peak);
+        assert!((a - q.data()[(c - dy) * m + c - dx]).abs() < 1e-4 * peak);
+    }
+}
+
+#[test]
+fn cubic_mtf_at_20_lpmm_is_steady_through_focus_while_the_plain_lens_collapses() {
+    let freqs = [20.0];
+    let spread = |name: &str| {
+        let camera = Camera::preset(name).unwrap();
+        let engine = camera.psf_engine().unwrap();
+        let values: Vec<f64> = (0..=20)
+            .map(|i| {
+                let d = (18.0 + 0.5 * i as f64) * MM_PER_IN;
+                engine.psf(&camera.pupil_phase(d).unwrap()).mtf_x(&freqs)[0]
+            })
+            .collect();
+        let max = values.iter().cloned().fold(f64::MIN, f64::max);
+        let min = values.iter().cloned().fold(f64::MAX, f64::min);
+        (min, max)
+    };
+    let (cmin, cmax) = spread("wfc-cubic");
+    assert!(
+        (cmax - cmin) / cmax < 0.10,
+        "cubic 20 lp/mm spans {cmin}..{cmax}"
+    );
+    let (tmin, tmax) = spread("traditional");
+    assert!(
+        tmax > 0.9 && tmin < 0.1 * tmax,
+        "traditional 20 lp/mm spans {tmin}..{tmax}"
+    );
+}
+
+#[test]
+fn cubic_mtf_follows_stationary_phase_at_mid_frequencies() {
+    // Dowski & Cathey (1995): for phase a·x³ the x-integral is dominated by its stationary point x0 = −W020/(3a),
+    // giving |OTF| ≈ (2/π)·√(1 − (|x0| + h)²) / √(12·a·h) at h = ν/ν_c, nearly independent of defocus.
+    let camera = Camera::preset("wfc-cubic").unwrap();
+    let engine = camera.psf_engine().unwrap();
+    let fc = camera.cutoff_lpmm();
+    let a = 19.6;
+    let freqs: Vec<f64> = (0..=40).map(|i| 30.0 + 2.0 * i as f64).collect();
+    for d_in in [20.0, 21.5, 23.0] {
+        let d = d_in * MM_PER_IN;
+        let w = camera.w020_waves(d).unwrap();
+        let x0: f64 = -w / (3.0 * a);
+        let mtf = engine.psf(&camera.pupil_phase(d).unwrap()).mtf_x(&freqs);
+        // The exact MTF ripples about the asymptote; compare band averages.
+        let got: f64 = mtf.iter().sum::<f64>() / mtf.len() as f64;
+        let want: f64 = freqs
+            .iter()
+            .map(|f| {
+                let h = f / fc;
+                2.0 / std::f64::consts::PI * (1.0 - (x0.abs() + h).powi(2)).sqrt()
+                    / (12.0 * a * h).sqrt()
+            })
+            .sum::<f64>()
+            / freqs.len() as f64;
+        assert!(
+            (got - want).abs() / want < 0.05,
+            "{d_in} in: {got} vs {want}"
+        );
+    }
+}
+
+#[test]
+fn two_d_otf_agrees_with_the_line_spread_slice() {
+    let camera = Camera::from_spec(&{
+        let mut s = CameraSpec::wfc_cubic();
+        s.sampling.pupil_samples = 256;
+        s
+    })
+    .unwrap();
+    let psf = camera.psf(20.0 * MM_PER_IN).unwrap();
+    let otf = OtfEngine::new(psf.size()).otf(&psf);
+    let slice = otf.slice_fx();
+    let freqs: Vec<f64> = (0..slice.len()).map(|k| k as f64 * otf.df_lpmm()).collect();
+    let exact = psf.otf_x(&freqs);
+    for (k, (a, b)) in slice.iter().zip(&exact).enumerate().step_by(7) {
+        let a = Complex64::new(a.re as f64, a.im as f64);
+        assert!((a - b).norm() < 1e-4, "k={k}: {a} vs {b}");
+    }
+    assert!((otf.at(0, 0).re - 1.0).abs() < 1e-6);
+}
