@@ -1,1 +1,48 @@
-fn main() {}
+//! `wfiris`: the command-line front end. It parses arguments, calls the libraries and prints their results; every
+//! error becomes one line on stderr and a non-zero exit code (2 for bad input).
+
+mod demo;
+mod error;
+mod optics_cmd;
+mod output;
+
+use clap::{Parser, Subcommand};
+
+use error::CliResult;
+
+#[derive(Parser)]
+#[command(
+    name = "wfiris",
+    version,
+    about = "Wavefront Coded iris recognition: optics, capture, recognition"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Camera models: presets, PSF, MTF and PTF through focus, figures.
+    Optics {
+        #[command(subcommand)]
+        command: optics_cmd::OpticsCommand,
+    },
+    /// Runs the built-in demonstration and writes report/index.html.
+    Demo(demo::DemoArgs),
+}
+
+fn run(cli: Cli) -> CliResult {
+    match cli.command {
+        Command::Optics { command } => optics_cmd::run(command),
+        Command::Demo(args) => demo::run(args),
+    }
+}
+
+fn main() {
+    let cli = Cli::parse();
+    if let Err(e) = run(cli) {
+        eprintln!("wfiris: error: {}", e.message());
+        std::process::exit(e.exit_code());
+    }
+}

@@ -30,20 +30,26 @@ pub fn through_focus(
         .collect::<Result<Vec<_>>>()?;
     let engine = camera.psf_engine()?;
     let otf_engine = with_otf.then(|| OtfEngine::new(engine.fft_size()));
+    // One chunk of planes per thread, so that each thread allocates its buffers once (map_init would make new ones
+    // for every split rayon happens to make, and fresh pages cost as much as an FFT).
+    let chunk = phases.len().div_ceil(rayon::current_num_threads()).max(1);
     Ok(phases
-        .par_iter()
-        .map_init(
-            || (PsfWorkspace::default(), OtfWorkspace::default()),
-            |(psf_ws, otf_ws), (d, w020, phase)| {
-                let psf = engine.psf_with(phase, psf_ws);
-                let otf = otf_engine.as_ref().map(|e| e.otf_with(&psf, otf_ws));
-                FocusPlane {
-                    distance_mm: *d,
-                    w020_waves: *w020,
-                    psf,
-                    otf,
-                }
-            },
-        )
+        .par_chunks(chunk)
+        .flat_map_iter(|chunk| {
+            let (mut psf_ws, mut otf_ws) = (PsfWorkspace::default(), OtfWorkspace::default());
+            chunk
+                .iter()
+                .map(|(d, w020, phase)| {
+                    let psf = engine.psf_with(phase, &mut psf_ws);
+                    let otf = otf_engine.as_ref().map(|e| e.otf_with(&psf, &mut otf_ws));
+                    FocusPlane {
+                        distance_mm: *d,
+                        w020_waves: *w020,
+                        psf,
+                        otf,
+                    }
+                })
+                .collect::<Vec<_>>()
+        })
         .collect())
 }

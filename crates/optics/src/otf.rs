@@ -59,9 +59,27 @@ impl OtfEngine {
             .resize(self.r2c.get_scratch_len(), Complex32::default());
         ws.scratch_c
             .resize(self.c2c.get_inplace_scratch_len(), Complex32::default());
-        // Real-to-complex along x for every row y: half[y][fx].
-        for (row, out) in psf.data().chunks_exact(m).zip(ws.half.chunks_exact_mut(h)) {
-            ws.row_in.copy_from_slice(row);
+        // The chief ray sits at index m/2: rotating rows and columns by m/2 (ifftshift) puts it at the origin so that
+        // the phase is referred to it, and dividing by the total normalises the OTF to 1 at zero frequency. Both
+        // ride on the copy into the real FFT's input.
+        let total = psf.total();
+        let scale = if total != 0.0 {
+            (1.0 / total) as f32
+        } else {
+            0.0
+        };
+        let half_m = m / 2;
+        for (y, out) in ws.half.chunks_exact_mut(h).enumerate() {
+            let src = &psf.data()[((y + half_m) % m) * m..][..m];
+            let (left, right) = src.split_at(half_m);
+            let (dst_left, dst_right) = ws.row_in.split_at_mut(m - half_m);
+            for (dst, &v) in dst_left.iter_mut().zip(right) {
+                *dst = v * scale;
+            }
+            for (dst, &v) in dst_right.iter_mut().zip(left) {
+                *dst = v * scale;
+            }
+            // Real-to-complex along x for every row y: half[y][fx].
             self.r2c
                 .process_with_scratch(&mut ws.row_in, out, &mut ws.scratch_r)
                 .expect("buffer sizes match the plan");
@@ -70,15 +88,6 @@ impl OtfEngine {
         let mut data = vec![Complex32::default(); h * m];
         transpose::transpose(&ws.half, &mut data, h, m);
         self.c2c.process_with_scratch(&mut data, &mut ws.scratch_c);
-        // The chief ray sits at index m/2: remove its linear phase (−1)^(kx+ky), normalise by the DC term.
-        let dc = data[0].re;
-        let scale = if dc != 0.0 { 1.0 / dc } else { 0.0 };
-        for (kx, row) in data.chunks_exact_mut(m).enumerate() {
-            for (ky, v) in row.iter_mut().enumerate() {
-                let s = if (kx + ky) % 2 == 0 { scale } else { -scale };
-                *v *= s;
-            }
-        }
         Otf2d {
             size: m,
             df_lpmm: 1.0 / (m as f64 * psf.dx_um() * 1e-3),
@@ -110,7 +119,11 @@ impl Otf2d {
 
     /// |OTF| as a flat array in the same layout.
     pub fn mtf(&self) -> Vec<f32> {
-        self.data.iter().map(|c| c.norm()).collect()
+        // √(re² + im²) rather than hypot: no overflow is possible for |OTF| ≤ 1, and it is several times faster.
+        self.data
+            .iter()
+            .map(|c| (c.re * c.re + c.im * c.im).sqrt())
+            .collect()
     }
 
     /// The fy = 0 slice, fx = 0, df, … (size/2 + 1 values).

@@ -40,7 +40,6 @@ pub struct PsfWorkspace {
     a: Vec<Complex32>,
     b: Vec<Complex32>,
     scratch: Vec<Complex32>,
-    intensity_t: Vec<f32>,
 }
 
 impl PsfEngine {
@@ -139,50 +138,48 @@ impl PsfEngine {
             .collect();
 
         ws.a.resize(m * m, Complex32::default());
-        ws.b.resize(m * n, Complex32::default());
-        let scratch_len = self.fft.get_inplace_scratch_len();
-        ws.scratch.resize(scratch_len, Complex32::default());
+        ws.b.resize(m * m, Complex32::default());
+        ws.scratch
+            .resize(self.fft.get_inplace_scratch_len(), Complex32::default());
 
-        for (iy, &(lo, hi)) in self.chords.iter().enumerate() {
-            let row = &mut ws.a[iy * m..(iy + 1) * m];
+        // The pupil is filled transposed (row r holds x = coords[r], column c holds y = coords[c]), so that the
+        // second FFT pass leaves the PSF in [y][x] order without a final transpose. The aperture is a circle, so
+        // the chord of row r is the chord of column r.
+        let mut open_samples = 0usize;
+        for (r, &(lo, hi)) in self.chords.iter().enumerate() {
+            let row = &mut ws.a[r * m..(r + 1) * m];
             row.fill(Complex32::default());
-            let y = self.coords[iy];
-            for ix in lo..hi {
-                let mut v = axis[ix] * axis[iy];
+            let x = self.coords[r];
+            for c in lo..hi {
+                let mut v = axis[r] * axis[c];
                 if !rest.is_empty() {
-                    let x = self.coords[ix];
+                    let y = self.coords[c];
                     let w: f64 = rest.iter().map(|t| t.waves(x, y)).sum();
                     v *= Complex64::cis(std::f64::consts::TAU * w);
                 }
-                row[ix] = Complex32::new(v.re as f32, v.im as f32);
+                row[c] = Complex32::new(v.re as f32, v.im as f32);
             }
+            open_samples += hi - lo;
         }
-        // Rows of the pupil (only N of the M padded rows are non-zero), then columns.
+        // Along y for the N non-zero rows of the padded array, then along x for all M.
         self.fft
             .process_with_scratch(&mut ws.a[..n * m], &mut ws.scratch);
-        transpose::transpose(&ws.a[..n * m], &mut ws.b, m, n);
-        for r in 0..m {
-            let dst = &mut ws.a[r * m..(r + 1) * m];
-            dst[..n].copy_from_slice(&ws.b[r * n..(r + 1) * n]);
-            dst[n..].fill(Complex32::default());
+        transpose::transpose(&ws.a[..n * m], &mut ws.b[..m * n], m, n);
+        for r in (0..m).rev() {
+            // Spread row r of the M×N transpose to row r of M×M, padding with zeros; rows are moved from the last
+            // down so that none is overwritten before it is read.
+            ws.b.copy_within(r * n..(r + 1) * n, r * m);
+            ws.b[r * m + n..(r + 1) * m].fill(Complex32::default());
         }
-        self.fft.process_with_scratch(&mut ws.a, &mut ws.scratch);
+        self.fft.process_with_scratch(&mut ws.b, &mut ws.scratch);
 
-        ws.intensity_t.resize(m * m, 0.0);
-        let mut total = 0.0f64;
-        for (dst, v) in ws.intensity_t.iter_mut().zip(&ws.a) {
-            let i = v.norm_sqr();
-            *dst = i;
-            total += i as f64;
-        }
-        let mut data = vec![0.0f32; m * m];
-        transpose::transpose(&ws.intensity_t, &mut data, m, m);
-        let scale = if total > 0.0 {
-            (1.0 / total) as f32
+        // Parseval: Σ|F|² = M²·Σ|P|², and |P| = 1 on the open samples, so the unit-sum scale is known up front.
+        let scale = if open_samples > 0 {
+            (1.0 / (m as f64 * m as f64 * open_samples as f64)) as f32
         } else {
             0.0
         };
-        data.iter_mut().for_each(|v| *v *= scale);
+        let data: Vec<f32> = ws.b.iter().map(|v| v.norm_sqr() * scale).collect();
         Psf {
             size: m,
             dx_um: self.dx_um,
@@ -231,7 +228,21 @@ impl Psf {
 
     /// Sum of all samples (1 for an engine's PSF).
     pub fn total(&self) -> f64 {
-        self.data.iter().map(|&v| v as f64).sum()
+        // Sixteen f32 lanes per row, then f64 across rows: vectorises, and stays accurate to ~1e-7 relative.
+        self.data
+            .chunks(self.size)
+            .map(|row| {
+                let mut lanes = [0.0f32; 16];
+                let mut chunks = row.chunks_exact(16);
+                for c in &mut chunks {
+                    for (l, &v) in lanes.iter_mut().zip(c) {
+                        *l += v;
+                    }
+                }
+                let tail: f32 = chunks.remainder().iter().sum();
+                lanes.iter().map(|&l| l as f64).sum::<f64>() + tail as f64
+            })
+            .sum()
     }
 
     /// Line-spread function along x: the PSF summed over y.

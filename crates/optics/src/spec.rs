@@ -239,7 +239,7 @@ impl CameraSpec {
 
     /// The file text, ready to copy and edit.
     pub fn to_toml(&self) -> String {
-        toml::to_string_pretty(self).expect("a CameraSpec always serialises")
+        toml::to_string(self).expect("a CameraSpec always serialises")
     }
 }
 
