@@ -1,12 +1,130 @@
-//! `wfiris demo`: the README's first command.
+//! `wfiris demo`: the README's first command. It runs on built-in defaults only (the paper's cameras) and writes
+//! a self-contained HTML report with its figures.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
 
 use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use wfiris_optics::spec::PRESETS;
+use wfiris_optics::units::MM_PER_IN;
+use wfiris_optics::{through_focus, Camera};
 
-use crate::error::CliResult;
+use crate::error::{write_error, CliResult};
+use crate::optics_cmd::{mask_figure, through_focus_figure, write_psf_png};
+use crate::output::ensure_parent;
 
 #[derive(Args)]
-pub struct DemoArgs {}
+pub struct DemoArgs {
+    /// Folder the report is written to.
+    #[arg(long, default_value = "report")]
+    out: PathBuf,
+}
 
-pub fn run(_args: DemoArgs) -> CliResult {
+/// Distances of the through-focus figures and the MTF table: the paper's 18–28 in range.
+const RANGE_IN: (f64, f64, f64) = (18.0, 28.0, 0.5);
+/// Frequency the depth-of-field table quotes, cycles/mm at the sensor.
+const TABLE_FREQ_LPMM: f64 = 20.0;
+
+pub fn run(args: DemoArgs) -> CliResult {
+    let out = args.out;
+    ensure_parent(&out.join("index.html"))?;
+    let cameras = PRESETS
+        .iter()
+        .map(|name| Camera::preset(name))
+        .collect::<Result<Vec<_>, _>>()?;
+    let steps = ((RANGE_IN.1 - RANGE_IN.0) / RANGE_IN.2).round() as usize;
+    let distances: Vec<f64> = (0..=steps)
+        .map(|i| (RANGE_IN.0 + RANGE_IN.2 * i as f64) * MM_PER_IN)
+        .collect();
+
+    let bar = ProgressBar::new(cameras.len() as u64 * 4).with_style(
+        ProgressStyle::with_template("{msg:>28} [{bar:30}] {pos}/{len} {elapsed}")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    let mut rows = String::new();
+    let mut figures = String::new();
+    for camera in &cameras {
+        let name = camera.name();
+        bar.set_message(format!("{name}: MTF through focus"));
+        through_focus_figure(camera, &distances, 120.0, false, false)?
+            .render(&out.join(format!("{name}-mtf.png")))?;
+        bar.inc(1);
+        bar.set_message(format!("{name}: PTF through focus"));
+        through_focus_figure(camera, &distances, 120.0, true, false)?
+            .render(&out.join(format!("{name}-ptf.png")))?;
+        bar.inc(1);
+        bar.set_message(format!("{name}: PSFs"));
+        let planes = through_focus(
+            camera,
+            &[18.0 * MM_PER_IN, 21.5 * MM_PER_IN, 28.0 * MM_PER_IN],
+            false,
+        )?;
+        for p in &planes {
+            let side = planes[0]
+                .psf
+                .energy_window(0.995)
+                .max(planes[2].psf.energy_window(0.995));
+            write_psf_png(
+                &p.psf.crop(side),
+                &out.join(format!("{name}-psf-{:.1}in.png", p.distance_mm / MM_PER_IN)),
+                true,
+            )?;
+        }
+        bar.inc(1);
+        bar.set_message(format!("{name}: table"));
+        let mtf20: Vec<f64> = through_focus(camera, &distances, false)?
+            .iter()
+            .map(|p| p.psf.mtf_x(&[TABLE_FREQ_LPMM])[0])
+            .collect();
+        let (lo, hi) = mtf20
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(lo, hi), &m| (lo.min(m), hi.max(m)));
+        let mask = match camera.mask_stats() {
+            Some(s) => format!("{:.1} µm PV ({:.1} waves)", s.pv_sag_um, s.pv_waves),
+            None => "none".into(),
+        };
+        writeln!(
+            rows,
+            "<tr><td>{name}</td><td>F/{}</td><td>{:.2} mm</td><td>{mask}</td><td>{lo:.3}</td><td>{hi:.3}</td></tr>",
+            camera.f_number(),
+            camera.epd_mm()
+        )
+        .unwrap();
+        if camera.mask().is_some() {
+            mask_figure(camera)?.render(&out.join(format!("{name}-mask.png")))?;
+        }
+        bar.inc(1);
+        write!(
+            figures,
+            "<h2>{name}</h2><p>{}</p><div class=row><img src='{name}-mtf.png'><img src='{name}-ptf.png'></div>\
+             <p>PSF (log scale, 4 decades) at 18, 21.5 and 28 in:</p><div class=row>\
+             <img class=psf src='{name}-psf-18.0in.png'><img class=psf src='{name}-psf-21.5in.png'>\
+             <img class=psf src='{name}-psf-28.0in.png'></div>{}",
+            camera.spec().description,
+            if camera.mask().is_some() {
+                format!("<div class=row><img src='{name}-mask.png'></div>")
+            } else {
+                String::new()
+            }
+        )
+        .unwrap();
+    }
+    bar.finish_and_clear();
+    let html = format!(
+        "<!doctype html><meta charset=utf-8><title>wfiris demo</title>\
+         <style>body{{font-family:sans-serif;max-width:1900px;margin:2em}}img{{max-width:900px;margin:4px}}\
+         img.psf{{width:300px}}.row{{display:flex;flex-wrap:wrap}}td,th{{padding:4px 10px;border-bottom:1px solid #ddd}}</style>\
+         <h1>wfiris demo: the paper's cameras through focus</h1>\
+         <p>Object distances 18–28 in, focus at 21.5 in, 780 nm. MTF along fx at the sensor, optics only \
+         (no pixel, no decoding). The imaging-volume experiment (iris score against distance) is not part of \
+         this build yet.</p>\
+         <table><tr><th>camera</th><th>F#</th><th>EPD</th><th>mask</th>\
+         <th>min MTF at {TABLE_FREQ_LPMM} lp/mm, 18–28 in</th><th>max</th></tr>{rows}</table>{figures}"
+    );
+    let index = out.join("index.html");
+    std::fs::write(&index, html).map_err(|e| write_error(&index, e))?;
+    eprintln!("wrote {}", index.display());
     Ok(())
 }

@@ -38,10 +38,19 @@ pub struct MtfArgs {
     optics: String,
     /// Object distances: a list (18,21.5,28) or a range start:stop:step, both ends included; inches unless a unit
     /// follows (e.g. 460:710:10mm).
-    #[arg(long = "distances-in", alias = "distances", value_name = "LIST|RANGE")]
+    #[arg(
+        long = "distances-in",
+        alias = "distances",
+        value_name = "LIST|RANGE",
+        allow_hyphen_values = true
+    )]
     distances: String,
     /// Spatial frequencies at the sensor, cycles/mm: a list or a range.
-    #[arg(long = "freqs-lpmm", value_name = "LIST|RANGE")]
+    #[arg(
+        long = "freqs-lpmm",
+        value_name = "LIST|RANGE",
+        allow_hyphen_values = true
+    )]
     freqs: String,
     /// Multiply in the pixel-aperture MTF.
     #[arg(long)]
@@ -55,11 +64,17 @@ pub struct PsfArgs {
     #[arg(long)]
     optics: String,
     /// Object distance; inches unless a unit follows.
-    #[arg(long = "distance-in", alias = "distance", value_name = "D")]
+    #[arg(
+        long = "distance-in",
+        alias = "distance",
+        value_name = "D",
+        allow_hyphen_values = true
+    )]
     distance: String,
-    /// Side of the square window written out, µm at the sensor.
-    #[arg(long, default_value_t = 200.0)]
-    window_um: f64,
+    /// Side of the square window written out, µm at the sensor (default: the centred square holding 99.5 % of
+    /// the energy).
+    #[arg(long)]
+    window_um: Option<f64>,
     /// Write the PSF image here (PNG).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -88,7 +103,12 @@ pub struct PlotArgs {
     #[arg(long, value_enum)]
     kind: PlotKind,
     /// Object distances (MTF and PTF); inches unless a unit follows.
-    #[arg(long = "distances-in", alias = "distances", default_value = "18:28:1")]
+    #[arg(
+        long = "distances-in",
+        alias = "distances",
+        default_value = "18:28:1",
+        allow_hyphen_values = true
+    )]
     distances: String,
     /// Highest frequency on the axis, cycles/mm (default: half the diffraction cutoff).
     #[arg(long)]
@@ -275,10 +295,9 @@ fn psf(args: PsfArgs) -> CliResult {
     let camera = Camera::resolve(&args.optics)?;
     let d = single_distance("--distance-in", &args.distance)?;
     camera.check_distance(d)?;
-    if !(args.window_um.is_finite() && args.window_um > 0.0) {
+    if let Some(w) = args.window_um.filter(|w| !(w.is_finite() && *w > 0.0)) {
         return Err(CliError::input(format!(
-            "--window-um: must be > 0, got {}",
-            args.window_um
+            "--window-um: must be > 0, got {w}"
         )));
     }
     if args.out.is_none() && args.format.is_none() {
@@ -287,7 +306,10 @@ fn psf(args: PsfArgs) -> CliResult {
         ));
     }
     let full = camera.psf(d)?;
-    let side = ((args.window_um / full.dx_um()).round() as usize).max(1);
+    let side = match args.window_um {
+        Some(w) => ((w / full.dx_um()).round() as usize).max(1),
+        None => full.energy_window(0.995),
+    };
     let psf = full.crop(side);
     if let Some(path) = &args.out {
         write_psf_png(&psf, path, args.log)?;
@@ -337,7 +359,7 @@ pub fn write_psf_png(psf: &Psf, path: &Path, log: bool) -> CliResult {
         .cloned()
         .fold(0.0f32, f32::max)
         .max(f32::MIN_POSITIVE);
-    let scale = (400 / n).max(1);
+    let scale = 400usize.div_ceil(n).max(1);
     let side = n * scale;
     let mut values = vec![0.0f32; side * side];
     for (y, row) in values.chunks_mut(side).enumerate() {
@@ -398,7 +420,16 @@ pub fn through_focus_figure(
                 .zip(&otf)
                 .map(|(&f, c)| {
                     let y = if phase {
-                        c.arg()
+                        // A real OTF's sign flips read as ±π by rounding; show them as +π, and leave the phase
+                        // out where there is no modulation to carry it.
+                        let arg = c.arg();
+                        if c.norm() < 1e-3 {
+                            f64::NAN
+                        } else if arg < -std::f64::consts::PI + 1e-3 {
+                            std::f64::consts::PI
+                        } else {
+                            arg
+                        }
                     } else if pixel {
                         c.norm() * camera.pixel_mtf(f)
                     } else {

@@ -211,6 +211,8 @@ impl LineChart {
                 let mut chart = $chart;
                 chart
                     .configure_mesh()
+                    .label_style(("sans-serif", 14))
+                    .axis_desc_style(("sans-serif", 16))
                     .x_desc(&self.x_label)
                     .y_desc(&self.y_label)
                     .light_line_style(RGBColor(235, 235, 235))
@@ -266,6 +268,7 @@ impl LineChart {
                 if self.series.iter().any(|s| !s.label.is_empty()) || !self.hlines.is_empty() {
                     chart
                         .configure_series_labels()
+                        .label_font(("sans-serif", 14))
                         .background_style(WHITE.mix(0.85))
                         .border_style(RGBColor(180, 180, 180))
                         .position(SeriesLabelPosition::UpperRight)
@@ -360,6 +363,8 @@ impl HeatMap {
         chart
             .configure_mesh()
             .disable_mesh()
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
             .x_desc(&self.x_label)
             .y_desc(&self.y_label)
             .draw()
@@ -394,6 +399,9 @@ impl HeatMap {
             .configure_mesh()
             .disable_mesh()
             .disable_x_axis()
+            .y_labels(8)
+            .y_label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 15))
             .y_desc(&self.value_label)
             .draw()
             .map_err(err)?;

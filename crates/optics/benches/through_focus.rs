@@ -27,7 +27,7 @@ fn stack(c: &mut Criterion) {
     }
     group.finish();
     let camera = Camera::preset("wfc-cubic").unwrap();
-    let engine = camera.psf_engine().unwrap();
+    let engine = camera.psf_engine();
     let phase = camera.pupil_phase(18.0 * MM_PER_IN).unwrap();
     let mut ws = wfiris_optics::PsfWorkspace::default();
     c.bench_function("single_plane_psf_1024", |b| {

@@ -1,10 +1,12 @@
 //! A validated camera: thin-lens geometry, defocus and spherical aberration at each object distance, the mask, the
 //! sensor, and the PSF engine that images through them.
 
+use std::sync::Arc;
+
 use crate::error::{finite, positive, OpticsError, Result};
 use crate::mask::{MaskStats, SeparablePolynomial};
 use crate::material::Material;
-use crate::otf::pixel_mtf;
+use crate::otf::{pixel_mtf, OtfEngine};
 use crate::psf::{Psf, PsfEngine};
 use crate::pupil::{PhaseTerm, PupilPhase};
 use crate::spec::{CameraSpec, MaskSpec, SphericalSpec};
@@ -21,6 +23,9 @@ pub struct Camera {
     spherical: Spherical,
     mask: Option<Mask>,
     sensor: Sensor,
+    /// Planned once, shared by clones: the FFT plans and buffer pools for this camera's sampling.
+    psf_engine: Arc<PsfEngine>,
+    otf_engine: Arc<OtfEngine>,
 }
 
 /// The mask as the optics sees it: phase in waves at the working wavelength, plus how it is made.
@@ -120,7 +125,14 @@ impl Camera {
                 format!("must be in (0, 1], got {fill_factor}"),
             ));
         }
-        let camera = Camera {
+        let psf_engine = PsfEngine::new(
+            spec.sampling.pupil_samples,
+            spec.sampling.oversampling,
+            wavelength_nm * 1e-3,
+            f_number,
+        )?;
+        let otf_engine = OtfEngine::new(psf_engine.fft_size());
+        Ok(Camera {
             spec: spec.clone(),
             efl_mm,
             f_number,
@@ -134,10 +146,9 @@ impl Camera {
                 pitch_um,
                 fill_factor,
             },
-        };
-        // Validate the sampling now so that later calls cannot fail on it.
-        camera.psf_engine()?;
-        Ok(camera)
+            psf_engine: Arc::new(psf_engine),
+            otf_engine: Arc::new(otf_engine),
+        })
     }
 
     pub fn name(&self) -> &str {
@@ -238,19 +249,19 @@ impl Camera {
         Ok(PupilPhase::new(terms))
     }
 
-    /// The PSF engine for this camera's sampling.
-    pub fn psf_engine(&self) -> Result<PsfEngine> {
-        PsfEngine::new(
-            self.spec.sampling.pupil_samples,
-            self.spec.sampling.oversampling,
-            self.wavelength_nm * 1e-3,
-            self.f_number,
-        )
+    /// The PSF engine for this camera's sampling, planned when the camera was built.
+    pub fn psf_engine(&self) -> &PsfEngine {
+        &self.psf_engine
     }
 
-    /// The PSF at `distance_mm` (plans a new engine; use [`Camera::psf_engine`] in loops).
+    /// The 2-D OTF engine for this camera's PSFs.
+    pub fn otf_engine(&self) -> &OtfEngine {
+        &self.otf_engine
+    }
+
+    /// The PSF at `distance_mm`.
     pub fn psf(&self, distance_mm: f64) -> Result<Psf> {
-        Ok(self.psf_engine()?.psf(&self.pupil_phase(distance_mm)?))
+        Ok(self.psf_engine.psf(&self.pupil_phase(distance_mm)?))
     }
 
     /// MTF of the pixel aperture along one axis at `freq_lpmm`.
@@ -441,7 +452,8 @@ mod tests {
 
     #[test]
     fn bad_values_name_their_field() {
-        let cases: Vec<(Box<dyn Fn(&mut CameraSpec)>, &str)> = vec![
+        type Mutation = Box<dyn Fn(&mut CameraSpec)>;
+        let cases: Vec<(Mutation, &str)> = vec![
             (Box::new(|s| s.lens.f_number = 0.0), "lens.f_number"),
             (Box::new(|s| s.lens.f_number = -2.0), "lens.f_number"),
             (Box::new(|s| s.lens.f_number = f64::NAN), "lens.f_number"),

@@ -4,8 +4,8 @@ use rayon::prelude::*;
 
 use crate::camera::Camera;
 use crate::error::Result;
-use crate::otf::{Otf2d, OtfEngine, OtfWorkspace};
-use crate::psf::{Psf, PsfWorkspace};
+use crate::otf::Otf2d;
+use crate::psf::Psf;
 
 /// One object distance of a stack.
 #[derive(Debug, Clone)]
@@ -17,8 +17,8 @@ pub struct FocusPlane {
     pub otf: Option<Otf2d>,
 }
 
-/// PSFs at every distance of `distances_mm`, and their 2-D OTFs if `with_otf`, computed on all cores with one PSF
-/// engine and one set of buffers per thread.
+/// PSFs at every distance of `distances_mm`, and their 2-D OTFs if `with_otf`, computed on all cores with the
+/// camera's engines (planned once, buffers pooled).
 pub fn through_focus(
     camera: &Camera,
     distances_mm: &[f64],
@@ -28,28 +28,17 @@ pub fn through_focus(
         .iter()
         .map(|&d| Ok((d, camera.w020_waves(d)?, camera.pupil_phase(d)?)))
         .collect::<Result<Vec<_>>>()?;
-    let engine = camera.psf_engine()?;
-    let otf_engine = with_otf.then(|| OtfEngine::new(engine.fft_size()));
-    // One chunk of planes per thread, so that each thread allocates its buffers once (map_init would make new ones
-    // for every split rayon happens to make, and fresh pages cost as much as an FFT).
-    let chunk = phases.len().div_ceil(rayon::current_num_threads()).max(1);
     Ok(phases
-        .par_chunks(chunk)
-        .flat_map_iter(|chunk| {
-            let (mut psf_ws, mut otf_ws) = (PsfWorkspace::default(), OtfWorkspace::default());
-            chunk
-                .iter()
-                .map(|(d, w020, phase)| {
-                    let psf = engine.psf_with(phase, &mut psf_ws);
-                    let otf = otf_engine.as_ref().map(|e| e.otf_with(&psf, &mut otf_ws));
-                    FocusPlane {
-                        distance_mm: *d,
-                        w020_waves: *w020,
-                        psf,
-                        otf,
-                    }
-                })
-                .collect::<Vec<_>>()
+        .par_iter()
+        .map(|(d, w020, phase)| {
+            let psf = camera.psf_engine().psf(phase);
+            let otf = with_otf.then(|| camera.otf_engine().otf(&psf));
+            FocusPlane {
+                distance_mm: *d,
+                w020_waves: *w020,
+                psf,
+                otf,
+            }
         })
         .collect())
 }

@@ -1,13 +1,13 @@
 //! Optical transfer functions: the Fourier transform of the PSF (Goodman §6.3), its modulus (MTF) and phase (PTF),
 //! and the analytic references they are tested against.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use num_complex::Complex32;
 use realfft::{RealFftPlanner, RealToComplex};
 use rustfft::{Fft, FftPlanner};
 
-use crate::psf::Psf;
+use crate::psf::{give_back, take_workspace, Psf};
 
 /// FFT plans for 2-D OTFs of PSFs of one size.
 #[derive(Clone)]
@@ -15,6 +15,15 @@ pub struct OtfEngine {
     size: usize,
     r2c: Arc<dyn RealToComplex<f32>>,
     c2c: Arc<dyn Fft<f32>>,
+    pool: Arc<Mutex<Vec<OtfWorkspace>>>,
+}
+
+impl std::fmt::Debug for OtfEngine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("OtfEngine")
+            .field("size", &self.size)
+            .finish()
+    }
 }
 
 /// Per-thread buffers for [`OtfEngine::otf_with`].
@@ -41,11 +50,21 @@ impl OtfEngine {
             size,
             r2c: RealFftPlanner::<f32>::new().plan_fft_forward(size),
             c2c: FftPlanner::<f32>::new().plan_fft_forward(size),
+            pool: Arc::default(),
         }
     }
 
+    /// Side of the PSFs this engine transforms.
+    pub fn size(&self) -> usize {
+        self.size
+    }
+
+    /// The 2-D OTF of `psf`, with buffers from the engine's pool (safe to call from many threads at once).
     pub fn otf(&self, psf: &Psf) -> Otf2d {
-        self.otf_with(psf, &mut OtfWorkspace::default())
+        let mut ws = take_workspace(&self.pool);
+        let otf = self.otf_with(psf, &mut ws);
+        give_back(&self.pool, ws);
+        otf
     }
 
     /// The 2-D OTF of `psf` (whose size must be this engine's).

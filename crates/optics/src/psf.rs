@@ -3,7 +3,7 @@
 //! A [`PsfEngine`] is planned once per pupil grid (aperture, coordinates, FFT plan) and reused over distances; a
 //! [`PsfWorkspace`] holds the buffers of one thread so that the loop over planes allocates nothing but results.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use num_complex::{Complex32, Complex64};
 use rustfft::{Fft, FftPlanner};
@@ -22,6 +22,8 @@ pub struct PsfEngine {
     /// Per pupil row, the half-open range of columns inside the unit circle.
     chords: Vec<(usize, usize)>,
     fft: Arc<dyn Fft<f32>>,
+    /// Buffers of finished calls, handed to the next ones so that a loop over planes reuses warm memory.
+    pool: Arc<Mutex<Vec<PsfWorkspace>>>,
 }
 
 impl std::fmt::Debug for PsfEngine {
@@ -51,7 +53,7 @@ impl PsfEngine {
         wavelength_um: f64,
         f_number: f64,
     ) -> Result<Self> {
-        if !(16..=8192).contains(&pupil_samples) || pupil_samples % 2 != 0 {
+        if !(16..=8192).contains(&pupil_samples) || !pupil_samples.is_multiple_of(2) {
             return Err(OpticsError::field(
                 "sampling.pupil_samples",
                 format!("must be an even number in 16..=8192, got {pupil_samples}"),
@@ -90,6 +92,7 @@ impl PsfEngine {
             coords,
             chords,
             fft,
+            pool: Arc::default(),
         })
     }
 
@@ -117,9 +120,12 @@ impl PsfEngine {
         out
     }
 
-    /// The PSF for `phase`, allocating its own buffers.
+    /// The PSF for `phase`, with buffers from the engine's pool (safe to call from many threads at once).
     pub fn psf(&self, phase: &PupilPhase) -> Psf {
-        self.psf_with(phase, &mut PsfWorkspace::default())
+        let mut ws = take_workspace(&self.pool);
+        let psf = self.psf_with(phase, &mut ws);
+        give_back(&self.pool, ws);
+        psf
     }
 
     /// The PSF for `phase`, normalised to unit sum, centred on the chief ray at (M/2, M/2).
@@ -185,6 +191,21 @@ impl PsfEngine {
             dx_um: self.dx_um,
             data,
         }
+    }
+}
+
+/// A workspace from `pool`, or a new one if all are in use.
+pub(crate) fn take_workspace<W: Default>(pool: &Mutex<Vec<W>>) -> W {
+    pool.lock()
+        .ok()
+        .and_then(|mut p| p.pop())
+        .unwrap_or_default()
+}
+
+/// Returns a workspace to `pool` (dropped if the pool's lock is poisoned).
+pub(crate) fn give_back<W>(pool: &Mutex<Vec<W>>, ws: W) {
+    if let Ok(mut p) = pool.lock() {
+        p.push(ws);
     }
 }
 
@@ -322,6 +343,28 @@ impl Psf {
         } else {
             0.0
         }
+    }
+
+    /// Side, in samples, of the smallest centred square outside which each marginal (the LSFs along x and y)
+    /// holds at most (1 − `fraction`)/2 of the energy.
+    pub fn energy_window(&self, fraction: f64) -> usize {
+        let lsf_x = self.lsf_x();
+        let mut lsf_y = vec![0.0f64; self.size];
+        for (acc, row) in lsf_y.iter_mut().zip(self.data.chunks_exact(self.size)) {
+            *acc = row.iter().map(|&v| v as f64).sum();
+        }
+        let total: f64 = lsf_x.iter().sum();
+        let allowed = (1.0 - fraction.clamp(0.0, 1.0)) / 2.0 * total;
+        let c = self.size / 2;
+        let outside = |lsf: &[f64], half: usize| -> f64 {
+            let lo = c.saturating_sub(half);
+            let hi = (c + half + 1).min(self.size);
+            lsf[..lo].iter().sum::<f64>() + lsf[hi..].iter().sum::<f64>()
+        };
+        let half = (0..=c)
+            .find(|&h| outside(&lsf_x, h) <= allowed && outside(&lsf_y, h) <= allowed)
+            .unwrap_or(c);
+        (2 * half + 1).min(self.size)
     }
 
     /// The central `side`×`side` samples (clamped to the array), centred on the chief ray.

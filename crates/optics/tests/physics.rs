@@ -56,7 +56,7 @@ fn in_focus_mtf_is_the_diffraction_limited_formula() {
 #[test]
 fn defocused_mtf_matches_hopkins_integral() {
     let camera = Camera::preset("traditional").unwrap();
-    let engine = camera.psf_engine().unwrap();
+    let engine = camera.psf_engine();
     let fc = camera.cutoff_lpmm();
     for d_in in [18.0, 19.0, 20.0, 23.0, 26.0, 28.0] {
         let d = d_in * MM_PER_IN;
@@ -75,7 +75,7 @@ fn defocused_mtf_matches_hopkins_integral() {
 #[test]
 fn cubic_mask_with_defocus_matches_the_1d_integral_in_modulus_and_phase() {
     let camera = Camera::preset("wfc-cubic").unwrap();
-    let engine = camera.psf_engine().unwrap();
+    let engine = camera.psf_engine();
     let fc = camera.cutoff_lpmm();
     let a = camera.mask().unwrap().phase.coefficients_waves()[3];
     for d_in in [18.0, 21.5, 24.0, 28.0] {
@@ -167,7 +167,7 @@ fn cubic_mtf_at_20_lpmm_is_steady_through_focus_while_the_plain_lens_collapses()
     let freqs = [20.0];
     let spread = |name: &str| {
         let camera = Camera::preset(name).unwrap();
-        let engine = camera.psf_engine().unwrap();
+        let engine = camera.psf_engine();
         let values: Vec<f64> = (0..=20)
             .map(|i| {
                 let d = (18.0 + 0.5 * i as f64) * MM_PER_IN;
@@ -195,7 +195,7 @@ fn cubic_mtf_follows_stationary_phase_at_mid_frequencies() {
     // Dowski & Cathey (1995): for phase a·x³ the x-integral is dominated by its stationary point x0 = −W020/(3a),
     // giving |OTF| ≈ (2/π)·√(1 − (|x0| + h)²) / √(12·a·h) at h = ν/ν_c, nearly independent of defocus.
     let camera = Camera::preset("wfc-cubic").unwrap();
-    let engine = camera.psf_engine().unwrap();
+    let engine = camera.psf_engine();
     let fc = camera.cutoff_lpmm();
     let a = 19.6;
     let freqs: Vec<f64> = (0..=40).map(|i| 30.0 + 2.0 * i as f64).collect();
