@@ -3,8 +3,10 @@
 
 mod demo;
 mod error;
+mod iris_cmd;
 mod optics_cmd;
 mod output;
+mod overlay;
 
 use clap::{Parser, Subcommand};
 
@@ -30,12 +32,18 @@ enum Command {
     },
     /// Runs the built-in demonstration and writes report/index.html.
     Demo(demo::DemoArgs),
+    /// Segments, normalises and encodes eye images; prints circles, eyelids and quality as JSON.
+    Segment(iris_cmd::SegmentArgs),
+    /// Genuine/impostor evaluation over a folder with one sub-folder per eye.
+    Evaluate(iris_cmd::EvaluateArgs),
 }
 
 fn run(cli: Cli) -> CliResult {
     match cli.command {
         Command::Optics { command } => optics_cmd::run(command),
         Command::Demo(args) => demo::run(args),
+        Command::Segment(args) => iris_cmd::segment(args),
+        Command::Evaluate(args) => iris_cmd::run_evaluate(args),
     }
 }
 

@@ -1,0 +1,55 @@
+//! Debug pictures of a segmentation: circles, eyelids and noise mask over the eye, and the unwrapped texture.
+
+use std::path::Path;
+
+use wfiris_iris::segment::{MASK_LASH, MASK_SPECULAR};
+use wfiris_iris::{Encoded, GreyImage};
+
+use crate::error::{write_error, CliResult};
+
+/// Writes `<stem>-overlay.png` and `<stem>-texture.png` into `dir`.
+pub fn write_debug(dir: &Path, stem: &str, img: &GreyImage, enc: &Encoded) -> CliResult {
+    std::fs::create_dir_all(dir).map_err(|e| write_error(dir, e))?;
+    let (w, h) = (img.width(), img.height());
+    let mut rgb = image::RgbImage::new(w as u32, h as u32);
+    let seg = &enc.segmentation;
+    for y in 0..h {
+        for x in 0..w {
+            let v = (img.at(x, y).clamp(0.0, 1.0) * 255.0) as u8;
+            let flags = seg.noise[y * w + x];
+            let px = if flags & MASK_SPECULAR != 0 {
+                [255, 0, 255]
+            } else if flags & MASK_LASH != 0 {
+                [v / 2 + 127, v / 2 + 127, v / 4]
+            } else {
+                [v, v, v]
+            };
+            rgb.put_pixel(x as u32, y as u32, image::Rgb(px));
+        }
+    }
+    let mut dot = |x: f32, y: f32, c: [u8; 3]| {
+        if x >= 0.0 && y >= 0.0 && (x as usize) < w && (y as usize) < h {
+            rgb.put_pixel(x as u32, y as u32, image::Rgb(c));
+        }
+    };
+    for k in 0..1440 {
+        let t = (k as f32 / 4.0).to_radians();
+        let (px, py) = seg.pupil.point(t);
+        dot(px, py, [0, 255, 0]);
+        let (lx, ly) = seg.limbus.point(t);
+        dot(lx, ly, [255, 40, 40]);
+    }
+    for lid in [seg.upper_lid, seg.lower_lid].into_iter().flatten() {
+        for x in 0..w {
+            dot(x as f32, lid.y_at(x as f32), [60, 120, 255]);
+        }
+    }
+    let overlay = dir.join(format!("{stem}-overlay.png"));
+    rgb.save(&overlay).map_err(|e| write_error(&overlay, e))?;
+    let texture = dir.join(format!("{stem}-texture.png"));
+    enc.texture
+        .to_image()
+        .save_png(&texture)
+        .map_err(|e| write_error(&texture, e))?;
+    Ok(())
+}

@@ -1,0 +1,298 @@
+//! Encoders: a [`Texture`] in, an [`IrisCode`] out. All three filter each ring of the unwrapped iris along the
+//! angle with a quadrature band-pass (via FFT: the iris is periodic in θ, so circular convolution is exact), then
+//! quantise the complex response:
+//!
+//! - [`LogGabor`] — Masek's 1-D log-Gabor, phase quadrant bits (Masek 2003);
+//! - [`Gabor`] — Daugman's 2-D Gabor: a Gaussian radial envelope times a complex Gabor along θ (separable), phase
+//!   quadrant bits (Daugman 2004);
+//! - [`Hilbert`] — the paper's: three band-pass filters, Hilbert transform, emergent phase and instantaneous
+//!   frequency, binary thresholds (after Tisse et al. 2002).
+
+mod gabor;
+mod hilbert;
+mod log_gabor;
+
+use std::sync::Arc;
+
+use num_complex::Complex32;
+use rustfft::{Fft, FftPlanner};
+use serde::{Deserialize, Serialize};
+
+pub use gabor::Gabor;
+pub use hilbert::Hilbert;
+pub use log_gabor::LogGabor;
+
+use crate::code::IrisCode;
+use crate::error::{IrisError, Result};
+use crate::normalize::Texture;
+
+/// Turns an unwrapped iris into a binary code with its mask.
+pub trait Encoder: Send + Sync {
+    /// A short name: `log-gabor`, `gabor`, `hilbert`.
+    fn name(&self) -> &'static str;
+    /// Every parameter that changes the code, as text; stored in templates so that only like codes are compared.
+    fn descriptor(&self) -> String;
+    fn encode(&self, texture: &Texture) -> IrisCode;
+}
+
+/// Which encoder, and its settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct EncoderConfig {
+    /// `log-gabor`, `gabor` or `hilbert`.
+    pub kind: String,
+    /// Code length in bits: 2048, 4096, 8192 or 16384.
+    pub code_bits: usize,
+    /// Centre frequency of the (finest) band, cycles per revolution of the iris.
+    pub cycles_per_revolution: f32,
+    /// Fraction of the weakest responses whose bits are masked as fragile (Daugman's fragile bits).
+    pub fragile_fraction: f32,
+    /// A cell is valid when at least this fraction of the texture under the filter's core is.
+    pub min_valid_fraction: f32,
+}
+
+impl Default for EncoderConfig {
+    fn default() -> Self {
+        Self {
+            kind: "log-gabor".into(),
+            code_bits: 2048,
+            cycles_per_revolution: 16.0,
+            fragile_fraction: 0.2,
+            min_valid_fraction: 0.8,
+        }
+    }
+}
+
+/// The encoder names accepted in [`EncoderConfig::kind`].
+pub const ENCODERS: &str = "log-gabor, gabor, hilbert";
+
+impl EncoderConfig {
+    /// Code grid (rows, cols) with 2 bits a cell.
+    pub fn grid(&self) -> Result<(usize, usize)> {
+        match self.code_bits {
+            2048 => Ok((8, 128)),
+            4096 => Ok((8, 256)),
+            8192 => Ok((16, 256)),
+            16384 => Ok((16, 512)),
+            other => Err(IrisError::param(
+                "encoder.code_bits",
+                format!("{other} is not one of 2048, 4096, 8192, 16384"),
+            )),
+        }
+    }
+
+    /// Builds the encoder for textures of `angular` samples.
+    pub fn build(&self, angular: usize) -> Result<Box<dyn Encoder>> {
+        let (rows, cols) = self.grid()?;
+        if cols > angular {
+            return Err(IrisError::param(
+                "encoder.code_bits",
+                format!(
+                    "{} bits need at least {cols} angular samples, the texture has {angular}",
+                    self.code_bits
+                ),
+            ));
+        }
+        if !(self.cycles_per_revolution > 0.0 && self.cycles_per_revolution < angular as f32 / 4.0)
+        {
+            return Err(IrisError::param(
+                "encoder.cycles_per_revolution",
+                format!(
+                    "must be in (0, {}) for {angular} angular samples",
+                    angular / 4
+                ),
+            ));
+        }
+        if !(0.0..0.9).contains(&self.fragile_fraction) {
+            return Err(IrisError::param(
+                "encoder.fragile_fraction",
+                "must be in [0, 0.9)",
+            ));
+        }
+        let grid = CodeGrid {
+            rows,
+            cols,
+            angular,
+            fragile_fraction: self.fragile_fraction,
+            min_valid_fraction: self.min_valid_fraction,
+        };
+        let f0 = self.cycles_per_revolution;
+        Ok(match self.kind.as_str() {
+            "log-gabor" => Box::new(LogGabor::new(grid, f0, 0.5)),
+            "gabor" => Box::new(Gabor::new(grid, f0, 0.45)),
+            "hilbert" => Box::new(Hilbert::new(grid, f0)),
+            other => {
+                return Err(IrisError::param(
+                    "encoder.kind",
+                    format!("unknown encoder '{other}' (known: {ENCODERS})"),
+                ))
+            }
+        })
+    }
+}
+
+/// The layout shared by the encoders.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CodeGrid {
+    pub rows: usize,
+    pub cols: usize,
+    pub angular: usize,
+    pub fragile_fraction: f32,
+    pub min_valid_fraction: f32,
+}
+
+/// A bank of analytic band-pass filters along θ, applied by FFT.
+pub(crate) struct AngularFilter {
+    fft: Arc<dyn Fft<f32>>,
+    ifft: Arc<dyn Fft<f32>>,
+    /// Weight per FFT bin (cycles per revolution k = 0..n/2, zero for negative frequencies: an analytic signal).
+    weights: Vec<f32>,
+}
+
+impl AngularFilter {
+    /// `weight(k)` for k cycles per revolution, k ≥ 1; DC and negative frequencies get 0.
+    pub fn new(n: usize, weight: impl Fn(f32) -> f32) -> Self {
+        let mut planner = FftPlanner::new();
+        let mut weights = vec![0.0f32; n];
+        for (k, w) in weights.iter_mut().enumerate().take(n / 2).skip(1) {
+            // ×2 so that the real part of the analytic signal is the band-passed input.
+            *w = 2.0 * weight(k as f32);
+        }
+        Self {
+            fft: planner.plan_fft_forward(n),
+            ifft: planner.plan_fft_inverse(n),
+            weights,
+        }
+    }
+
+    /// Filters one ring (length n) into its analytic band-passed signal.
+    pub fn apply(&self, ring: &[f32], out: &mut Vec<Complex32>) {
+        out.clear();
+        out.extend(ring.iter().map(|&v| Complex32::new(v, 0.0)));
+        self.fft.process(out);
+        let inv = 1.0 / ring.len() as f32;
+        for (v, &w) in out.iter_mut().zip(&self.weights) {
+            *v *= w * inv;
+        }
+        self.ifft.process(out);
+    }
+}
+
+/// The texture with invalid samples replaced by the mean of the valid ones (so that they add no edges), and the
+/// mean removed.
+pub(crate) fn filled(texture: &Texture) -> Vec<f32> {
+    let (mut s, mut n) = (0.0f64, 0usize);
+    for (&v, &ok) in texture.values.iter().zip(&texture.valid) {
+        if ok {
+            s += v as f64;
+            n += 1;
+        }
+    }
+    let mean = if n > 0 { (s / n as f64) as f32 } else { 0.0 };
+    texture
+        .values
+        .iter()
+        .zip(&texture.valid)
+        .map(|(&v, &ok)| if ok { v - mean } else { 0.0 })
+        .collect()
+}
+
+/// A ring of the texture smoothed radially with Gaussian weights centred on row `centre` (σ in rows; 0 = that row).
+pub(crate) fn radial_ring(
+    filled: &[f32],
+    texture: &Texture,
+    centre: f32,
+    sigma_rows: f32,
+) -> Vec<f32> {
+    let n = texture.angular;
+    let mut ring = vec![0.0f32; n];
+    if sigma_rows <= 0.0 {
+        let row = (centre.round() as usize).min(texture.radial - 1);
+        ring.copy_from_slice(&filled[row * n..(row + 1) * n]);
+        return ring;
+    }
+    let mut total = 0.0f32;
+    for row in 0..texture.radial {
+        let d = row as f32 - centre;
+        let w = (-(d * d) / (2.0 * sigma_rows * sigma_rows)).exp();
+        if w < 1e-3 {
+            continue;
+        }
+        total += w;
+        for (r, &v) in ring.iter_mut().zip(&filled[row * n..(row + 1) * n]) {
+            *r += w * v;
+        }
+    }
+    ring.iter_mut().for_each(|r| *r /= total.max(1e-6));
+    ring
+}
+
+/// Fraction of valid texture samples in rows `r0..r1` and the angular window centred on column `j` of half-width
+/// `half` (circular), for every j: one prefix-sum pass per call.
+pub(crate) fn valid_fraction_map(texture: &Texture, r0: usize, r1: usize, half: usize) -> Vec<f32> {
+    let n = texture.angular;
+    let mut col_counts = vec![0u32; n];
+    for row in r0..r1.min(texture.radial) {
+        for (c, &ok) in col_counts
+            .iter_mut()
+            .zip(&texture.valid[row * n..(row + 1) * n])
+        {
+            *c += ok as u32;
+        }
+    }
+    let rows = (r1.min(texture.radial) - r0).max(1) as f32;
+    let width = (2 * half + 1) as f32;
+    (0..n)
+        .map(|j| {
+            let s: u32 = (0..=2 * half)
+                .map(|d| col_counts[(j + n + d - half) % n])
+                .sum();
+            s as f32 / (rows * width)
+        })
+        .collect()
+}
+
+/// The value below which the weakest `fraction` of `values` lie.
+pub(crate) fn quantile_abs(values: &[f32], fraction: f32) -> f32 {
+    if values.is_empty() || fraction <= 0.0 {
+        return 0.0;
+    }
+    let mut v: Vec<f32> = values.iter().map(|x| x.abs()).collect();
+    let k = ((v.len() - 1) as f32 * fraction).round() as usize;
+    let (_, q, _) = v.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
+    *q
+}
+
+/// Writes quadrature-phase bits for the code rows `first_row..` from complex responses sampled per cell, masking
+/// invalid and fragile bits. `cells[row][col]` = (response, valid fraction).
+pub(crate) fn quadrant_bits(
+    code: &mut IrisCode,
+    first_row: usize,
+    cells: &[Vec<(Complex32, f32)>],
+    grid: &CodeGrid,
+) {
+    let valid = |f: f32| f >= grid.min_valid_fraction;
+    let re: Vec<f32> = cells
+        .iter()
+        .flatten()
+        .filter(|c| valid(c.1))
+        .map(|c| c.0.re)
+        .collect();
+    let im: Vec<f32> = cells
+        .iter()
+        .flatten()
+        .filter(|c| valid(c.1))
+        .map(|c| c.0.im)
+        .collect();
+    let (tre, tim) = (
+        quantile_abs(&re, grid.fragile_fraction),
+        quantile_abs(&im, grid.fragile_fraction),
+    );
+    for (r, row) in cells.iter().enumerate() {
+        for (c, &(z, f)) in row.iter().enumerate() {
+            let ok = valid(f);
+            code.set(first_row + r, c, 0, z.re > 0.0, ok && z.re.abs() > tre);
+            code.set(first_row + r, c, 1, z.im > 0.0, ok && z.im.abs() > tim);
+        }
+    }
+}

@@ -1,0 +1,50 @@
+use thiserror::Error;
+
+/// Why an image could not be turned into an iris code, or a template could not be read.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum IrisError {
+    /// The file could not be read or decoded.
+    #[error("{path}: {reason}")]
+    Image { path: String, reason: String },
+    /// The image was read but holds no usable eye; `reason` says why.
+    #[error("{origin}: not usable as an eye image: {reason}")]
+    Refused { origin: String, reason: String },
+    /// A parameter is out of range.
+    #[error("{field}: {reason}")]
+    InvalidParameter { field: String, reason: String },
+    /// A stored template is damaged, truncated or not a wfiris template.
+    #[error("template: {0}")]
+    Template(String),
+    /// Two codes cannot be compared (different encoders or sizes).
+    #[error("codes are not comparable: {0}")]
+    Incompatible(String),
+}
+
+impl IrisError {
+    pub(crate) fn refused(reason: impl Into<String>) -> Self {
+        IrisError::Refused {
+            origin: "image".into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// Names the image an error is about (a path, say).
+    pub fn with_origin(self, origin: &str) -> Self {
+        match self {
+            IrisError::Refused { reason, .. } => IrisError::Refused {
+                origin: origin.to_string(),
+                reason,
+            },
+            other => other,
+        }
+    }
+
+    pub(crate) fn param(field: &str, reason: impl Into<String>) -> Self {
+        IrisError::InvalidParameter {
+            field: field.to_string(),
+            reason: reason.into(),
+        }
+    }
+}
+
+pub type Result<T, E = IrisError> = std::result::Result<T, E>;
