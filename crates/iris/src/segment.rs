@@ -450,8 +450,9 @@ fn find_eyelid(
     let far = limbus.r + 4.0;
     let mut d = near;
     while d <= far {
-        for k in 0..6 {
-            let curvature = sign * -(k as f32) * 0.18 / limbus.r;
+        for k in 0..5 {
+            // At the iris' sides the margin drops by up to 0.4 of the iris radius.
+            let curvature = sign * -(k as f32) * 0.1 / limbus.r;
             let lid = Eyelid {
                 apex_x: pupil.x,
                 apex_y: pupil.y + sign * d,
