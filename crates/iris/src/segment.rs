@@ -443,10 +443,11 @@ fn find_eyelid(
     let xs: Vec<f32> = (0..48)
         .map(|i| limbus.x - half_width + 2.0 * half_width * i as f32 / 47.0)
         .collect();
-    let band = 3.0f32;
+    let band = 4.0f32;
     let mut best: Option<(f32, Eyelid)> = None;
-    // Apex from just outside the pupil to the limbus, in 1.5 px steps.
-    let near = pupil.r + 2.0;
+    // Apex from a fifth of the way out from the pupil to just past the limbus, in 1.5 px steps: closer in, the ring
+    // of the collarette is as curved as a lid and out-steps it.
+    let near = pupil.r + 0.2 * (limbus.r - pupil.r);
     let far = limbus.r + 4.0;
     let mut d = near;
     while d <= far {
@@ -655,8 +656,9 @@ pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
     let texture_step = percentile(&mut steps, 0.5);
     let pupil_level = percentile(&mut pupil_vals, 0.5);
 
-    let upper_lid = find_eyelid(&full_blur, pupil, limbus, true, texture_step);
-    let lower_lid = find_eyelid(&full_blur, pupil, limbus, false, texture_step);
+    let lid_img = if factor > 1 { img.blurred(cfg.blur_sigma_px * 2.0 * s) } else { limbus_img };
+    let upper_lid = find_eyelid(&lid_img, pupil, limbus, true, texture_step);
+    let lower_lid = find_eyelid(&lid_img, pupil, limbus, false, texture_step);
 
     // Lashes and reflections inside the limbus.
     let lash_t = (iris_median - cfg.lash_sigmas * iris_sigma).max(pupil_level + 0.02);
