@@ -82,11 +82,14 @@ impl Segmentation {
                 return false;
             }
         }
-        let (xi, yi) = (x.round() as isize, y.round() as isize);
-        if xi < 0 || yi < 0 || xi as usize >= self.width {
+        if !(x >= -0.5 && y >= -0.5) {
             return false;
         }
-        match self.noise.get(yi as usize * self.width + xi as usize) {
+        let (xi, yi) = ((x + 0.5) as usize, (y + 0.5) as usize);
+        if xi >= self.width {
+            return false;
+        }
+        match self.noise.get(yi * self.width + xi) {
             Some(&flags) => flags == 0,
             None => false,
         }
@@ -282,7 +285,8 @@ fn hough(
 ) -> Option<(Circle, f32)> {
     let win = centre_window.ceil() as isize;
     let side = (2 * win + 1) as usize;
-    let r_step = 1.0f32;
+    // Radius bins of about 1 px for pupils, coarser for wide limbus ranges (≤ 64 bins).
+    let r_step = ((radii.1 - radii.0) / 64.0).max(1.0);
     let nr = ((radii.1 - radii.0) / r_step).ceil().max(1.0) as usize + 1;
     let mut acc = vec![0.0f32; side * side * nr];
     let reach = radii.1 + centre_window;
@@ -443,7 +447,7 @@ fn find_eyelid(
     let xs: Vec<f32> = (0..48)
         .map(|i| limbus.x - half_width + 2.0 * half_width * i as f32 / 47.0)
         .collect();
-    let band = 4.0f32;
+    let band = 2.0f32;
     let mut best: Option<(f32, Eyelid)> = None;
     // Apex from a fifth of the way out from the pupil to just past the limbus, in 1.5 px steps: closer in, the ring
     // of the collarette is as curved as a lid and out-steps it.
@@ -483,7 +487,7 @@ fn find_eyelid(
                 best = Some((score, lid));
             }
         }
-        d += 1.5;
+        d += 0.75;
     }
     best.filter(|(score, _)| *score > 2.5 * texture_step)
         .map(|(_, lid)| lid)
@@ -581,26 +585,19 @@ pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
     // The Hough peak gives the centre; the operator searches the whole radius range around it (texture edges
     // inside the iris can out-vote the limbus in the Hough space, not in the operator's arc averages), on a more
     // blurred image so that the texture averages out, then refines centre and radius together.
-    let limbus_img = img.downscaled(factor).blurred(cfg.blur_sigma_px * 2.0);
+    // At half the working resolution and blurred once more, the texture averages out and the search is cheap.
+    let half = work.downscaled(2).blurred(cfg.blur_sigma_px * 0.7);
+    let hs = 2.0 * s;
     // Texture edges can pull the Hough centre away; the pupil centre is the other candidate (the limbus is nearly
     // concentric with it), and the operator's step decides between them.
-    let coarse = [limbus_h, pw]
+    let ph = scaled(pw, 0.5);
+    let coarse = [scaled(limbus_h, 0.5), ph]
         .into_iter()
-        .map(|c| {
-            integro_differential(
-                &limbus_img,
-                c,
-                4.0,
-                2.0,
-                (lr_min, lr_max),
-                Arcs::Lateral,
-                Some(pw),
-            )
-        })
+        .map(|c| integro_differential(&half, c, 2.0, 1.0, (lr_min / 2.0, lr_max / 2.0), Arcs::Lateral, Some(ph)))
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(c, _)| c)
         .expect("two candidates");
-    let l0 = scaled(coarse, s);
+    let l0 = scaled(coarse, hs);
     let (mut limbus, limbus_step) = integro_differential(
         &full_blur,
         l0,
@@ -656,9 +653,14 @@ pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
     let texture_step = percentile(&mut steps, 0.5);
     let pupil_level = percentile(&mut pupil_vals, 0.5);
 
-    let lid_img = if factor > 1 { img.blurred(cfg.blur_sigma_px * 2.0 * s) } else { limbus_img };
-    let upper_lid = find_eyelid(&lid_img, pupil, limbus, true, texture_step);
-    let lower_lid = find_eyelid(&lid_img, pupil, limbus, false, texture_step);
+    let lid = |upper: bool| {
+        find_eyelid(&half, scaled(pupil, 1.0 / hs), scaled(limbus, 1.0 / hs), upper, texture_step).map(|l| Eyelid {
+            apex_x: l.apex_x * hs,
+            apex_y: l.apex_y * hs,
+            curvature: l.curvature / hs,
+        })
+    };
+    let (upper_lid, lower_lid) = (lid(true), lid(false));
 
     // Lashes and reflections inside the limbus.
     let lash_t = (iris_median - cfg.lash_sigmas * iris_sigma).max(pupil_level + 0.02);
