@@ -179,26 +179,30 @@ impl GreyImage {
             .collect();
         let norm: f32 = kernel.iter().sum();
         let kernel: Vec<f32> = kernel.iter().map(|k| k / norm).collect();
-        let (w, h) = (self.width as isize, self.height as isize);
+        let (w, h) = (self.width, self.height);
+        let r = radius as usize;
+        // Rows: copy each into a buffer padded with its edge values, then a plain (vectorisable) convolution.
         let mut tmp = vec![0.0f32; self.data.len()];
+        let mut padded = vec![0.0f32; w + 2 * r];
         for y in 0..h {
-            let row = &self.data[(y * w) as usize..((y + 1) * w) as usize];
-            for x in 0..w {
-                let mut acc = 0.0;
-                for (k, &kv) in kernel.iter().enumerate() {
-                    let xx = (x + k as isize - radius).clamp(0, w - 1);
-                    acc += kv * row[xx as usize];
+            let row = &self.data[y * w..(y + 1) * w];
+            padded[..r].fill(row[0]);
+            padded[r..r + w].copy_from_slice(row);
+            padded[r + w..].fill(row[w - 1]);
+            let out = &mut tmp[y * w..(y + 1) * w];
+            for (k, &kv) in kernel.iter().enumerate() {
+                for (o, &p) in out.iter_mut().zip(&padded[k..k + w]) {
+                    *o += kv * p;
                 }
-                tmp[(y * w + x) as usize] = acc;
             }
         }
+        // Columns: whole rows at a time, edge rows repeated.
         let mut out = vec![0.0f32; self.data.len()];
         for y in 0..h {
+            let dst = &mut out[y * w..(y + 1) * w];
             for (k, &kv) in kernel.iter().enumerate() {
-                let yy = (y + k as isize - radius).clamp(0, h - 1);
-                let src = &tmp[(yy * w) as usize..((yy + 1) * w) as usize];
-                let dst = &mut out[(y * w) as usize..((y + 1) * w) as usize];
-                for (d, &s) in dst.iter_mut().zip(src) {
+                let yy = (y as isize + k as isize - radius).clamp(0, h as isize - 1) as usize;
+                for (d, &s) in dst.iter_mut().zip(&tmp[yy * w..(yy + 1) * w]) {
                     *d += kv * s;
                 }
             }

@@ -306,7 +306,14 @@ fn hough(
             if !accept(x as f32, y as f32, ux, uy) {
                 continue;
             }
-            for k in 0..nr {
+            // Only radii within the centre window's reach of this pixel's distance can vote inside the window.
+            let dist = ((x as f32 - ax).powi(2) + (y as f32 - ay).powi(2)).sqrt();
+            let k0 = (((dist - 1.5 * centre_window - radii.0) / r_step)
+                .floor()
+                .max(0.0)) as usize;
+            let k1 =
+                ((((dist + 1.5 * centre_window - radii.0) / r_step).ceil()) as usize + 1).min(nr);
+            for k in k0..k1 {
                 let r = radii.0 + k as f32 * r_step;
                 let cx = x as f32 - r * ux - ax;
                 let cy = y as f32 - r * uy - ay;
@@ -319,18 +326,29 @@ fn hough(
             }
         }
     }
-    // Smooth over 3×3 centres and 3 radii, then take the peak.
+    // Smooth over 3 radii and 3×3 centres (separable box sums), then take the peak.
+    let idx = |ix: usize, iy: usize, k: usize| (iy * side + ix) * nr + k;
+    let mut tmp = vec![0.0f32; acc.len()];
+    for cell in 0..side * side {
+        let row = &acc[cell * nr..(cell + 1) * nr];
+        let out = &mut tmp[cell * nr..(cell + 1) * nr];
+        for k in 1..nr.saturating_sub(1) {
+            out[k] = row[k - 1] + row[k] + row[k + 1];
+        }
+    }
+    for iy in 0..side {
+        for ix in 1..side - 1 {
+            for k in 0..nr {
+                acc[idx(ix, iy, k)] =
+                    tmp[idx(ix - 1, iy, k)] + tmp[idx(ix, iy, k)] + tmp[idx(ix + 1, iy, k)];
+            }
+        }
+    }
     let mut best = (0.0f32, 0usize, 0usize, 0usize);
     for iy in 1..side.saturating_sub(1) {
         for ix in 1..side - 1 {
             for k in 1..nr.saturating_sub(1) {
-                let mut s = 0.0;
-                for dy in 0..3 {
-                    for dx in 0..3 {
-                        let base = ((iy + dy - 1) * side + ix + dx - 1) * nr;
-                        s += acc[base + k - 1] + acc[base + k] + acc[base + k + 1];
-                    }
-                }
+                let s = acc[idx(ix, iy - 1, k)] + acc[idx(ix, iy, k)] + acc[idx(ix, iy + 1, k)];
                 if s > best.0 {
                     best = (s, ix, iy, k);
                 }
@@ -361,12 +379,12 @@ fn integro_differential(
     radii: (f32, f32),
     arcs: Arcs,
     enclose: Option<Circle>,
+    (directions, dr): (usize, f32),
 ) -> (Circle, f32) {
-    let dirs = arcs.angles(96);
-    let dr = 0.5f32;
+    let dirs = arcs.angles(directions);
     let nr = ((radii.1 - radii.0) / dr).ceil().max(3.0) as usize + 1;
     let steps = (centre_reach / step).round() as isize;
-    let sigma = 2.0f32; // in radius samples (1 px)
+    let sigma = 1.0 / dr; // 1 px, in radius samples
     let kernel: Vec<f32> = (-4..=4)
         .map(|i| (-(i * i) as f32 / (2.0 * sigma * sigma)).exp())
         .collect();
@@ -555,6 +573,7 @@ pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
         ((p0.r - 4.0 * s).max(2.0), p0.r + 4.0 * s),
         Arcs::Full,
         None,
+        (96, 0.5),
     );
     if pupil_step < 0.02 {
         return Err(IrisError::refused("pupil boundary too faint"));
@@ -593,7 +612,18 @@ pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
     let ph = scaled(pw, 0.5);
     let coarse = [scaled(limbus_h, 0.5), ph]
         .into_iter()
-        .map(|c| integro_differential(&half, c, 2.0, 1.0, (lr_min / 2.0, lr_max / 2.0), Arcs::Lateral, Some(ph)))
+        .map(|c| {
+            integro_differential(
+                &half,
+                c,
+                2.0,
+                1.0,
+                (lr_min / 2.0, lr_max / 2.0),
+                Arcs::Lateral,
+                Some(ph),
+                (48, 1.0),
+            )
+        })
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(c, _)| c)
         .expect("two candidates");
@@ -609,6 +639,7 @@ pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
         ),
         Arcs::Lateral,
         Some(pupil),
+        (96, 0.5),
     );
     // The limbus must enclose the pupil.
     let offset = ((limbus.x - pupil.x).powi(2) + (limbus.y - pupil.y).powi(2)).sqrt();
@@ -654,7 +685,14 @@ pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
     let pupil_level = percentile(&mut pupil_vals, 0.5);
 
     let lid = |upper: bool| {
-        find_eyelid(&half, scaled(pupil, 1.0 / hs), scaled(limbus, 1.0 / hs), upper, texture_step).map(|l| Eyelid {
+        find_eyelid(
+            &half,
+            scaled(pupil, 1.0 / hs),
+            scaled(limbus, 1.0 / hs),
+            upper,
+            texture_step,
+        )
+        .map(|l| Eyelid {
             apex_x: l.apex_x * hs,
             apex_y: l.apex_y * hs,
             curvature: l.curvature / hs,
