@@ -7,6 +7,7 @@ mod iris_cmd;
 mod optics_cmd;
 mod output;
 mod overlay;
+mod synth_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -36,6 +37,8 @@ enum Command {
     Segment(iris_cmd::SegmentArgs),
     /// Genuine/impostor evaluation over a folder with one sub-folder per eye.
     Evaluate(iris_cmd::EvaluateArgs),
+    /// Writes synthetic eye images (with ground truth JSON) in the evaluation layout.
+    Synth(synth_cmd::SynthArgs),
 }
 
 fn run(cli: Cli) -> CliResult {
@@ -44,6 +47,7 @@ fn run(cli: Cli) -> CliResult {
         Command::Demo(args) => demo::run(args),
         Command::Segment(args) => iris_cmd::segment(args),
         Command::Evaluate(args) => iris_cmd::run_evaluate(args),
+        Command::Synth(args) => synth_cmd::run(args),
     }
 }
 

@@ -370,7 +370,10 @@ fn hough(
 
 /// Daugman's integro-differential operator (the paper's Eq. 1): the centre (within ±`centre_reach` px of `start`, in
 /// `step` px) and radius (in `radii`) maximising the Gaussian-smoothed radial derivative of the mean intensity on
-/// the circle, with the brighter side outside. Returns the circle and the derivative at the maximum.
+/// the circle, with the brighter side outside. With `sectors` = (n, keep) the circle is split into n sectors, each
+/// differentiated on its own, and the score is the mean of the `keep` strongest: occluded sectors (eyelids, lashes)
+/// drop out instead of blurring the step. Returns the circle and its score.
+#[allow(clippy::too_many_arguments)]
 fn integro_differential(
     img: &GreyImage,
     start: Circle,
@@ -380,18 +383,24 @@ fn integro_differential(
     arcs: Arcs,
     enclose: Option<Circle>,
     (directions, dr): (usize, f32),
+    (sectors, keep): (usize, usize),
 ) -> (Circle, f32) {
     let dirs = arcs.angles(directions);
+    let sectors = sectors.clamp(1, dirs.len());
+    let keep = keep.clamp(1, sectors);
+    let sector_of: Vec<usize> = (0..dirs.len()).map(|i| i * sectors / dirs.len()).collect();
+    let per_sector = dirs.len() as f32 / sectors as f32;
     let nr = ((radii.1 - radii.0) / dr).ceil().max(3.0) as usize + 1;
     let steps = (centre_reach / step).round() as isize;
     let sigma = 1.0 / dr; // 1 px, in radius samples
-    let kernel: Vec<f32> = (-4..=4)
-        .map(|i| (-(i * i) as f32 / (2.0 * sigma * sigma)).exp())
-        .collect();
+    let kernel: Vec<f32> = (-4..=4).map(|i| (-(i * i) as f32 / (2.0 * sigma * sigma)).exp()).collect();
     let ksum: f32 = kernel.iter().sum();
     let mut best = (f32::NEG_INFINITY, start);
-    let mut profile = vec![0.0f32; nr];
-    let mut deriv = vec![0.0f32; nr];
+    // profile[s * nr + k]: mean intensity of sector s at radius k.
+    let mut profile = vec![0.0f32; sectors * nr];
+    let mut sums = vec![(0.0f32, 0u32); sectors];
+    let mut smoothed = vec![0.0f32; sectors * nr];
+    let mut scores = vec![0.0f32; sectors];
     for sy in -steps..=steps {
         for sx in -steps..=steps {
             let (cx, cy) = (start.x + sx as f32 * step, start.y + sy as f32 * step);
@@ -399,42 +408,44 @@ fn integro_differential(
             let r_floor = enclose.map_or(f32::NEG_INFINITY, |p| {
                 ((cx - p.x).powi(2) + (cy - p.y).powi(2)).sqrt() + 1.3 * p.r
             });
-            for (k, p) in profile.iter_mut().enumerate() {
+            for k in 0..nr {
                 let r = radii.0 + k as f32 * dr;
-                let (mut s, mut n) = (0.0f32, 0u32);
-                for &(c, si) in &dirs {
+                sums.iter_mut().for_each(|v| *v = (0.0, 0));
+                for (&(c, si), &sec) in dirs.iter().zip(&sector_of) {
                     if let Some(v) = img.sample(cx + r * c, cy + r * si) {
-                        s += v;
-                        n += 1;
+                        sums[sec].0 += v;
+                        sums[sec].1 += 1;
                     }
                 }
-                // Arcs that leave the image bias the mean: require nearly all of the arc.
-                *p = if n * 10 >= dirs.len() as u32 * 9 {
-                    s / n as f32
-                } else {
-                    f32::NAN
-                };
-            }
-            for k in 1..nr - 1 {
-                deriv[k] = (profile[k + 1] - profile[k - 1]) / (2.0 * dr);
-            }
-            deriv[0] = 0.0;
-            deriv[nr - 1] = 0.0;
-            for k in 4..nr.saturating_sub(4) {
-                let mut s = 0.0;
-                for (j, &kv) in kernel.iter().enumerate() {
-                    s += kv * deriv[k + j - 4];
+                // Arcs that leave the image bias the mean: require nearly all of each sector.
+                for (sec, &(sum, n)) in sums.iter().enumerate() {
+                    profile[sec * nr + k] = if n as f32 >= 0.9 * per_sector { sum / n as f32 } else { f32::NAN };
                 }
-                let s = s / ksum;
-                if s.is_finite() && s > best.0 && radii.0 + k as f32 * dr >= r_floor {
-                    best = (
-                        s,
-                        Circle {
-                            x: cx,
-                            y: cy,
-                            r: radii.0 + k as f32 * dr,
-                        },
-                    );
+            }
+            for sec in 0..sectors {
+                let p = &profile[sec * nr..(sec + 1) * nr];
+                let out = &mut smoothed[sec * nr..(sec + 1) * nr];
+                for k in 5..nr.saturating_sub(5) {
+                    let mut acc = 0.0;
+                    for (j, &kv) in kernel.iter().enumerate() {
+                        let kk = k + j - 4;
+                        acc += kv * (p[kk + 1] - p[kk - 1]) / (2.0 * dr);
+                    }
+                    out[k] = acc / ksum;
+                }
+            }
+            for k in 5..nr.saturating_sub(5) {
+                if radii.0 + (k as f32) * dr < r_floor {
+                    continue;
+                }
+                for (sec, sc) in scores.iter_mut().enumerate() {
+                    let v = smoothed[sec * nr + k];
+                    *sc = if v.is_finite() { v } else { f32::NEG_INFINITY };
+                }
+                scores.sort_unstable_by(|a, b| b.total_cmp(a));
+                let s = scores[..keep].iter().sum::<f32>() / keep as f32;
+                if s.is_finite() && s > best.0 {
+                    best = (s, Circle { x: cx, y: cy, r: radii.0 + k as f32 * dr });
                 }
             }
         }
@@ -574,6 +585,7 @@ pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
         Arcs::Full,
         None,
         (96, 0.5),
+        (1, 1),
     );
     if pupil_step < 0.02 {
         return Err(IrisError::refused("pupil boundary too faint"));
@@ -622,6 +634,7 @@ pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
                 Arcs::Lateral,
                 Some(ph),
                 (48, 1.0),
+                (1, 1),
             )
         })
         .max_by(|a, b| a.1.total_cmp(&b.1))
@@ -637,9 +650,10 @@ pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
             (l0.r - 3.0 * s).max(pupil.r * cfg.limbus_pupil_ratio.0),
             l0.r + 3.0 * s,
         ),
-        Arcs::Lateral,
+        Arcs::Full,
         Some(pupil),
-        (96, 0.5),
+        (128, 0.5),
+        (16, 8),
     );
     // The limbus must enclose the pupil.
     let offset = ((limbus.x - pupil.x).powi(2) + (limbus.y - pupil.y).powi(2)).sqrt();
