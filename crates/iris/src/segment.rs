@@ -393,7 +393,9 @@ fn integro_differential(
     let nr = ((radii.1 - radii.0) / dr).ceil().max(3.0) as usize + 1;
     let steps = (centre_reach / step).round() as isize;
     let sigma = 1.0 / dr; // 1 px, in radius samples
-    let kernel: Vec<f32> = (-4..=4).map(|i| (-(i * i) as f32 / (2.0 * sigma * sigma)).exp()).collect();
+    let kernel: Vec<f32> = (-4..=4)
+        .map(|i| (-(i * i) as f32 / (2.0 * sigma * sigma)).exp())
+        .collect();
     let ksum: f32 = kernel.iter().sum();
     let mut best = (f32::NEG_INFINITY, start);
     // profile[s * nr + k]: mean intensity of sector s at radius k.
@@ -419,7 +421,11 @@ fn integro_differential(
                 }
                 // Arcs that leave the image bias the mean: require nearly all of each sector.
                 for (sec, &(sum, n)) in sums.iter().enumerate() {
-                    profile[sec * nr + k] = if n as f32 >= 0.9 * per_sector { sum / n as f32 } else { f32::NAN };
+                    profile[sec * nr + k] = if n as f32 >= 0.9 * per_sector {
+                        sum / n as f32
+                    } else {
+                        f32::NAN
+                    };
                 }
             }
             for sec in 0..sectors {
@@ -445,7 +451,14 @@ fn integro_differential(
                 scores.sort_unstable_by(|a, b| b.total_cmp(a));
                 let s = scores[..keep].iter().sum::<f32>() / keep as f32;
                 if s.is_finite() && s > best.0 {
-                    best = (s, Circle { x: cx, y: cy, r: radii.0 + k as f32 * dr });
+                    best = (
+                        s,
+                        Circle {
+                            x: cx,
+                            y: cy,
+                            r: radii.0 + k as f32 * dr,
+                        },
+                    );
                 }
             }
         }
@@ -644,16 +657,16 @@ pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
     let (mut limbus, limbus_step) = integro_differential(
         &full_blur,
         l0,
-        2.0 * s,
+        3.0 * s,
         1.0,
         (
-            (l0.r - 3.0 * s).max(pupil.r * cfg.limbus_pupil_ratio.0),
-            l0.r + 3.0 * s,
+            (l0.r - 4.0 * s).max(pupil.r * cfg.limbus_pupil_ratio.0),
+            l0.r + 4.0 * s,
         ),
         Arcs::Full,
         Some(pupil),
         (128, 0.5),
-        (16, 8),
+        (16, 11),
     );
     // The limbus must enclose the pupil.
     let offset = ((limbus.x - pupil.x).powi(2) + (limbus.y - pupil.y).powi(2)).sqrt();
