@@ -1,0 +1,356 @@
+//! Synthetic near-infrared eye images with known geometry.
+//!
+//! An [`EyeIdentity`] (a person and a side) owns an iris texture, defined on the rubber-sheet coordinates (θ, ρ)
+//! so that it stretches with the pupil as a real iris does, made of radial fibres, crypts, furrows and a collarette;
+//! left and right eyes of one person are independent. [`render`] draws one capture of an eye — pupil dilation,
+//! rotation, position, eyelids, lashes, a specular spot, sensor noise — and returns it with its [`GroundTruth`].
+//! Everything is deterministic in (seed, identity, side, image index).
+
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, Normal};
+use rand_pcg::Pcg64;
+use serde::Serialize;
+use wfiris_iris::{Circle, Eyelid, GreyImage};
+
+/// Which eye.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Side {
+    Left,
+    Right,
+}
+
+impl Side {
+    pub fn letter(self) -> char {
+        match self {
+            Side::Left => 'L',
+            Side::Right => 'R',
+        }
+    }
+}
+
+/// Scene settings shared by every image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneConfig {
+    pub width: usize,
+    pub height: usize,
+    /// Image scale at the eye, pixels per mm (≈ 18 gives CASIA-like 100 px iris radii).
+    pub px_per_mm: f64,
+    /// Standard deviation of additive sensor noise, in units of full scale.
+    pub noise_sigma: f64,
+    pub seed: u64,
+}
+
+impl Default for SceneConfig {
+    fn default() -> Self {
+        Self {
+            width: 320,
+            height: 280,
+            px_per_mm: 18.0,
+            noise_sigma: 0.012,
+            seed: 2005,
+        }
+    }
+}
+
+/// A blob of the iris texture, in (θ in radians, ρ in 0..1).
+#[derive(Debug, Clone, Copy)]
+struct Blob {
+    theta: f64,
+    rho: f64,
+    sigma_theta: f64,
+    sigma_rho: f64,
+    amplitude: f64,
+}
+
+/// One eye of one person: its iris and its anatomy.
+#[derive(Debug, Clone)]
+pub struct EyeIdentity {
+    pub person: u32,
+    pub side: Side,
+    /// Limbus radius, mm.
+    pub iris_radius_mm: f64,
+    pub iris_level: f64,
+    blobs: Vec<Blob>,
+    /// Texture sampled on a (θ, ρ) grid for speed: `TEX_A` × `TEX_R`.
+    texture: Vec<f32>,
+}
+
+const TEX_A: usize = 1024;
+const TEX_R: usize = 96;
+
+fn rng_for(seed: u64, person: u32, side: Side, stream: u64) -> Pcg64 {
+    let s = seed
+        ^ (person as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ ((side.letter() as u64) << 48)
+        ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03);
+    Pcg64::seed_from_u64(s)
+}
+
+impl EyeIdentity {
+    pub fn new(seed: u64, person: u32, side: Side) -> Self {
+        let mut rng = rng_for(seed, person, side, 0);
+        let iris_radius_mm = rng.gen_range(5.4..6.1);
+        let iris_level = rng.gen_range(0.38..0.52);
+        let mut blobs = Vec::new();
+        // Radial fibres: long in ρ, thin in θ.
+        for _ in 0..260 {
+            blobs.push(Blob {
+                theta: rng.gen_range(0.0..std::f64::consts::TAU),
+                rho: rng.gen_range(0.0..1.0),
+                sigma_theta: rng.gen_range(0.012..0.035),
+                sigma_rho: rng.gen_range(0.08..0.3),
+                amplitude: rng.gen_range(-0.09..0.09),
+            });
+        }
+        // Crypts: dark, compact.
+        for _ in 0..40 {
+            blobs.push(Blob {
+                theta: rng.gen_range(0.0..std::f64::consts::TAU),
+                rho: rng.gen_range(0.1..0.7),
+                sigma_theta: rng.gen_range(0.02..0.06),
+                sigma_rho: rng.gen_range(0.03..0.08),
+                amplitude: rng.gen_range(-0.16..-0.06),
+            });
+        }
+        // Concentric furrows: thin in ρ, wide in θ.
+        for _ in 0..25 {
+            blobs.push(Blob {
+                theta: rng.gen_range(0.0..std::f64::consts::TAU),
+                rho: rng.gen_range(0.45..0.95),
+                sigma_theta: rng.gen_range(0.2..0.8),
+                sigma_rho: rng.gen_range(0.01..0.025),
+                amplitude: rng.gen_range(-0.07..-0.03),
+            });
+        }
+        let mut id = Self {
+            person,
+            side,
+            iris_radius_mm,
+            iris_level,
+            blobs,
+            texture: Vec::new(),
+        };
+        id.texture = id.bake(rng.gen_range(0.25..0.4));
+        id
+    }
+
+    /// Samples the blob sum on the (θ, ρ) grid, adding a collarette ring at `collarette_rho`.
+    fn bake(&self, collarette_rho: f64) -> Vec<f32> {
+        let mut tex = vec![0.0f32; TEX_A * TEX_R];
+        for b in &self.blobs {
+            let ja = (3.0 * b.sigma_theta / std::f64::consts::TAU * TEX_A as f64).ceil() as isize;
+            let jr = (3.0 * b.sigma_rho * (TEX_R - 1) as f64).ceil() as isize;
+            let ca = (b.theta / std::f64::consts::TAU * TEX_A as f64) as isize;
+            let cr = (b.rho * (TEX_R - 1) as f64) as isize;
+            for dr in -jr..=jr {
+                let ir = cr + dr;
+                if ir < 0 || ir >= TEX_R as isize {
+                    continue;
+                }
+                let rho = ir as f64 / (TEX_R - 1) as f64;
+                let er = ((rho - b.rho) / b.sigma_rho).powi(2);
+                for da in -ja..=ja {
+                    let ia = (ca + da).rem_euclid(TEX_A as isize) as usize;
+                    let mut dt = ia as f64 / TEX_A as f64 * std::f64::consts::TAU - b.theta;
+                    dt = (dt + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                        - std::f64::consts::PI;
+                    let e = er + (dt / b.sigma_theta).powi(2);
+                    tex[ir as usize * TEX_A + ia] += (b.amplitude * (-0.5 * e).exp()) as f32;
+                }
+            }
+        }
+        for ir in 0..TEX_R {
+            let rho = ir as f64 / (TEX_R - 1) as f64;
+            let ring = 0.06 * (-((rho - collarette_rho) / 0.03).powi(2)).exp()
+                // the pupillary zone is a little brighter, the periphery a little darker
+                + 0.04 * (0.5 - rho);
+            for ia in 0..TEX_A {
+                tex[ir * TEX_A + ia] += ring as f32;
+            }
+        }
+        tex
+    }
+
+    /// Texture value at (θ, ρ), bilinear, periodic in θ.
+    pub fn texture_at(&self, theta: f64, rho: f64) -> f64 {
+        let a = theta.rem_euclid(std::f64::consts::TAU) / std::f64::consts::TAU * TEX_A as f64;
+        let r = rho.clamp(0.0, 1.0) * (TEX_R - 1) as f64;
+        let (a0, r0) = (
+            a.floor() as usize % TEX_A,
+            (r.floor() as usize).min(TEX_R - 2),
+        );
+        let (fa, fr) = (a - a.floor(), r - r0 as f64);
+        let a1 = (a0 + 1) % TEX_A;
+        let t = |ia: usize, ir: usize| self.texture[ir * TEX_A + ia] as f64;
+        let top = t(a0, r0) * (1.0 - fa) + t(a1, r0) * fa;
+        let bottom = t(a0, r0 + 1) * (1.0 - fa) + t(a1, r0 + 1) * fa;
+        self.iris_level + top * (1.0 - fr) + bottom * fr
+    }
+}
+
+/// The geometry of one rendered image.
+#[derive(Debug, Clone, Serialize)]
+pub struct GroundTruth {
+    pub person: u32,
+    pub side: Side,
+    pub image: u32,
+    pub pupil: Circle,
+    pub limbus: Circle,
+    pub upper_lid: Eyelid,
+    pub lower_lid: Eyelid,
+    pub rotation_deg: f64,
+    pub px_per_mm: f64,
+    pub iris_diameter_mm: f64,
+}
+
+fn smoothstep(edge: f64, x: f64, width: f64) -> f64 {
+    // 0 well below `edge`, 1 well above, linear over `width` (anti-aliasing).
+    ((x - edge) / width + 0.5).clamp(0.0, 1.0)
+}
+
+/// Renders capture number `image` of `eye`.
+pub fn render(eye: &EyeIdentity, image: u32, scene: &SceneConfig) -> (GreyImage, GroundTruth) {
+    let mut rng = rng_for(scene.seed, eye.person, eye.side, 1 + image as u64);
+    let (w, h) = (scene.width, scene.height);
+    let s = scene.px_per_mm;
+    let rl = eye.iris_radius_mm * s;
+    let cx = w as f64 / 2.0 + rng.gen_range(-0.08..0.08) * w as f64;
+    let cy = h as f64 / 2.0 + rng.gen_range(-0.06..0.06) * h as f64;
+    let limbus = Circle {
+        x: cx as f32,
+        y: cy as f32,
+        r: rl as f32,
+    };
+    let pupil_ratio = rng.gen_range(0.3..0.52);
+    let rp = rl * pupil_ratio;
+    let (px, py) = (
+        cx + rng.gen_range(-0.04..0.04) * rl,
+        cy + rng.gen_range(-0.04..0.04) * rl,
+    );
+    let pupil = Circle {
+        x: px as f32,
+        y: py as f32,
+        r: rp as f32,
+    };
+    let rotation = rng.gen_range(-6.0f64..6.0).to_radians();
+    let upper_lid = Eyelid {
+        apex_x: cx as f32,
+        apex_y: (cy - rl * rng.gen_range(0.6..1.1)) as f32,
+        curvature: (rng.gen_range(0.3..0.6) / rl) as f32,
+    };
+    let lower_lid = Eyelid {
+        apex_x: cx as f32,
+        apex_y: (cy + rl * rng.gen_range(0.85..1.2)) as f32,
+        curvature: -(rng.gen_range(0.2..0.4) / rl) as f32,
+    };
+    let spec = (
+        px + rp * rng.gen_range(-0.6..0.6),
+        py - rp * rng.gen_range(0.2..0.7),
+        rng.gen_range(3.0..5.5) * s / 18.0,
+    );
+    // Lashes: dark strokes hanging from the upper lid.
+    let lashes: Vec<(f64, f64, f64, f64)> = (0..rng.gen_range(25..60))
+        .map(|_| {
+            let x0 = cx + rng.gen_range(-1.4..1.4) * rl;
+            let len = rng.gen_range(0.1..0.35) * rl;
+            let slant = rng.gen_range(-0.5..0.5);
+            (x0, len, slant, rng.gen_range(0.6..1.6))
+        })
+        .collect();
+    let sclera = rng.gen_range(0.68..0.8);
+    let skin = rng.gen_range(0.62..0.78);
+    let pupil_level = rng.gen_range(0.04..0.1);
+    let noise = Normal::new(0.0, scene.noise_sigma.max(1e-9)).expect("finite sigma");
+
+    let mut data = vec![0.0f32; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let (fx, fy) = (x as f64, y as f64);
+            // Iris texture in rubber-sheet coordinates about the pupil centre.
+            let (dx, dy) = (fx - px, fy - py);
+            let d = (dx * dx + dy * dy).sqrt();
+            let theta = dy.atan2(dx);
+            let (ux, uy) = if d > 0.0 {
+                (dx / d, dy / d)
+            } else {
+                (1.0, 0.0)
+            };
+            // Distance along the ray to the limbus circle.
+            let (ox, oy) = (px - cx, py - cy);
+            let b = ox * ux + oy * uy;
+            let to_limbus = -b + (b * b - (ox * ox + oy * oy - rl * rl)).max(0.0).sqrt();
+            let rho = (d - rp) / (to_limbus - rp).max(1.0);
+            let iris = eye.texture_at(theta - rotation, rho);
+            let dl = ((fx - cx).powi(2) + (fy - cy).powi(2)).sqrt();
+            let in_iris = 1.0 - smoothstep(rl, dl, 2.0);
+            let in_pupil = 1.0 - smoothstep(rp, d, 1.2);
+            let mut v = sclera * (1.0 - in_iris) + iris * in_iris;
+            v = pupil_level * in_pupil + v * (1.0 - in_pupil);
+            // Eyelids: skin beyond the margins, with a darker rim.
+            let up = upper_lid.y_at(fx as f32) as f64;
+            let low = lower_lid.y_at(fx as f32) as f64;
+            let lid = smoothstep(fy, up, 1.5).max(smoothstep(low, fy, 1.5));
+            let rim = 0.12 * ((-(fy - up).powi(2) / 8.0).exp() + (-(fy - low).powi(2) / 8.0).exp());
+            v = v * (1.0 - lid) + skin * lid - rim;
+            // Lashes.
+            for &(x0, len, slant, width) in &lashes {
+                let y0 = upper_lid.y_at(x0 as f32) as f64;
+                let t = (fy - y0 + 4.0) / len;
+                if (0.0..=1.0).contains(&t) {
+                    let lx = x0 + slant * (fy - y0) + 6.0 * t * t * slant.signum();
+                    let dist = (fx - lx).abs();
+                    if dist < 2.5 * width {
+                        v -= 0.35 * (1.0 - t) * (-(dist / width).powi(2)).exp();
+                    }
+                }
+            }
+            // Specular reflection of the illuminator.
+            let ds = ((fx - spec.0).powi(2) + (fy - spec.1).powi(2)).sqrt();
+            v = v.max(0.97 * (1.0 - smoothstep(spec.2, ds, 1.5)));
+            v += noise.sample(&mut rng);
+            data[y * w + x] = ((v.clamp(0.0, 1.0) * 255.0).round() / 255.0) as f32;
+        }
+    }
+    let img = GreyImage::new(w, h, data).expect("sizes match");
+    let truth = GroundTruth {
+        person: eye.person,
+        side: eye.side,
+        image,
+        pupil,
+        limbus,
+        upper_lid,
+        lower_lid,
+        rotation_deg: rotation.to_degrees(),
+        px_per_mm: s,
+        iris_diameter_mm: 2.0 * eye.iris_radius_mm,
+    };
+    (img, truth)
+}
+
+/// The folder name of an eye in the evaluation layout: `007L`.
+pub fn eye_folder(person: u32, side: Side) -> String {
+    format!("{person:03}{}", side.letter())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn deterministic_per_seed_and_distinct_per_eye() {
+        let scene = SceneConfig::default();
+        let a = EyeIdentity::new(1, 3, Side::Left);
+        let (i1, t1) = render(&a, 0, &scene);
+        let (i2, _) = render(&EyeIdentity::new(1, 3, Side::Left), 0, &scene);
+        assert_eq!(i1, i2);
+        let b = EyeIdentity::new(1, 3, Side::Right);
+        let diff: f64 = (0..200)
+            .map(|k| {
+                (a.texture_at(k as f64 * 0.03, 0.5) - b.texture_at(k as f64 * 0.03, 0.5)).abs()
+            })
+            .sum();
+        assert!(diff > 1.0, "left and right textures too alike: {diff}");
+        assert!(t1.limbus.r > 90.0 && t1.limbus.r < 115.0);
+        assert!(t1.pupil.r < t1.limbus.r * 0.55);
+    }
+}
