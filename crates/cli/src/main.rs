@@ -3,6 +3,7 @@
 
 mod demo;
 mod error;
+mod gallery_cmd;
 mod iris_cmd;
 mod optics_cmd;
 mod output;
@@ -39,6 +40,17 @@ enum Command {
     Evaluate(iris_cmd::EvaluateArgs),
     /// Writes synthetic eye images (with ground truth JSON) in the evaluation layout.
     Synth(synth_cmd::SynthArgs),
+    /// Enrols images of one eye into a gallery (all or none).
+    Enroll(gallery_cmd::EnrollArgs),
+    /// 1:1: compares an image with an enrolled identity.
+    Verify(gallery_cmd::VerifyArgs),
+    /// 1:N: ranks the gallery's identities against an image.
+    Identify(gallery_cmd::IdentifyArgs),
+    /// Lists or removes enrolments.
+    Gallery {
+        #[command(subcommand)]
+        command: gallery_cmd::GalleryCommand,
+    },
 }
 
 fn run(cli: Cli) -> CliResult {
@@ -48,6 +60,10 @@ fn run(cli: Cli) -> CliResult {
         Command::Segment(args) => iris_cmd::segment(args),
         Command::Evaluate(args) => iris_cmd::run_evaluate(args),
         Command::Synth(args) => synth_cmd::run(args),
+        Command::Enroll(args) => gallery_cmd::enroll(args),
+        Command::Verify(args) => gallery_cmd::verify(args),
+        Command::Identify(args) => gallery_cmd::identify(args),
+        Command::Gallery { command } => gallery_cmd::gallery(command),
     }
 }
 

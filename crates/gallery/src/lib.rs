@@ -31,7 +31,11 @@ pub enum GalleryError {
     #[error("invalid {field}: {reason}")]
     Invalid { field: &'static str, reason: String },
     #[error("{path}: stored template {row} is unreadable: {reason}")]
-    BadTemplate { path: PathBuf, row: i64, reason: String },
+    BadTemplate {
+        path: PathBuf,
+        row: i64,
+        reason: String,
+    },
     #[error("{path}: {reason}")]
     Database { path: PathBuf, reason: String },
 }
@@ -51,7 +55,10 @@ impl Eye {
         match text.to_ascii_lowercase().as_str() {
             "left" | "l" => Ok(Eye::Left),
             "right" | "r" => Ok(Eye::Right),
-            other => Err(GalleryError::Invalid { field: "eye", reason: format!("'{other}' (use left or right)") }),
+            other => Err(GalleryError::Invalid {
+                field: "eye",
+                reason: format!("'{other}' (use left or right)"),
+            }),
         }
     }
 
@@ -91,8 +98,13 @@ impl Gallery {
     /// Opens (creating if needed) a gallery file.
     pub fn open(path: &Path) -> Result<Self> {
         let conn = Connection::open(path).map_err(|e| classify(path, e))?;
-        let g = Gallery { path: path.to_path_buf(), conn };
-        g.conn.busy_timeout(Duration::from_millis(1500)).map_err(|e| g.err(e))?;
+        let g = Gallery {
+            path: path.to_path_buf(),
+            conn,
+        };
+        g.conn
+            .busy_timeout(Duration::from_millis(1500))
+            .map_err(|e| g.err(e))?;
         g.init()?;
         Ok(g)
     }
@@ -102,10 +114,17 @@ impl Gallery {
     }
 
     fn init(&self) -> Result<()> {
-        let app: i32 = self.conn.query_row("PRAGMA application_id", [], |r| r.get(0)).map_err(|e| self.err(e))?;
+        let app: i32 = self
+            .conn
+            .query_row("PRAGMA application_id", [], |r| r.get(0))
+            .map_err(|e| self.err(e))?;
         let tables: i64 = self
             .conn
-            .query_row("SELECT count(*) FROM sqlite_master WHERE type = 'table'", [], |r| r.get(0))
+            .query_row(
+                "SELECT count(*) FROM sqlite_master WHERE type = 'table'",
+                [],
+                |r| r.get(0),
+            )
             .map_err(|e| self.err(e))?;
         if tables > 0 && app != APPLICATION_ID {
             return Err(GalleryError::Damaged {
@@ -135,15 +154,26 @@ impl Gallery {
                  PRAGMA user_version = {SCHEMA_VERSION};"
             ))
             .map_err(|e| self.err(e))?;
-        let check: String = self.conn.query_row("PRAGMA quick_check", [], |r| r.get(0)).map_err(|e| self.err(e))?;
+        let check: String = self
+            .conn
+            .query_row("PRAGMA quick_check", [], |r| r.get(0))
+            .map_err(|e| self.err(e))?;
         if check != "ok" {
-            return Err(GalleryError::Damaged { path: self.path.clone(), reason: check });
+            return Err(GalleryError::Damaged {
+                path: self.path.clone(),
+                reason: check,
+            });
         }
         Ok(())
     }
 
     /// Stores templates of one eye in one transaction: all of them or, on any failure, none.
-    pub fn enroll(&mut self, subject: &str, eye: Eye, templates: &[(String, Template)]) -> Result<Vec<i64>> {
+    pub fn enroll(
+        &mut self,
+        subject: &str,
+        eye: Eye,
+        templates: &[(String, Template)],
+    ) -> Result<Vec<i64>> {
         check_subject(subject)?;
         let path = self.path.clone();
         let tx = self.conn.transaction().map_err(|e| classify(&path, e))?;
@@ -161,7 +191,11 @@ impl Gallery {
     }
 
     /// Every template, or those of one subject (and eye).
-    pub fn templates(&self, subject: Option<&str>, eye: Option<Eye>) -> Result<Vec<StoredTemplate>> {
+    pub fn templates(
+        &self,
+        subject: Option<&str>,
+        eye: Option<Eye>,
+    ) -> Result<Vec<StoredTemplate>> {
         let mut stmt = self
             .conn
             .prepare(
@@ -171,7 +205,13 @@ impl Gallery {
             .map_err(|e| self.err(e))?;
         let rows = stmt
             .query_map(params![subject, eye.map(Eye::as_str)], |r| {
-                Ok((r.get::<_, i64>(0)?, r.get::<_, String>(1)?, r.get::<_, String>(2)?, r.get::<_, String>(3)?, r.get::<_, Vec<u8>>(4)?))
+                Ok((
+                    r.get::<_, i64>(0)?,
+                    r.get::<_, String>(1)?,
+                    r.get::<_, String>(2)?,
+                    r.get::<_, String>(3)?,
+                    r.get::<_, Vec<u8>>(4)?,
+                ))
             })
             .map_err(|e| self.err(e))?;
         let mut out = Vec::new();
@@ -182,7 +222,13 @@ impl Gallery {
                 row: id,
                 reason: e.to_string(),
             })?;
-            out.push(StoredTemplate { row: id, subject, eye: Eye::parse(&eye)?, source, template });
+            out.push(StoredTemplate {
+                row: id,
+                subject,
+                eye: Eye::parse(&eye)?,
+                source,
+                template,
+            });
         }
         Ok(out)
     }
@@ -194,11 +240,23 @@ impl Gallery {
             .prepare("SELECT subject, eye, count(*), min(enrolled_at) FROM templates GROUP BY subject, eye ORDER BY subject, eye")
             .map_err(|e| self.err(e))?;
         let rows = stmt
-            .query_map([], |r| Ok((r.get::<_, String>(0)?, r.get::<_, String>(1)?, r.get::<_, u32>(2)?, r.get::<_, String>(3)?)))
+            .query_map([], |r| {
+                Ok((
+                    r.get::<_, String>(0)?,
+                    r.get::<_, String>(1)?,
+                    r.get::<_, u32>(2)?,
+                    r.get::<_, String>(3)?,
+                ))
+            })
             .map_err(|e| self.err(e))?;
         rows.map(|row| {
             let (subject, eye, templates, enrolled_at) = row.map_err(|e| self.err(e))?;
-            Ok(EnrolmentSummary { subject, eye: Eye::parse(&eye)?, templates, enrolled_at })
+            Ok(EnrolmentSummary {
+                subject,
+                eye: Eye::parse(&eye)?,
+                templates,
+                enrolled_at,
+            })
         })
         .collect()
     }
@@ -221,7 +279,11 @@ impl Gallery {
     /// Whether a subject has any template.
     pub fn contains(&self, subject: &str) -> Result<bool> {
         self.conn
-            .query_row("SELECT 1 FROM templates WHERE subject = ?1 LIMIT 1", params![subject], |_| Ok(()))
+            .query_row(
+                "SELECT 1 FROM templates WHERE subject = ?1 LIMIT 1",
+                params![subject],
+                |_| Ok(()),
+            )
             .optional()
             .map(|r| r.is_some())
             .map_err(|e| self.err(e))
@@ -230,7 +292,10 @@ impl Gallery {
 
 fn check_subject(subject: &str) -> Result<()> {
     if subject.trim().is_empty() || subject.len() > 256 || subject.chars().any(|c| c.is_control()) {
-        return Err(GalleryError::Invalid { field: "id", reason: "must be 1–256 printable characters".into() });
+        return Err(GalleryError::Invalid {
+            field: "id",
+            reason: "must be 1–256 printable characters".into(),
+        });
     }
     Ok(())
 }
@@ -239,9 +304,13 @@ fn classify(path: &Path, e: rusqlite::Error) -> GalleryError {
     let path = path.to_path_buf();
     match e.sqlite_error_code() {
         Some(ErrorCode::DatabaseBusy | ErrorCode::DatabaseLocked) => GalleryError::Locked(path),
-        Some(ErrorCode::NotADatabase | ErrorCode::DatabaseCorrupt) => {
-            GalleryError::Damaged { path, reason: e.to_string() }
-        }
-        _ => GalleryError::Database { path, reason: e.to_string() },
+        Some(ErrorCode::NotADatabase | ErrorCode::DatabaseCorrupt) => GalleryError::Damaged {
+            path,
+            reason: e.to_string(),
+        },
+        _ => GalleryError::Database {
+            path,
+            reason: e.to_string(),
+        },
     }
 }

@@ -20,15 +20,27 @@ fn template(seed: usize) -> Template {
     for c in 0..128 {
         code.set(c % 8, c, 0, (c * 7 + seed) % 3 == 0, true);
     }
-    Template { encoder: "test".into(), code }
+    Template {
+        encoder: "test".into(),
+        code,
+    }
 }
 
 #[test]
 fn enrol_list_read_remove() {
     let db = temp_db("roundtrip");
     let mut g = Gallery::open(&db).unwrap();
-    g.enroll("alice", Eye::Left, &[("a1.png".into(), template(1)), ("a2.png".into(), template(2))]).unwrap();
-    g.enroll("bob", Eye::Right, &[("b1.png".into(), template(3))]).unwrap();
+    g.enroll(
+        "alice",
+        Eye::Left,
+        &[
+            ("a1.png".into(), template(1)),
+            ("a2.png".into(), template(2)),
+        ],
+    )
+    .unwrap();
+    g.enroll("bob", Eye::Right, &[("b1.png".into(), template(3))])
+        .unwrap();
     drop(g);
     let mut g = Gallery::open(&db).unwrap();
     let list = g.list().unwrap();
@@ -37,7 +49,10 @@ fn enrol_list_read_remove() {
     let alice = g.templates(Some("alice"), None).unwrap();
     assert_eq!(alice[1].template, template(2));
     assert_eq!(g.remove("alice", Some(Eye::Left)).unwrap(), 2);
-    assert!(matches!(g.remove("alice", None), Err(GalleryError::NotFound(_))));
+    assert!(matches!(
+        g.remove("alice", None),
+        Err(GalleryError::NotFound(_))
+    ));
     assert!(g.contains("bob").unwrap());
 }
 
@@ -45,31 +60,46 @@ fn enrol_list_read_remove() {
 fn a_locked_gallery_is_a_clear_error_and_keeps_earlier_enrolments() {
     let db = temp_db("locked");
     let mut g = Gallery::open(&db).unwrap();
-    g.enroll("alice", Eye::Left, &[("a1.png".into(), template(1))]).unwrap();
+    g.enroll("alice", Eye::Left, &[("a1.png".into(), template(1))])
+        .unwrap();
     // Another process holds the write lock.
     let other = rusqlite::Connection::open(&db).unwrap();
     other.execute_batch("BEGIN EXCLUSIVE").unwrap();
-    let e = g.enroll("bob", Eye::Left, &[("b1.png".into(), template(2))]).unwrap_err();
+    let e = g
+        .enroll("bob", Eye::Left, &[("b1.png".into(), template(2))])
+        .unwrap_err();
     assert!(matches!(e, GalleryError::Locked(_)), "{e}");
     assert!(e.to_string().contains("locked"), "{e}");
     other.execute_batch("ROLLBACK").unwrap();
     drop(other);
     assert_eq!(g.templates(None, None).unwrap().len(), 1);
-    g.enroll("bob", Eye::Left, &[("b1.png".into(), template(2))]).unwrap();
+    g.enroll("bob", Eye::Left, &[("b1.png".into(), template(2))])
+        .unwrap();
     assert_eq!(g.list().unwrap().len(), 2);
 }
 
 #[test]
 fn damaged_and_foreign_files_are_refused_without_touching_them() {
     let db = temp_db("damaged");
-    std::fs::write(&db, b"this is not an sqlite database, it is a text file that got the wrong name").unwrap();
+    std::fs::write(
+        &db,
+        b"this is not an sqlite database, it is a text file that got the wrong name",
+    )
+    .unwrap();
     let before = std::fs::read(&db).unwrap();
     let e = Gallery::open(&db).err().expect("refused");
     assert!(matches!(e, GalleryError::Damaged { .. }), "{e}");
-    assert_eq!(std::fs::read(&db).unwrap(), before, "the file must be left as it was");
+    assert_eq!(
+        std::fs::read(&db).unwrap(),
+        before,
+        "the file must be left as it was"
+    );
 
     let foreign = temp_db("foreign");
-    rusqlite::Connection::open(&foreign).unwrap().execute_batch("CREATE TABLE t (x)").unwrap();
+    rusqlite::Connection::open(&foreign)
+        .unwrap()
+        .execute_batch("CREATE TABLE t (x)")
+        .unwrap();
     let e = Gallery::open(&foreign).err().expect("refused");
     assert!(e.to_string().contains("another application"), "{e}");
 
@@ -78,7 +108,12 @@ fn damaged_and_foreign_files_are_refused_without_touching_them() {
     {
         let mut g = Gallery::open(&good).unwrap();
         for i in 0..50 {
-            g.enroll(&format!("s{i}"), Eye::Left, &[("x.png".into(), template(i))]).unwrap();
+            g.enroll(
+                &format!("s{i}"),
+                Eye::Left,
+                &[("x.png".into(), template(i))],
+            )
+            .unwrap();
         }
     }
     let cut = good.with_file_name("cut.db");
@@ -93,20 +128,36 @@ fn damaged_and_foreign_files_are_refused_without_touching_them() {
 fn a_damaged_template_names_its_row() {
     let db = temp_db("badtemplate");
     let mut g = Gallery::open(&db).unwrap();
-    let ids = g.enroll("alice", Eye::Left, &[("a1.png".into(), template(1))]).unwrap();
+    let ids = g
+        .enroll("alice", Eye::Left, &[("a1.png".into(), template(1))])
+        .unwrap();
     let raw = rusqlite::Connection::open(&db).unwrap();
-    raw.execute("UPDATE templates SET template = substr(template, 1, 40) WHERE id = ?1", [ids[0]]).unwrap();
+    raw.execute(
+        "UPDATE templates SET template = substr(template, 1, 40) WHERE id = ?1",
+        [ids[0]],
+    )
+    .unwrap();
     let e = g.templates(Some("alice"), None).unwrap_err();
-    assert!(matches!(e, GalleryError::BadTemplate { row, .. } if row == ids[0]), "{e}");
-    assert!(e.to_string().contains("truncated") || e.to_string().contains("checksum"), "{e}");
+    assert!(
+        matches!(e, GalleryError::BadTemplate { row, .. } if row == ids[0]),
+        "{e}"
+    );
+    assert!(
+        e.to_string().contains("truncated") || e.to_string().contains("checksum"),
+        "{e}"
+    );
 }
 
 #[test]
 fn bad_subject_ids_and_eyes_are_refused() {
     let db = temp_db("ids");
     let mut g = Gallery::open(&db).unwrap();
-    assert!(g.enroll("", Eye::Left, &[("x".into(), template(1))]).is_err());
-    assert!(g.enroll("a\nb", Eye::Left, &[("x".into(), template(1))]).is_err());
+    assert!(g
+        .enroll("", Eye::Left, &[("x".into(), template(1))])
+        .is_err());
+    assert!(g
+        .enroll("a\nb", Eye::Left, &[("x".into(), template(1))])
+        .is_err());
     assert!(Eye::parse("middle").is_err());
     assert!(g.list().unwrap().is_empty());
 }
