@@ -6,7 +6,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn wfiris(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wfiris")).args(args).output().expect("the binary runs")
+    Command::new(env!("CARGO_BIN_EXE_wfiris"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -19,7 +22,11 @@ fn scratch(name: &str) -> PathBuf {
 fn assert_bad_input(out: &Output, needle: &str) {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "stderr: {stderr}");
-    assert_eq!(stderr.trim_end().lines().count(), 1, "one line expected: {stderr}");
+    assert_eq!(
+        stderr.trim_end().lines().count(),
+        1,
+        "one line expected: {stderr}"
+    );
     assert!(stderr.contains(needle), "'{needle}' not in: {stderr}");
 }
 
@@ -28,14 +35,34 @@ fn s(p: &Path) -> &str {
 }
 
 fn synth(dir: &Path, identities: &str, images: &str) {
-    let out = wfiris(&["synth", "--identities", identities, "--images-per-eye", images, "--out", s(dir)]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = wfiris(&[
+        "synth",
+        "--identities",
+        identities,
+        "--images-per-eye",
+        images,
+        "--out",
+        s(dir),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 fn gallery_subjects(db: &Path) -> usize {
     let out = wfiris(&["gallery", "list", "--db", s(db)]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap().as_array().unwrap().len()
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice::<serde_json::Value>(&out.stdout)
+        .unwrap()
+        .as_array()
+        .unwrap()
+        .len()
 }
 
 #[test]
@@ -44,13 +71,35 @@ fn enrol_verify_identify_on_synthetic_eyes() {
     synth(&dir.join("eyes"), "3", "3");
     let db = dir.join("g.db");
     let img = |eye: &str, k: u32| dir.join("eyes").join(eye).join(format!("{eye}_{k}.png"));
-    for (id, eye, folder) in [("p1", "left", "001L"), ("p1", "right", "001R"), ("p2", "left", "002L")] {
-        let out = wfiris(&["enroll", "--db", s(&db), "--id", id, "--eye", eye, s(&img(folder, 1)), s(&img(folder, 2))]);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for (id, eye, folder) in [
+        ("p1", "left", "001L"),
+        ("p1", "right", "001R"),
+        ("p2", "left", "002L"),
+    ] {
+        let out = wfiris(&[
+            "enroll",
+            "--db",
+            s(&db),
+            "--id",
+            id,
+            "--eye",
+            eye,
+            s(&img(folder, 1)),
+            s(&img(folder, 2)),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
     let verify = |id: &str, probe: &Path| -> serde_json::Value {
         let out = wfiris(&["verify", "--db", s(&db), "--id", id, s(probe)]);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         serde_json::from_slice(&out.stdout).unwrap()
     };
     assert_eq!(verify("p1", &img("001L", 3))["decision"], "accept");
@@ -75,10 +124,23 @@ fn bad_images_are_refused_and_the_gallery_keeps_its_enrolments() {
     synth(&dir.join("eyes"), "1", "1");
     let good = dir.join("eyes/001L/001L_1.png");
     let db = dir.join("g.db");
-    assert!(wfiris(&["enroll", "--db", s(&db), "--id", "p1", "--eye", "left", s(&good)]).status.success());
+    assert!(wfiris(&[
+        "enroll",
+        "--db",
+        s(&db),
+        "--id",
+        "p1",
+        "--eye",
+        "left",
+        s(&good)
+    ])
+    .status
+    .success());
 
     let blank = dir.join("blank.png");
-    image::GrayImage::from_pixel(320, 280, image::Luma([128])).save(&blank).unwrap();
+    image::GrayImage::from_pixel(320, 280, image::Luma([128]))
+        .save(&blank)
+        .unwrap();
     let noise = dir.join("noise.png");
     let mut x = 12345u32;
     image::GrayImage::from_fn(320, 280, |_, _| {
@@ -88,7 +150,9 @@ fn bad_images_are_refused_and_the_gallery_keeps_its_enrolments() {
     .save(&noise)
     .unwrap();
     let gradient = dir.join("gradient.png");
-    image::GrayImage::from_fn(320, 280, |i, j| image::Luma([((i + j) / 3) as u8])).save(&gradient).unwrap();
+    image::GrayImage::from_fn(320, 280, |i, j| image::Luma([((i + j) / 3) as u8]))
+        .save(&gradient)
+        .unwrap();
     let jpeg = dir.join("eye.jpg");
     image::open(&good).unwrap().to_luma8().save(&jpeg).unwrap();
     let bytes = std::fs::read(&jpeg).unwrap();
@@ -108,14 +172,57 @@ fn bad_images_are_refused_and_the_gallery_keeps_its_enrolments() {
         (&text, "not an image"),
         (&dir.join("missing.png"), "missing.png"),
     ] {
-        assert_bad_input(&wfiris(&["enroll", "--db", s(&db), "--id", "p2", "--eye", "left", s(file)]), needle);
-        assert_bad_input(&wfiris(&["verify", "--db", s(&db), "--id", "p1", s(file)]), needle);
+        assert_bad_input(
+            &wfiris(&[
+                "enroll",
+                "--db",
+                s(&db),
+                "--id",
+                "p2",
+                "--eye",
+                "left",
+                s(file),
+            ]),
+            needle,
+        );
+        assert_bad_input(
+            &wfiris(&["verify", "--db", s(&db), "--id", "p1", s(file)]),
+            needle,
+        );
     }
     // A bad image among good ones refuses the whole enrolment.
-    assert_bad_input(&wfiris(&["enroll", "--db", s(&db), "--id", "p3", "--eye", "left", s(&good), s(&blank)]), "blank");
+    assert_bad_input(
+        &wfiris(&[
+            "enroll",
+            "--db",
+            s(&db),
+            "--id",
+            "p3",
+            "--eye",
+            "left",
+            s(&good),
+            s(&blank),
+        ]),
+        "blank",
+    );
     assert_eq!(gallery_subjects(&db), 1);
-    assert_bad_input(&wfiris(&["enroll", "--db", s(&db), "--id", "p3", "--eye", "middle", s(&good)]), "eye");
-    assert_bad_input(&wfiris(&["verify", "--db", s(&db), "--id", "nobody", s(&good)]), "no enrolment for 'nobody'");
+    assert_bad_input(
+        &wfiris(&[
+            "enroll",
+            "--db",
+            s(&db),
+            "--id",
+            "p3",
+            "--eye",
+            "middle",
+            s(&good),
+        ]),
+        "eye",
+    );
+    assert_bad_input(
+        &wfiris(&["verify", "--db", s(&db), "--id", "nobody", s(&good)]),
+        "no enrolment for 'nobody'",
+    );
     std::fs::remove_dir_all(dir).ok();
 }
 
@@ -126,26 +233,56 @@ fn locked_damaged_and_tampered_galleries_are_clear_errors() {
     let good = dir.join("eyes/001L/001L_1.png");
     let probe = dir.join("eyes/001L/001L_2.png");
     let db = dir.join("g.db");
-    assert!(wfiris(&["enroll", "--db", s(&db), "--id", "p1", "--eye", "left", s(&good)]).status.success());
+    assert!(wfiris(&[
+        "enroll",
+        "--db",
+        s(&db),
+        "--id",
+        "p1",
+        "--eye",
+        "left",
+        s(&good)
+    ])
+    .status
+    .success());
 
     // Locked by another writer.
     let other = rusqlite::Connection::open(&db).unwrap();
     other.execute_batch("BEGIN EXCLUSIVE").unwrap();
-    assert_bad_input(&wfiris(&["enroll", "--db", s(&db), "--id", "p2", "--eye", "left", s(&good)]), "locked");
+    assert_bad_input(
+        &wfiris(&[
+            "enroll",
+            "--db",
+            s(&db),
+            "--id",
+            "p2",
+            "--eye",
+            "left",
+            s(&good),
+        ]),
+        "locked",
+    );
     other.execute_batch("ROLLBACK").unwrap();
     drop(other);
     assert_eq!(gallery_subjects(&db), 1);
 
     // A stored template damaged in place.
     let raw = rusqlite::Connection::open(&db).unwrap();
-    raw.execute("UPDATE templates SET template = zeroblob(64)", []).unwrap();
+    raw.execute("UPDATE templates SET template = zeroblob(64)", [])
+        .unwrap();
     drop(raw);
-    assert_bad_input(&wfiris(&["verify", "--db", s(&db), "--id", "p1", s(&probe)]), "unreadable");
+    assert_bad_input(
+        &wfiris(&["verify", "--db", s(&db), "--id", "p1", s(&probe)]),
+        "unreadable",
+    );
 
     // Not a database at all.
     let junk = dir.join("junk.db");
     std::fs::write(&junk, vec![0x42u8; 8192]).unwrap();
-    assert_bad_input(&wfiris(&["gallery", "list", "--db", s(&junk)]), "damaged or not a wfiris gallery");
+    assert_bad_input(
+        &wfiris(&["gallery", "list", "--db", s(&junk)]),
+        "damaged or not a wfiris gallery",
+    );
     assert_eq!(std::fs::read(&junk).unwrap(), vec![0x42u8; 8192]);
     std::fs::remove_dir_all(dir).ok();
 }
@@ -154,12 +291,23 @@ fn locked_damaged_and_tampered_galleries_are_clear_errors() {
 fn casia_iris_v1_evaluation_meets_the_targets() {
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/casia-iris-v1");
     if !data.is_dir() {
-        assert!(std::env::var("CI").is_err(), "CI must have ../shared/data/casia-iris-v1 ({})", data.display());
-        println!("skipped: {} not found (CASIA-IrisV1 is not shipped with wfiris)", data.display());
+        assert!(
+            std::env::var("CI").is_err(),
+            "CI must have ../shared/data/casia-iris-v1 ({})",
+            data.display()
+        );
+        println!(
+            "skipped: {} not found (CASIA-IrisV1 is not shipped with wfiris)",
+            data.display()
+        );
         return;
     }
     let out = wfiris(&["evaluate", s(&data), "--format", "json"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(r["images"], 420);
     assert_eq!(r["genuine_pairs"], 1260);

@@ -18,7 +18,7 @@ fn temp_db(name: &str) -> PathBuf {
 fn template(seed: usize) -> Template {
     let mut code = IrisCode::new(8, 128, 2);
     for c in 0..128 {
-        code.set(c % 8, c, 0, (c * 7 + seed) % 3 == 0, true);
+        code.set(c % 8, c, 0, (c * 7 + seed).is_multiple_of(3), true);
     }
     Template {
         encoder: "test".into(),

@@ -11,10 +11,15 @@ fn pipeline(c: &mut Criterion) {
     let p = Pipeline::new(IrisConfig::default()).unwrap();
     let scene = SceneConfig::default();
     let (img, _) = render(&EyeIdentity::new(scene.seed, 1, Side::Left), 1, &scene);
-    c.bench_function("encode_320x280_synthetic", |b| b.iter(|| black_box(p.encode(&img).unwrap())));
-    let casia = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/casia-iris-v1/001/001_1_1.jpg");
+    c.bench_function("encode_320x280_synthetic", |b| {
+        b.iter(|| black_box(p.encode(&img).unwrap()))
+    });
+    let casia = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/casia-iris-v1/001/001_1_1.jpg");
     if let Ok(img) = GreyImage::open(&casia) {
-        c.bench_function("encode_320x280_casia_001_1_1", |b| b.iter(|| black_box(p.encode(&img).unwrap())));
+        c.bench_function("encode_320x280_casia_001_1_1", |b| {
+            b.iter(|| black_box(p.encode(&img).unwrap()))
+        });
     }
 }
 
@@ -43,7 +48,12 @@ fn matching(c: &mut Criterion) {
         b.iter(|| {
             let mut acc = 0u32;
             for g in &gallery {
-                let r = compare_words(probe_code.code_words(), probe_code.mask_words(), g.code_words(), g.mask_words());
+                let r = compare_words(
+                    probe_code.code_words(),
+                    probe_code.mask_words(),
+                    g.code_words(),
+                    g.mask_words(),
+                );
                 acc = acc.wrapping_add(r.differing);
             }
             black_box(acc)

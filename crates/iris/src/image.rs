@@ -96,7 +96,7 @@ impl GreyImage {
             reason,
         };
         let bytes = std::fs::read(path).map_err(|e| err(e.to_string()))?;
-        Self::decode(&bytes).map_err(|reason| err(reason))
+        Self::decode(&bytes).map_err(err)
     }
 
     /// Decodes an image file held in memory; the error is a reason, without the file name.

@@ -431,13 +431,19 @@ fn integro_differential(
             for sec in 0..sectors {
                 let p = &profile[sec * nr..(sec + 1) * nr];
                 let out = &mut smoothed[sec * nr..(sec + 1) * nr];
-                for k in 5..nr.saturating_sub(5) {
-                    let mut acc = 0.0;
-                    for (j, &kv) in kernel.iter().enumerate() {
-                        let kk = k + j - 4;
-                        acc += kv * (p[kk + 1] - p[kk - 1]) / (2.0 * dr);
-                    }
-                    out[k] = acc / ksum;
+                // Gaussian-smoothed central difference: Σ_j g_j·(p[k+j−3] − p[k+j−5]) / 2dr.
+                for (k, o) in out
+                    .iter_mut()
+                    .enumerate()
+                    .take(nr.saturating_sub(5))
+                    .skip(5)
+                {
+                    let acc: f32 = kernel
+                        .iter()
+                        .enumerate()
+                        .map(|(j, &kv)| kv * (p[k + j - 3] - p[k + j - 5]))
+                        .sum();
+                    *o = acc / (2.0 * dr * ksum);
                 }
             }
             for k in 5..nr.saturating_sub(5) {
