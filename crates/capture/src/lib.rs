@@ -1,0 +1,289 @@
+//! Simulated capture: a best-focus eye image of known scale, imaged through a [`wfiris_optics::Camera`] at an object
+//! distance onto its sensor.
+//!
+//! The chain (paper Sec. 5.D): the reference is resampled to a sub-pixel grid at the sensor by the magnification at
+//! that distance ([`Scene`]); convolved by FFT with the camera's PSF at that distance, resampled to the same grid
+//! ([`blur`]); integrated over each pixel's area; then Poisson shot noise from a photon budget, Gaussian read noise
+//! and an ADC ([`Detector::expose`]). Everything is deterministic per seed.
+
+mod convolve;
+
+use num_complex::Complex32;
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal, Poisson};
+use rand_pcg::Pcg64;
+use serde::{Deserialize, Serialize};
+use wfiris_iris::GreyImage;
+use wfiris_optics::{Camera, Psf, PsfEngine};
+
+pub use convolve::Convolver;
+
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum CaptureError {
+    #[error("{field}: {reason}")]
+    Invalid { field: &'static str, reason: String },
+    #[error(transparent)]
+    Optics(#[from] wfiris_optics::OpticsError),
+}
+
+pub type Result<T> = std::result::Result<T, CaptureError>;
+
+/// The detector: photon budget, read noise, ADC. Defaults: a 4.65 µm interline CCD (Sony ICX204-class) — full well
+/// ≈ 20,000 e⁻, read noise ≈ 10 e⁻, 10-bit ADC spanning the full well.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Detector {
+    /// Electrons collected by a pixel that sees a white (1.0) object at F/3.5: the photon budget of the illumination
+    /// and exposure. Cameras at another F-number collect (3.5/F#)² of it.
+    pub white_electrons_at_f3_5: f64,
+    /// Full-well capacity, e⁻: the ADC's full scale.
+    pub full_well_electrons: f64,
+    pub read_noise_electrons: f64,
+    pub adc_bits: u32,
+    /// Sub-pixels per pixel side used for the optical convolution before integration over the pixel.
+    pub subpixels: usize,
+}
+
+impl Default for Detector {
+    fn default() -> Self {
+        Self {
+            white_electrons_at_f3_5: 20_000.0,
+            full_well_electrons: 20_000.0,
+            read_noise_electrons: 10.0,
+            adc_bits: 10,
+            subpixels: 3,
+        }
+    }
+}
+
+impl Detector {
+    pub fn validate(&self) -> Result<()> {
+        let bad = |field, reason: String| Err(CaptureError::Invalid { field, reason });
+        if !(self.white_electrons_at_f3_5.is_finite() && self.white_electrons_at_f3_5 > 0.0) {
+            return bad(
+                "detector.white_electrons_at_f3_5",
+                format!("must be > 0, got {}", self.white_electrons_at_f3_5),
+            );
+        }
+        if !(self.full_well_electrons.is_finite() && self.full_well_electrons > 0.0) {
+            return bad(
+                "detector.full_well_electrons",
+                format!("must be > 0, got {}", self.full_well_electrons),
+            );
+        }
+        if !(self.read_noise_electrons.is_finite() && self.read_noise_electrons >= 0.0) {
+            return bad(
+                "detector.read_noise_electrons",
+                format!("must be ≥ 0, got {}", self.read_noise_electrons),
+            );
+        }
+        if !(1..=16).contains(&self.adc_bits) {
+            return bad(
+                "detector.adc_bits",
+                format!("must be in 1..=16, got {}", self.adc_bits),
+            );
+        }
+        if !(1..=8).contains(&self.subpixels) {
+            return bad(
+                "detector.subpixels",
+                format!("must be in 1..=8, got {}", self.subpixels),
+            );
+        }
+        Ok(())
+    }
+
+    /// Electrons for a white object through a lens of `f_number`: the budget scaled by (3.5/F#)².
+    pub fn white_electrons(&self, f_number: f64) -> f64 {
+        self.white_electrons_at_f3_5 * (3.5 / f_number).powi(2)
+    }
+
+    /// Noise-free signal (white = 1) → electrons → shot noise → read noise → ADC → [0, 1] (DN / full scale).
+    pub fn expose(&self, signal: &GreyImage, f_number: f64, seed: u64) -> GreyImage {
+        let mut rng = Pcg64::seed_from_u64(seed);
+        let white = self.white_electrons(f_number);
+        let read = Normal::new(0.0, self.read_noise_electrons.max(0.0)).expect("finite");
+        let levels = ((1u64 << self.adc_bits) - 1) as f64;
+        let data = signal
+            .data()
+            .iter()
+            .map(|&v| {
+                let e = shot_noise(v.max(0.0) as f64 * white, &mut rng) + read.sample(&mut rng);
+                let dn = (e / self.full_well_electrons * levels)
+                    .round()
+                    .clamp(0.0, levels);
+                (dn / levels) as f32
+            })
+            .collect();
+        GreyImage::new(signal.width(), signal.height(), data).expect("same size")
+    }
+
+    /// Standard deviation of the noise, in units of full scale, at a mean signal `v` (white = 1), for filter design.
+    pub fn noise_sigma(&self, v: f64, f_number: f64) -> f64 {
+        let e = v * self.white_electrons(f_number);
+        let adc = self.full_well_electrons / ((1u64 << self.adc_bits) - 1) as f64;
+        (e + self.read_noise_electrons.powi(2) + adc * adc / 12.0).sqrt() / self.full_well_electrons
+    }
+}
+
+/// One Poisson draw with mean `mean_e` electrons.
+pub fn shot_noise(mean_e: f64, rng: &mut Pcg64) -> f64 {
+    if mean_e <= 0.0 {
+        return 0.0;
+    }
+    Poisson::new(mean_e)
+        .map(|p| p.sample(rng))
+        .unwrap_or(mean_e)
+}
+
+/// A best-focus reference image of an eye and its scale at the object.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub image: GreyImage,
+    /// Object size of one reference pixel, mm.
+    pub mm_per_px: f64,
+}
+
+impl Scene {
+    /// Scale from the iris: `iris_diameter_px` measured in the image spans `iris_diameter_mm` (≈ 11 mm in people).
+    pub fn from_iris(
+        image: GreyImage,
+        iris_diameter_px: f64,
+        iris_diameter_mm: f64,
+    ) -> Result<Self> {
+        if !(iris_diameter_px > 0.0
+            && iris_diameter_mm > 0.0
+            && iris_diameter_px.is_finite()
+            && iris_diameter_mm.is_finite())
+        {
+            return Err(CaptureError::Invalid {
+                field: "scene",
+                reason: "iris diameter must be > 0".into(),
+            });
+        }
+        Ok(Self {
+            image,
+            mm_per_px: iris_diameter_mm / iris_diameter_px,
+        })
+    }
+}
+
+/// The PSF resampled onto a grid of spacing `spacing_um` (energy-conserving bilinear splatting), cropped to the
+/// square holding 99.9 % of its energy; the chief ray stays at the returned array's centre.
+pub fn resample_psf(psf: &Psf, spacing_um: f64) -> (usize, Vec<f32>) {
+    let window = psf.energy_window(0.999);
+    let src = psf.crop(window);
+    let ratio = src.dx_um() / spacing_um;
+    let half = ((src.size() / 2) as f64 * ratio).ceil() as usize + 1;
+    let n = 2 * half + 1;
+    let mut out = vec![0.0f32; n * n];
+    let c_src = (src.size() / 2) as f64;
+    for iy in 0..src.size() {
+        let y = (iy as f64 - c_src) * ratio + half as f64;
+        let (y0, fy) = (y.floor() as usize, (y - y.floor()) as f32);
+        for ix in 0..src.size() {
+            let v = src.data()[iy * src.size() + ix];
+            if v == 0.0 {
+                continue;
+            }
+            let x = (ix as f64 - c_src) * ratio + half as f64;
+            let (x0, fx) = (x.floor() as usize, (x - x.floor()) as f32);
+            if x0 + 1 >= n || y0 + 1 >= n {
+                continue;
+            }
+            out[y0 * n + x0] += v * (1.0 - fx) * (1.0 - fy);
+            out[y0 * n + x0 + 1] += v * fx * (1.0 - fy);
+            out[(y0 + 1) * n + x0] += v * (1.0 - fx) * fy;
+            out[(y0 + 1) * n + x0 + 1] += v * fx * fy;
+        }
+    }
+    let total: f32 = out.iter().sum();
+    if total > 0.0 {
+        out.iter_mut().for_each(|v| *v /= total);
+    }
+    (n, out)
+}
+
+/// A PSF engine whose samples fall on the capture's sub-pixel grid (pitch / subpixels), so that the PSF needs no
+/// resampling: the FFT size M is chosen so that λ·F#·N/M = pitch/k (to the rounding of M).
+pub fn capture_engine(camera: &Camera, detector: &Detector) -> Result<PsfEngine> {
+    detector.validate()?;
+    let n = camera.spec().sampling.pupil_samples;
+    let q_um = camera.sensor().pitch_um / detector.subpixels as f64;
+    let lambda_fno_um = camera.wavelength_nm() * 1e-3 * camera.f_number();
+    let q = (lambda_fno_um / q_um).max(1.0);
+    Ok(PsfEngine::new(
+        n,
+        q,
+        camera.wavelength_nm() * 1e-3,
+        camera.f_number(),
+    )?)
+}
+
+/// The noise-free sensor image of `scene` at `distance_mm` through `camera` with `psf` (the camera's PSF at that
+/// distance, ideally from [`capture_engine`]): resampled by the magnification, convolved, integrated over the
+/// pixels. Values: white object = 1.
+pub fn blur(
+    camera: &Camera,
+    psf: &Psf,
+    scene: &Scene,
+    distance_mm: f64,
+    detector: &Detector,
+) -> Result<GreyImage> {
+    detector.validate()?;
+    let m = camera.magnification(distance_mm)?;
+    let k = detector.subpixels;
+    let pitch_um = camera.sensor().pitch_um;
+    let q_um = pitch_um / k as f64;
+    // Reference pixel at the sensor, µm; sensor pixels the reference covers.
+    let ref_um = scene.mm_per_px * 1e3 * m;
+    let sw = ((scene.image.width() as f64 * ref_um / pitch_um).floor() as usize)
+        .clamp(1, camera.sensor().width_px as usize);
+    let sh = ((scene.image.height() as f64 * ref_um / pitch_um).floor() as usize)
+        .clamp(1, camera.sensor().height_px as usize);
+    let (gw, gh) = (sw * k, sh * k);
+    // Reference → sub-pixel grid (bilinear; a box pre-filter first when the grid is coarser than the reference).
+    let step = q_um / ref_um;
+    let pre = step.floor() as usize;
+    let reference = if pre >= 2 {
+        scene.image.downscaled(pre)
+    } else {
+        scene.image.clone()
+    };
+    let scale = if pre >= 2 { pre as f64 } else { 1.0 };
+    let mut grid = vec![0.0f32; gw * gh];
+    let mean = reference.data().iter().sum::<f32>() / reference.data().len() as f32;
+    for gy in 0..gh {
+        let y = ((gy as f64 + 0.5) * step / scale - 0.5) as f32;
+        for gx in 0..gw {
+            let x = ((gx as f64 + 0.5) * step / scale - 0.5) as f32;
+            grid[gy * gw + gx] = reference.sample(x, y).unwrap_or(mean);
+        }
+    }
+    let (n, kernel) = if (psf.dx_um() / q_um - 1.0).abs() < 5e-3 {
+        let c = psf.crop(psf.energy_window(0.999));
+        let total: f32 = c.data().iter().sum();
+        (c.size(), c.data().iter().map(|v| v / total).collect())
+    } else {
+        resample_psf(psf, q_um)
+    };
+    let blurred = Convolver::new(gw, gh, n).convolve(&grid, &kernel);
+    // Integrate over each pixel (100 % fill factor: all k×k sub-pixels; less: the central ones).
+    let active = ((k as f64 * camera.sensor().fill_factor.sqrt()).round() as usize).clamp(1, k);
+    let off = (k - active) / 2;
+    let inv = 1.0 / (active * active) as f32;
+    let mut out = vec![0.0f32; sw * sh];
+    for y in 0..sh {
+        for x in 0..sw {
+            let mut acc = 0.0;
+            for dy in 0..active {
+                let row = &blurred[(y * k + off + dy) * gw + x * k + off..][..active];
+                acc += row.iter().sum::<f32>();
+            }
+            out[y * sw + x] = acc * inv;
+        }
+    }
+    Ok(GreyImage::new(sw, sh, out).expect("sizes match"))
+}
+
+/// Complex helper re-exported for the decoder.
+pub type C32 = Complex32;

@@ -1,0 +1,189 @@
+//! Simulated capture against independent facts: a slanted edge's measured MTF is the model's (optics × pixel), and
+//! shot noise has variance equal to its mean in electrons.
+
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+use wfiris_capture::{blur, capture_engine, shot_noise, Detector, Scene};
+use wfiris_iris::GreyImage;
+use wfiris_optics::otf::pixel_mtf;
+use wfiris_optics::units::MM_PER_IN;
+use wfiris_optics::Camera;
+
+/// A sharp, anti-aliased edge at `angle_deg` from vertical through the image centre: 0.2 left, 0.8 right.
+fn edge(n: usize, angle_deg: f64) -> GreyImage {
+    let (s, c) = angle_deg.to_radians().sin_cos();
+    let mid = n as f64 / 2.0;
+    let data = (0..n * n)
+        .map(|i| {
+            let (x, y) = ((i % n) as f64 - mid, (i / n) as f64 - mid);
+            // Signed distance to the edge, px; coverage over the pixel ≈ clamp(d + ½).
+            let d = x * c - y * s;
+            (0.2 + 0.6 * (d + 0.5).clamp(0.0, 1.0)) as f32
+        })
+        .collect();
+    GreyImage::new(n, n, data).unwrap()
+}
+
+/// MTF of a slanted-edge capture (ISO 12233 style): per-row edge positions fitted by a line, pixels binned by their
+/// distance to it at ¼ px, ESF → LSF (Hann window) → |DFT| at `freqs` (cycles/px along the edge normal).
+fn slanted_edge_mtf(img: &GreyImage, freqs: &[f64]) -> Vec<f64> {
+    let (w, h) = (img.width(), img.height());
+    let rows: Vec<(f64, f64)> = (h / 8..h - h / 8)
+        .map(|y| {
+            let (mut s, mut sw) = (0.0, 0.0);
+            for x in 1..w - 1 {
+                let d = (img.at(x + 1, y) - img.at(x - 1, y)).abs() as f64;
+                s += d * x as f64;
+                sw += d;
+            }
+            (y as f64, s / sw)
+        })
+        .collect();
+    let n = rows.len() as f64;
+    let (my, mx) = (
+        rows.iter().map(|r| r.0).sum::<f64>() / n,
+        rows.iter().map(|r| r.1).sum::<f64>() / n,
+    );
+    let b = rows.iter().map(|r| (r.0 - my) * (r.1 - mx)).sum::<f64>()
+        / rows.iter().map(|r| (r.0 - my).powi(2)).sum::<f64>();
+    let cos = 1.0 / (1.0 + b * b).sqrt();
+    let bins_per_px = 4.0;
+    let half = 24.0;
+    let nb = (2.0 * half * bins_per_px) as usize;
+    let (mut sum, mut count) = (vec![0.0; nb], vec![0usize; nb]);
+    for y in h / 8..h - h / 8 {
+        for x in 0..w {
+            let d = (x as f64 - (mx + b * (y as f64 - my))) * cos;
+            let k = ((d + half) * bins_per_px).floor();
+            if k >= 0.0 && (k as usize) < nb {
+                sum[k as usize] += img.at(x, y) as f64;
+                count[k as usize] += 1;
+            }
+        }
+    }
+    let esf: Vec<f64> = sum
+        .iter()
+        .zip(&count)
+        .map(|(s, &c)| s / c.max(1) as f64)
+        .collect();
+    let lsf: Vec<f64> = (0..nb)
+        .map(|i| {
+            let d = if i == 0 || i + 1 == nb {
+                0.0
+            } else {
+                (esf[i + 1] - esf[i - 1]) / 2.0
+            };
+            d * 0.5 * (1.0 - (std::f64::consts::TAU * i as f64 / (nb - 1) as f64).cos())
+        })
+        .collect();
+    let dc: f64 = lsf.iter().sum();
+    freqs
+        .iter()
+        .map(|f| {
+            let (mut re, mut im) = (0.0, 0.0);
+            for (i, v) in lsf.iter().enumerate() {
+                let x = i as f64 / bins_per_px;
+                re += v * (std::f64::consts::TAU * f * x).cos();
+                im -= v * (std::f64::consts::TAU * f * x).sin();
+            }
+            // The ¼-px bins and the central difference blur the ESF a little: divide out their sinc.
+            let bin = std::f64::consts::PI * f / bins_per_px;
+            let diff = (2.0 * bin).sin() / (2.0 * bin);
+            let binning = bin.sin() / bin;
+            (re * re + im * im).sqrt() / dc / (diff * binning)
+        })
+        .collect()
+}
+
+#[test]
+fn slanted_edge_mtf_matches_optics_times_pixel() {
+    let camera = Camera::preset("traditional").unwrap();
+    let detector = Detector::default();
+    let engine = capture_engine(&camera, &detector).unwrap();
+    assert!(
+        (engine.dx_um() * detector.subpixels as f64 / camera.sensor().pitch_um - 1.0).abs() < 5e-3
+    );
+    for d_in in [21.5, 21.0, 22.5] {
+        let d = d_in * MM_PER_IN;
+        let m = camera.magnification(d).unwrap();
+        // Reference pixels of 0.6 µm at the sensor: far finer than the 2.3 µm sub-pixels.
+        let scene = Scene {
+            image: edge(900, 5.0),
+            mm_per_px: 0.6e-3 / m,
+        };
+        let psf = engine.psf(&camera.pupil_phase(d).unwrap());
+        let img = blur(&camera, &psf, &scene, d, &detector).unwrap();
+        let pitch_mm = camera.sensor().pitch_um * 1e-3;
+        let freqs_lpmm = [10.0, 20.0, 40.0, 60.0, 80.0];
+        let per_px: Vec<f64> = freqs_lpmm.iter().map(|f| f * pitch_mm).collect();
+        let measured = slanted_edge_mtf(&img, &per_px);
+        let model: Vec<f64> = psf
+            .mtf_x(&freqs_lpmm)
+            .iter()
+            .zip(&freqs_lpmm)
+            .map(|(m, &f)| m * pixel_mtf(f, camera.sensor().aperture_um()))
+            .collect();
+        for ((f, a), b) in freqs_lpmm.iter().zip(&measured).zip(&model) {
+            assert!(
+                (a - b).abs() < 0.05,
+                "{d_in} in, {f} lp/mm: measured {a:.3}, model {b:.3}"
+            );
+        }
+    }
+}
+
+#[test]
+fn shot_noise_variance_equals_its_mean_in_electrons() {
+    let mut rng = Pcg64::seed_from_u64(7);
+    for mean in [5.0, 100.0, 2_000.0, 15_000.0] {
+        let draws: Vec<f64> = (0..40_000).map(|_| shot_noise(mean, &mut rng)).collect();
+        let m = draws.iter().sum::<f64>() / draws.len() as f64;
+        let var = draws.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (draws.len() - 1) as f64;
+        assert!(
+            (m - mean).abs() < 4.0 * (mean / draws.len() as f64).sqrt() + 1e-9,
+            "mean {m} vs {mean}"
+        );
+        assert!(
+            (var / mean - 1.0).abs() < 0.04,
+            "variance {var} vs mean {mean}"
+        );
+    }
+}
+
+#[test]
+fn exposure_noise_follows_the_photon_budget_and_the_f_number() {
+    let flat = GreyImage::filled(200, 200, 0.5);
+    let det = Detector {
+        read_noise_electrons: 0.0,
+        adc_bits: 16,
+        ..Detector::default()
+    };
+    let stats = |f_number: f64| {
+        let img = det.expose(&flat, f_number, 11);
+        let e: Vec<f64> = img
+            .data()
+            .iter()
+            .map(|&v| v as f64 * det.full_well_electrons)
+            .collect();
+        let m = e.iter().sum::<f64>() / e.len() as f64;
+        let var = e.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (e.len() - 1) as f64;
+        (m, var)
+    };
+    let (m35, v35) = stats(3.5);
+    assert!(
+        (m35 - 10_000.0).abs() < 20.0 && (v35 / m35 - 1.0).abs() < 0.05,
+        "{m35} {v35}"
+    );
+    // F/8 collects (3.5/8)² of the light.
+    let (m8, v8) = stats(8.0);
+    assert!(
+        (m8 / 10_000.0 - (3.5f64 / 8.0).powi(2)).abs() < 0.01,
+        "{m8}"
+    );
+    assert!((v8 / m8 - 1.0).abs() < 0.05);
+    assert_eq!(
+        det.expose(&flat, 3.5, 11),
+        det.expose(&flat, 3.5, 11),
+        "deterministic per seed"
+    );
+}
