@@ -1,0 +1,296 @@
+//! Decoding filters: minimum-mean-square-error (Wiener-type) filters designed from a camera's pixel-level PSFs over a
+//! range of object distances and the detector's noise (domain notes; Wiener 1949):
+//!
+//! G(u) = Σ_k w_k H_k*(u) S(u) / (Σ_k w_k |H_k(u)|² S(u) + N(u)),
+//!
+//! H_k the system transfer function (optics × pixel aperture, sampled at the pixel pitch) at distance k, S the iris
+//! texture's power spectrum (a Lorentzian, ∝ 1/(1 + (u/u_c)²)), N the white noise power. The filter is applied as
+//! a spatial kernel of configurable size. [`FilterBank`] holds one filter for a range (`single`), the paper's three
+//! (`bank3`, chosen by the distance estimated from the iris diameter), or one per distance (`oracle`).
+
+use num_complex::Complex32;
+use rustfft::FftPlanner;
+use serde::{Deserialize, Serialize};
+use wfiris_capture::{Convolver, Detector};
+use wfiris_iris::GreyImage;
+use wfiris_optics::units::MM_PER_IN;
+use wfiris_optics::{Camera, PsfEngine};
+
+/// Filter design settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FilterDesign {
+    /// Side of the spatial kernel applied to images, pixels (odd).
+    pub kernel_px: usize,
+    /// Side of the frequency grid the filter is designed on, pixels.
+    pub design_px: usize,
+    /// Standard deviation of the iris texture (white = 1).
+    pub texture_sigma: f64,
+    /// Corner of the texture's Lorentzian spectrum, cycles/pixel.
+    pub texture_corner_cpp: f64,
+    /// Mean level the noise is evaluated at (white = 1).
+    pub mean_level: f64,
+}
+
+impl Default for FilterDesign {
+    fn default() -> Self {
+        Self {
+            kernel_px: 127,
+            design_px: 256,
+            texture_sigma: 0.08,
+            texture_corner_cpp: 0.05,
+            mean_level: 0.45,
+        }
+    }
+}
+
+/// A spatial decoding kernel, centred, `size`² taps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DecodingFilter {
+    pub size: usize,
+    pub kernel: Vec<f32>,
+    /// The object distances it was designed for, mm.
+    pub distances_mm: Vec<f64>,
+}
+
+/// The PSF at `distance_mm` integrated over the pixels and sampled at the pitch, centred in a `side`² array
+/// (energy beyond it wrapped, as a DFT of the sampled system sees it). `engine` samples at pitch/`subpixels`.
+pub fn pixel_psf(
+    camera: &Camera,
+    engine: &PsfEngine,
+    distance_mm: f64,
+    subpixels: usize,
+    side: usize,
+) -> Vec<f32> {
+    let psf = engine.psf(
+        &camera
+            .pupil_phase(distance_mm)
+            .expect("distance checked by the caller"),
+    );
+    let (m, k) = (psf.size(), subpixels.max(1));
+    let c = (m / 2) as isize;
+    let mut out = vec![0.0f32; side * side];
+    let half = (side / 2) as isize;
+    for iy in 0..m {
+        // Sub-pixel offset from the chief ray → pixel index (pixels centred on the chief ray's sub-pixel block).
+        let py = ((iy as isize - c) + (k as isize / 2)).div_euclid(k as isize);
+        for ix in 0..m {
+            let v = psf.data()[iy * m + ix];
+            if v == 0.0 {
+                continue;
+            }
+            let px = ((ix as isize - c) + (k as isize / 2)).div_euclid(k as isize);
+            let (x, y) = (
+                (px + half).rem_euclid(side as isize),
+                (py + half).rem_euclid(side as isize),
+            );
+            out[y as usize * side + x as usize] += v;
+        }
+    }
+    out
+}
+
+fn fft2(data: &mut [Complex32], n: usize, inverse: bool) {
+    let mut planner = FftPlanner::new();
+    let f = if inverse {
+        planner.plan_fft_inverse(n)
+    } else {
+        planner.plan_fft_forward(n)
+    };
+    f.process(data);
+    let mut t = vec![Complex32::default(); data.len()];
+    for y in 0..n {
+        for x in 0..n {
+            t[x * n + y] = data[y * n + x];
+        }
+    }
+    f.process(&mut t);
+    for y in 0..n {
+        for x in 0..n {
+            data[x * n + y] = t[y * n + x];
+        }
+    }
+}
+
+/// Designs the MMSE filter for `distances_mm` (equal weights).
+pub fn design(
+    camera: &Camera,
+    engine: &PsfEngine,
+    distances_mm: &[f64],
+    detector: &Detector,
+    cfg: &FilterDesign,
+) -> DecodingFilter {
+    let n = cfg.design_px.max(16);
+    let mut num = vec![Complex32::default(); n * n];
+    let mut den = vec![0.0f32; n * n];
+    let half = (n / 2) as isize;
+    let s_of = |kx: usize, ky: usize| {
+        let fx = ((kx as isize + half).rem_euclid(n as isize) - half) as f64 / n as f64;
+        let fy = ((ky as isize + half).rem_euclid(n as isize) - half) as f64 / n as f64;
+        let u2 = (fx * fx + fy * fy) / cfg.texture_corner_cpp.powi(2);
+        (cfg.texture_sigma.powi(2) / (1.0 + u2)) as f32
+    };
+    let w = 1.0 / distances_mm.len().max(1) as f32;
+    for &d in distances_mm {
+        let psf = pixel_psf(camera, engine, d, detector_subpixels(detector), n);
+        // Put the centre (n/2, n/2) at the origin so that the filter corrects the PSF's shift too.
+        let mut h: Vec<Complex32> = (0..n * n)
+            .map(|i| {
+                let (x, y) = (i % n, i / n);
+                let (sx, sy) = ((x + n / 2) % n, (y + n / 2) % n);
+                Complex32::new(psf[sy * n + sx], 0.0)
+            })
+            .collect();
+        fft2(&mut h, n, false);
+        for ky in 0..n {
+            for kx in 0..n {
+                let i = ky * n + kx;
+                let s = s_of(kx, ky);
+                num[i] += h[i].conj() * (w * s);
+                den[i] += w * h[i].norm_sqr() * s;
+            }
+        }
+    }
+    let sigma_n = detector.noise_sigma(cfg.mean_level, camera.f_number()) as f32;
+    let noise = sigma_n * sigma_n;
+    let mut g: Vec<Complex32> = num
+        .iter()
+        .zip(&den)
+        .map(|(a, &b)| a / (b + noise))
+        .collect();
+    fft2(&mut g, n, true);
+    let k = cfg.kernel_px.max(1) | 1;
+    let kh = k / 2;
+    let mut kernel = vec![0.0f32; k * k];
+    let scale = 1.0 / (n * n) as f32;
+    for y in 0..k {
+        for x in 0..k {
+            let (sx, sy) = ((x + n - kh) % n, (y + n - kh) % n);
+            kernel[y * k + x] = g[sy * n + sx].re * scale;
+        }
+    }
+    // Unit DC gain: a flat field stays flat.
+    let sum: f32 = kernel.iter().sum();
+    if sum.abs() > 1e-6 {
+        kernel.iter_mut().for_each(|v| *v /= sum);
+    }
+    DecodingFilter {
+        size: k,
+        kernel,
+        distances_mm: distances_mm.to_vec(),
+    }
+}
+
+fn detector_subpixels(d: &Detector) -> usize {
+    d.subpixels
+}
+
+impl DecodingFilter {
+    /// The filtered image (edges replicated beyond the image).
+    pub fn apply(&self, img: &GreyImage) -> GreyImage {
+        let out =
+            Convolver::new(img.width(), img.height(), self.size).convolve(img.data(), &self.kernel);
+        GreyImage::new(img.width(), img.height(), out).expect("same size")
+    }
+}
+
+/// How captures are decoded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DecodeMode {
+    None,
+    Single,
+    Bank3,
+    Oracle,
+}
+
+impl DecodeMode {
+    pub fn parse(text: &str) -> Option<Self> {
+        match text {
+            "none" => Some(Self::None),
+            "single" => Some(Self::Single),
+            "bank3" => Some(Self::Bank3),
+            "oracle" => Some(Self::Oracle),
+            _ => None,
+        }
+    }
+}
+
+/// The paper's three ranges (Sec. 5.C), inches: near focus, middle, and the two ends.
+pub const BANK3_RANGES_IN: [&[(f64, f64)]; 3] = [
+    &[(19.5, 23.5)],
+    &[(23.5, 26.5)],
+    &[(18.0, 19.5), (26.5, 28.0)],
+];
+
+/// Filters and the distance ranges they serve.
+#[derive(Debug, Clone)]
+pub struct FilterBank {
+    /// (ranges in mm, filter)
+    pub filters: Vec<(Vec<(f64, f64)>, DecodingFilter)>,
+}
+
+impl FilterBank {
+    /// One filter per group of `ranges_in`, each designed over the distances of `distances_mm` inside it.
+    pub fn from_ranges(
+        camera: &Camera,
+        engine: &PsfEngine,
+        distances_mm: &[f64],
+        ranges_in: &[&[(f64, f64)]],
+        detector: &Detector,
+        cfg: &FilterDesign,
+    ) -> Self {
+        let filters = ranges_in
+            .iter()
+            .map(|group| {
+                let mm: Vec<(f64, f64)> = group
+                    .iter()
+                    .map(|&(a, b)| (a * MM_PER_IN, b * MM_PER_IN))
+                    .collect();
+                let inside: Vec<f64> = distances_mm
+                    .iter()
+                    .copied()
+                    .filter(|d| mm.iter().any(|&(a, b)| *d >= a - 1e-6 && *d <= b + 1e-6))
+                    .collect();
+                let ds = if inside.is_empty() {
+                    vec![mm[0].0 * 0.5 + mm[0].1 * 0.5]
+                } else {
+                    inside
+                };
+                (mm, design(camera, engine, &ds, detector, cfg))
+            })
+            .collect();
+        Self { filters }
+    }
+
+    /// The filter whose ranges contain `distance_mm` (the nearest range otherwise).
+    pub fn select(&self, distance_mm: f64) -> &DecodingFilter {
+        let gap = |ranges: &[(f64, f64)]| {
+            ranges
+                .iter()
+                .map(|&(a, b)| {
+                    if distance_mm < a {
+                        a - distance_mm
+                    } else if distance_mm > b {
+                        distance_mm - b
+                    } else {
+                        0.0
+                    }
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        &self
+            .filters
+            .iter()
+            .min_by(|a, b| gap(&a.0).total_cmp(&gap(&b.0)))
+            .expect("a bank has filters")
+            .1
+    }
+}
+
+/// Object distance from the iris diameter measured in the image (paper Fig. 17): the thin-lens magnification
+/// m = D_px·pitch / D_mm, and d = f·(1 + 1/m).
+pub fn distance_from_iris_mm(camera: &Camera, iris_diameter_px: f64, iris_diameter_mm: f64) -> f64 {
+    let m = iris_diameter_px * camera.sensor().pitch_um * 1e-3 / iris_diameter_mm;
+    camera.efl_mm() * (1.0 + 1.0 / m)
+}

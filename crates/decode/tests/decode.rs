@@ -1,0 +1,106 @@
+//! Decoding against independent facts: the filter brings a Wavefront Coded capture closer to the sharp image than
+//! no filter does, and the distance estimated from the iris diameter is within 0.25 in over 18–28 in.
+
+use wfiris_capture::{blur, capture_engine, Detector, Scene};
+use wfiris_decode::{design, distance_from_iris_mm, FilterDesign};
+use wfiris_iris::{segment, GreyImage, SegmentConfig};
+use wfiris_optics::units::MM_PER_IN;
+use wfiris_optics::{Camera, Psf};
+use wfiris_synth::{render, EyeIdentity, SceneConfig, Side};
+
+fn scene() -> (Scene, f64) {
+    let cfg = SceneConfig {
+        width: 700,
+        height: 620,
+        px_per_mm: 40.0,
+        ..SceneConfig::default()
+    };
+    let (img, truth) = render(&EyeIdentity::new(cfg.seed, 2, Side::Left), 1, &cfg);
+    (
+        Scene {
+            image: img,
+            mm_per_px: 1.0 / cfg.px_per_mm,
+        },
+        truth.iris_diameter_mm,
+    )
+}
+
+fn rms_central(a: &GreyImage, b: &GreyImage, margin: usize) -> f64 {
+    let (w, h) = (a.width().min(b.width()), a.height().min(b.height()));
+    let (mut s, mut n) = (0.0, 0usize);
+    for y in margin..h - margin {
+        for x in margin..w - margin {
+            s += ((a.at(x, y) - b.at(x, y)) as f64).powi(2);
+            n += 1;
+        }
+    }
+    (s / n as f64).sqrt()
+}
+
+#[test]
+fn decoding_brings_a_wavefront_coded_capture_closer_to_the_sharp_image() {
+    let camera = Camera::preset("wfc-cubic").unwrap();
+    let det = Detector::default();
+    let engine = capture_engine(&camera, &det).unwrap();
+    let (scene, _) = scene();
+    let cfg = FilterDesign::default();
+    for d_in in [19.0, 24.0, 27.0] {
+        let d = d_in * MM_PER_IN;
+        let delta = Psf::from_samples(1, engine.dx_um(), vec![1.0]).unwrap();
+        let sharp = blur(&camera, &delta, &scene, d, &det).unwrap();
+        let psf = engine.psf(&camera.pupil_phase(d).unwrap());
+        let raw = det.expose(
+            &blur(&camera, &psf, &scene, d, &det).unwrap(),
+            camera.f_number(),
+            3,
+        );
+        let range: Vec<f64> = (0..=20)
+            .map(|i| (18.0 + 0.5 * i as f64) * MM_PER_IN)
+            .collect();
+        let single = design(&camera, &engine, &range, &det, &cfg);
+        let oracle = design(&camera, &engine, &[d], &det, &cfg);
+        let margin = cfg.kernel_px / 2;
+        let (e_raw, e_single, e_oracle) = (
+            rms_central(&raw, &sharp, margin),
+            rms_central(&single.apply(&raw), &sharp, margin),
+            rms_central(&oracle.apply(&raw), &sharp, margin),
+        );
+        println!("{d_in} in: rms none {e_raw:.4}, single {e_single:.4}, oracle {e_oracle:.4}");
+        assert!(
+            e_single < 0.8 * e_raw,
+            "{d_in} in: single {e_single} vs none {e_raw}"
+        );
+        assert!(
+            e_oracle < 0.8 * e_raw,
+            "{d_in} in: oracle {e_oracle} vs none {e_raw}"
+        );
+    }
+}
+
+#[test]
+fn distance_from_the_iris_diameter_is_within_a_quarter_inch() {
+    let camera = Camera::preset("wfc-cubic").unwrap();
+    let det = Detector::default();
+    let engine = capture_engine(&camera, &det).unwrap();
+    let (scene, iris_mm) = scene();
+    let range: Vec<f64> = (0..=20)
+        .map(|i| (18.0 + 0.5 * i as f64) * MM_PER_IN)
+        .collect();
+    let single = design(&camera, &engine, &range, &det, &FilterDesign::default());
+    for d_in in [18.0, 20.0, 22.0, 24.0, 26.0, 28.0] {
+        let d = d_in * MM_PER_IN;
+        let psf = engine.psf(&camera.pupil_phase(d).unwrap());
+        let raw = det.expose(
+            &blur(&camera, &psf, &scene, d, &det).unwrap(),
+            camera.f_number(),
+            5,
+        );
+        let seg = segment(&single.apply(&raw), &SegmentConfig::default()).unwrap();
+        let est = distance_from_iris_mm(&camera, 2.0 * seg.limbus.r as f64, iris_mm) / MM_PER_IN;
+        println!("{d_in} in → {est:.2} in");
+        assert!(
+            (est - d_in).abs() <= 0.25,
+            "{d_in} in estimated as {est:.2} in"
+        );
+    }
+}
