@@ -97,10 +97,17 @@ impl Detector {
         self.white_electrons_at_f3_5 * (3.5 / f_number).powi(2)
     }
 
-    /// Noise-free signal (white = 1) → electrons → shot noise → read noise → ADC → [0, 1] (DN / full scale).
+    /// Electrons at the ADC's full scale: the gain is set so that a white object fills it, up to the full well
+    /// (a slower lens gets more gain, and with it relatively more read and quantisation noise).
+    pub fn adc_full_scale_electrons(&self, f_number: f64) -> f64 {
+        self.white_electrons(f_number).min(self.full_well_electrons)
+    }
+
+    /// Noise-free signal (white = 1) → electrons → shot noise → read noise → gain and ADC → [0, 1] (DN / levels).
     pub fn expose(&self, signal: &GreyImage, f_number: f64, seed: u64) -> GreyImage {
         let mut rng = Pcg64::seed_from_u64(seed);
         let white = self.white_electrons(f_number);
+        let full_scale = self.adc_full_scale_electrons(f_number);
         let read = Normal::new(0.0, self.read_noise_electrons.max(0.0)).expect("finite");
         let levels = ((1u64 << self.adc_bits) - 1) as f64;
         let data = signal
@@ -108,9 +115,7 @@ impl Detector {
             .iter()
             .map(|&v| {
                 let e = shot_noise(v.max(0.0) as f64 * white, &mut rng) + read.sample(&mut rng);
-                let dn = (e / self.full_well_electrons * levels)
-                    .round()
-                    .clamp(0.0, levels);
+                let dn = (e / full_scale * levels).round().clamp(0.0, levels);
                 (dn / levels) as f32
             })
             .collect();
@@ -120,8 +125,9 @@ impl Detector {
     /// Standard deviation of the noise, in units of full scale, at a mean signal `v` (white = 1), for filter design.
     pub fn noise_sigma(&self, v: f64, f_number: f64) -> f64 {
         let e = v * self.white_electrons(f_number);
-        let adc = self.full_well_electrons / ((1u64 << self.adc_bits) - 1) as f64;
-        (e + self.read_noise_electrons.powi(2) + adc * adc / 12.0).sqrt() / self.full_well_electrons
+        let full_scale = self.adc_full_scale_electrons(f_number);
+        let adc = full_scale / ((1u64 << self.adc_bits) - 1) as f64;
+        (e + self.read_noise_electrons.powi(2) + adc * adc / 12.0).sqrt() / full_scale
     }
 }
 

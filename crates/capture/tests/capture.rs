@@ -163,7 +163,7 @@ fn exposure_noise_follows_the_photon_budget_and_the_f_number() {
         let e: Vec<f64> = img
             .data()
             .iter()
-            .map(|&v| v as f64 * det.full_well_electrons)
+            .map(|&v| v as f64 * det.adc_full_scale_electrons(f_number))
             .collect();
         let m = e.iter().sum::<f64>() / e.len() as f64;
         let var = e.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (e.len() - 1) as f64;

@@ -8,6 +8,7 @@ mod iris_cmd;
 mod optics_cmd;
 mod output;
 mod overlay;
+mod simulate_cmd;
 mod synth_cmd;
 
 use clap::{Parser, Subcommand};
@@ -46,6 +47,8 @@ enum Command {
     Verify(gallery_cmd::VerifyArgs),
     /// 1:N: ranks the gallery's identities against an image.
     Identify(gallery_cmd::IdentifyArgs),
+    /// The imaging-volume experiment: iris score against object distance per camera.
+    Simulate(simulate_cmd::SimulateArgs),
     /// Lists or removes enrolments.
     Gallery {
         #[command(subcommand)]
@@ -64,6 +67,7 @@ fn run(cli: Cli) -> CliResult {
         Command::Verify(args) => gallery_cmd::verify(args),
         Command::Identify(args) => gallery_cmd::identify(args),
         Command::Gallery { command } => gallery_cmd::gallery(command),
+        Command::Simulate(args) => simulate_cmd::run(args),
     }
 }
 
