@@ -50,17 +50,23 @@ impl Convolver {
         }
     }
 
-    fn fft2(&self, data: &mut [Complex32], inverse: bool) {
-        let (row, col) = if inverse {
-            (&self.ifft_w, &self.ifft_h)
-        } else {
-            (&self.fft_w, &self.fft_h)
-        };
-        row.process(data);
-        let mut t = vec![Complex32::default(); data.len()];
-        transpose(data, &mut t, self.pw, self.ph);
-        col.process(&mut t);
-        transpose(&t, data, self.ph, self.pw);
+    /// Forward 2-D FFT of `data` (pw wide, ph high); the spectrum is left transposed (ph wide, pw high), which is
+    /// all a pointwise product needs and saves a transpose.
+    fn forward_transposed(&self, data: &mut Vec<Complex32>, scratch: &mut Vec<Complex32>) {
+        self.fft_w.process(data);
+        scratch.resize(data.len(), Complex32::default());
+        transpose(data, scratch, self.pw, self.ph);
+        self.fft_h.process(scratch);
+        std::mem::swap(data, scratch);
+    }
+
+    /// Inverse of [`Self::forward_transposed`]: a transposed spectrum in, the image (pw wide) out.
+    fn inverse_from_transposed(&self, data: &mut Vec<Complex32>, scratch: &mut Vec<Complex32>) {
+        self.ifft_h.process(data);
+        scratch.resize(data.len(), Complex32::default());
+        transpose(data, scratch, self.ph, self.pw);
+        self.ifft_w.process(scratch);
+        std::mem::swap(data, scratch);
     }
 
     /// `image` (row-major `width`×`height`) ⊛ `kernel` (`kernel`² samples, centre at the middle); same size out.
@@ -83,13 +89,14 @@ impl Convolver {
                 b[y * pw + x] = Complex32::new(kernel[y * k + x], 0.0);
             }
         }
-        self.fft2(&mut a, false);
-        self.fft2(&mut b, false);
+        let mut scratch = Vec::new();
+        self.forward_transposed(&mut a, &mut scratch);
+        self.forward_transposed(&mut b, &mut scratch);
         let scale = 1.0 / (pw * ph) as f32;
         for (x, y) in a.iter_mut().zip(&b) {
             *x = *x * *y * scale;
         }
-        self.fft2(&mut a, true);
+        self.inverse_from_transposed(&mut a, &mut scratch);
         // Output pixel (x, y) sits at padded (x + 2·half, y + 2·half) after the kernel's own offset.
         let mut out = vec![0.0f32; w * h];
         for y in 0..h {
@@ -102,16 +109,7 @@ impl Convolver {
 }
 
 fn transpose(src: &[Complex32], dst: &mut [Complex32], width: usize, height: usize) {
-    const T: usize = 16;
-    for y0 in (0..height).step_by(T) {
-        for x0 in (0..width).step_by(T) {
-            for y in y0..(y0 + T).min(height) {
-                for x in x0..(x0 + T).min(width) {
-                    dst[x * height + y] = src[y * width + x];
-                }
-            }
-        }
-    }
+    transpose::transpose(src, dst, width, height);
 }
 
 #[cfg(test)]
