@@ -43,8 +43,99 @@ pub struct SimulateArgs {
     plot: Option<PathBuf>,
     #[arg(long, default_value_t = 2005)]
     seed: u64,
+    /// Real eyes: a folder with one sub-folder of best-focus images per eye (the evaluate layout).
+    #[arg(long)]
+    eyes: Option<PathBuf>,
+    /// With --eyes: the enrolled eye's folder name.
+    #[arg(long)]
+    enrolled: Option<String>,
+    /// With --eyes: the impostor eye's folder name.
+    #[arg(long)]
+    impostor: Option<String>,
+    /// Iris diameter assumed for real eyes' scale and for the distance estimate, mm.
+    #[arg(long, default_value_t = 11.0)]
+    iris_diameter_mm: f64,
     #[command(flatten)]
     recognition: RecognitionArgs,
+}
+
+/// CASIA-style names NNN_S_K.ext: the session S, if the name has that shape.
+fn session_of(path: &std::path::Path) -> Option<String> {
+    let stem = path.file_stem()?.to_str()?;
+    let parts: Vec<&str> = stem.split('_').collect();
+    (parts.len() == 3).then(|| parts[1].to_string())
+}
+
+/// Real eyes from `dir`: the enrolled eye's first image is the enrolment reference and the probes cycle through the
+/// other images of its session (the paper's rig took its probes in one sitting); the impostor uses its first
+/// session. Each image's scale comes from its segmented iris diameter taken as `iris_mm`.
+fn real_eyes(
+    pipeline: &wfiris_iris::Pipeline,
+    dir: &std::path::Path,
+    enrolled: &str,
+    impostor: &str,
+    iris_mm: f64,
+) -> CliResult<(EyeSource, Vec<Scene>, EyeSource)> {
+    let load = |name: &str| -> CliResult<Vec<(PathBuf, Scene)>> {
+        let folder = dir.join(name);
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&folder)
+            .map_err(|e| CliError::input(format!("{}: {e}", folder.display())))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.is_file())
+            .collect();
+        files.sort();
+        let mut out = Vec::new();
+        for f in files {
+            let Ok(img) = wfiris_iris::GreyImage::open(&f) else {
+                continue;
+            };
+            let seg = wfiris_iris::segment(&img, &pipeline.config().segment)
+                .map_err(|e| CliError::input(format!("{}: {e}", f.display())))?;
+            let scene = Scene::from_iris(img, 2.0 * seg.limbus.r as f64, iris_mm)
+                .map_err(|e| CliError::input(e.to_string()))?;
+            out.push((f, scene));
+        }
+        if out.is_empty() {
+            return Err(CliError::input(format!(
+                "{}: no readable eye images",
+                folder.display()
+            )));
+        }
+        Ok(out)
+    };
+    let mut own = load(enrolled)?;
+    let (first_path, first) = own.remove(0);
+    let session = session_of(&first_path);
+    let same: Vec<Scene> = own
+        .iter()
+        .filter(|(p, _)| session.is_none() || session_of(p) == session)
+        .map(|(_, s)| s.clone())
+        .collect();
+    let probes = if same.is_empty() {
+        vec![first.clone()]
+    } else {
+        same
+    };
+    let other = load(impostor)?;
+    let other_session = session_of(&other[0].0);
+    let other_scenes: Vec<Scene> = other
+        .iter()
+        .filter(|(p, _)| other_session.is_none() || session_of(p) == other_session)
+        .map(|(_, s)| s.clone())
+        .collect();
+    Ok((
+        EyeSource {
+            name: enrolled.to_string(),
+            scenes: probes,
+            iris_diameter_mm: iris_mm,
+        },
+        vec![first],
+        EyeSource {
+            name: impostor.to_string(),
+            scenes: other_scenes,
+            iris_diameter_mm: iris_mm,
+        },
+    ))
 }
 
 #[derive(Serialize)]
@@ -52,8 +143,9 @@ struct Report {
     cameras: Vec<CameraResult>,
 }
 
-/// The synthetic default: person 1's left eye enrolled, the same person's right eye as the impostor (paper Sec. 4).
-fn synthetic_eyes(sources: u32, seed: u64) -> CliResult<(EyeSource, EyeSource)> {
+/// The synthetic default: person 1's left eye enrolled (from its image 0), the same person's right eye as the
+/// impostor (paper Sec. 4); probes cycle through images 1..=sources of each.
+fn synthetic_eyes(sources: u32, seed: u64) -> CliResult<((EyeSource, EyeSource), Vec<Scene>)> {
     let scene = SceneConfig {
         width: 700,
         height: 620,
@@ -75,7 +167,12 @@ fn synthetic_eyes(sources: u32, seed: u64) -> CliResult<(EyeSource, EyeSource)> 
             iris_diameter_mm: 2.0 * eye.iris_radius_mm,
         })
     };
-    Ok((make(Side::Left)?, make(Side::Right)?))
+    let left = EyeIdentity::new(seed, 1, Side::Left);
+    let enrol = vec![Scene {
+        image: render(&left, 0, &scene).0,
+        mm_per_px: 1.0 / scene.px_per_mm,
+    }];
+    Ok(((make(Side::Left)?, make(Side::Right)?), enrol))
 }
 
 pub fn run(args: SimulateArgs) -> CliResult {
@@ -100,7 +197,19 @@ pub fn run(args: SimulateArgs) -> CliResult {
             c.check_distance(d)?;
         }
     }
-    let eyes = synthetic_eyes(args.sources, args.seed)?;
+    let (eyes, enrol_scene) = match &args.eyes {
+        None => synthetic_eyes(args.sources, args.seed)?,
+        Some(dir) => {
+            let (Some(e), Some(i)) = (&args.enrolled, &args.impostor) else {
+                return Err(CliError::input(
+                    "--eyes needs --enrolled ID and --impostor ID",
+                ));
+            };
+            let (enrolled, first, impostor) =
+                real_eyes(&pipeline, dir, e, i, args.iris_diameter_mm)?;
+            ((enrolled, impostor), first)
+        }
+    };
     let settings = Settings {
         distances_mm: distances.clone(),
         trials: args.trials,
@@ -109,8 +218,12 @@ pub fn run(args: SimulateArgs) -> CliResult {
         filter: FilterDesign::default(),
         seed: args.seed,
     };
-    let enrolled =
-        enroll(&pipeline, &eyes.0, &settings).map_err(|e| CliError::failure(e.to_string()))?;
+    let enrol_source = EyeSource {
+        scenes: enrol_scene,
+        ..eyes.0.clone()
+    };
+    let enrolled = enroll(&pipeline, &enrol_source, &settings)
+        .map_err(|e| CliError::failure(e.to_string()))?;
     let bar = ProgressBar::new((cameras.len() * distances.len()) as u64).with_style(
         ProgressStyle::with_template("simulate {bar:30} {pos}/{len} {elapsed}")
             .expect("static template"),
