@@ -10,9 +10,15 @@ use wfiris_optics::spec::PRESETS;
 use wfiris_optics::units::MM_PER_IN;
 use wfiris_optics::{through_focus, Camera};
 
-use crate::error::{write_error, CliResult};
+use wfiris_capture::{blur, capture_engine, Detector};
+use wfiris_decode::{design, DecodeMode, FilterDesign};
+use wfiris_experiment::Settings;
+use wfiris_iris::{IrisConfig, Pipeline};
+
+use crate::error::{write_error, CliError, CliResult};
 use crate::optics_cmd::{mask_figure, through_focus_figure, write_psf_png};
 use crate::output::ensure_parent;
+use crate::simulate_cmd::{run_cameras, score_figure, synthetic_eyes};
 
 #[derive(Args)]
 pub struct DemoArgs {
@@ -23,6 +29,8 @@ pub struct DemoArgs {
 
 /// Distances of the through-focus figures and the MTF table: the paper's 18–28 in range.
 const RANGE_IN: (f64, f64, f64) = (18.0, 28.0, 0.5);
+/// Captures per distance and eye in the demo's experiment (the full sweep uses 10; see `wfiris simulate`).
+const DEMO_TRIALS: usize = 3;
 /// Frequency the depth-of-field table quotes, cycles/mm at the sensor.
 const TABLE_FREQ_LPMM: f64 = 20.0;
 
@@ -112,14 +120,106 @@ pub fn run(args: DemoArgs) -> CliResult {
         .unwrap();
     }
     bar.finish_and_clear();
+
+    // The experiment on the built-in default: synthetic eyes, the three cameras, bank3 decoding for the mask.
+    let pipeline =
+        Pipeline::new(IrisConfig::default()).map_err(|e| CliError::failure(e.to_string()))?;
+    let exp_distances: Vec<f64> = (0..=10).map(|i| (18.0 + i as f64) * MM_PER_IN).collect();
+    let settings = Settings {
+        distances_mm: exp_distances,
+        trials: DEMO_TRIALS,
+        decode: DecodeMode::Bank3,
+        detector: Detector::default(),
+        filter: FilterDesign::default(),
+        seed: 2005,
+    };
+    let (eyes, enrol_scene) = synthetic_eyes(3, settings.seed)?;
+    let results = run_cameras(&pipeline, &cameras, &settings, &eyes, enrol_scene)?;
+    score_figure(&results, pipeline.config().matching.threshold)
+        .render(&out.join("score-vs-distance.png"))?;
+    let mut dof_rows = String::new();
+    for r in &results {
+        writeln!(
+            dof_rows,
+            "<tr><td>{}</td><td>{:?}</td><td>{:.1} in</td><td>{}</td><td>{:.1}</td></tr>",
+            r.optics,
+            r.decode,
+            r.dof_in,
+            r.dof_range_in
+                .map_or("—".into(), |(a, b)| format!("{a}–{b} in")),
+            r.best_focus_ratio
+        )
+        .unwrap();
+    }
+    // A captured and a decoded eye at three distances.
+    let mut eyes_html = String::new();
+    let det = &settings.detector;
+    for camera in &cameras {
+        let engine = capture_engine(camera, det).map_err(|e| CliError::failure(e.to_string()))?;
+        let filter = camera.mask().map(|_| {
+            design(
+                camera,
+                &engine,
+                &settings.distances_mm,
+                det,
+                &settings.filter,
+            )
+        });
+        write!(
+            eyes_html,
+            "<p>{}: captured{}</p><div class=row>",
+            camera.name(),
+            if filter.is_some() {
+                " (top) and decoded with the wide filter (bottom)"
+            } else {
+                ""
+            }
+        )
+        .unwrap();
+        let mut decoded_row = String::new();
+        for d_in in [18.0, 21.5, 28.0] {
+            let d = d_in * MM_PER_IN;
+            let psf = engine.psf(&camera.pupil_phase(d)?);
+            let clean = blur(camera, &psf, &eyes.0.scenes[0], d, det)
+                .map_err(|e| CliError::failure(e.to_string()))?;
+            let raw = det.expose(&clean, camera.f_number(), 1);
+            let name = format!("{}-capture-{d_in}in.png", camera.name());
+            raw.save_png(&out.join(&name))
+                .map_err(|e| CliError::failure(e.to_string()))?;
+            write!(
+                eyes_html,
+                "<figure><img class=eye src='{name}'><figcaption>{d_in} in</figcaption></figure>"
+            )
+            .unwrap();
+            if let Some(f) = &filter {
+                let name = format!("{}-decoded-{d_in}in.png", camera.name());
+                f.apply(&raw)
+                    .save_png(&out.join(&name))
+                    .map_err(|e| CliError::failure(e.to_string()))?;
+                write!(decoded_row, "<figure><img class=eye src='{name}'><figcaption>{d_in} in</figcaption></figure>").unwrap();
+            }
+        }
+        eyes_html.push_str("</div>");
+        if !decoded_row.is_empty() {
+            write!(eyes_html, "<div class=row>{decoded_row}</div>").unwrap();
+        }
+    }
     let html = format!(
         "<!doctype html><meta charset=utf-8><title>wfiris demo</title>\
          <style>body{{font-family:sans-serif;max-width:1900px;margin:2em}}img{{max-width:900px;margin:4px}}\
-         img.psf{{width:300px}}.row{{display:flex;flex-wrap:wrap}}td,th{{padding:4px 10px;border-bottom:1px solid #ddd}}</style>\
+         img.psf{{width:300px}}img.eye{{width:260px}}figure{{margin:4px}}.row{{display:flex;flex-wrap:wrap}}td,th{{padding:4px 10px;border-bottom:1px solid #ddd}}</style>\
          <h1>wfiris demo: the paper's cameras through focus</h1>\
+         <h2>Iris score against object distance</h2>\
+         <p>Synthetic eyes (a person's left eye enrolled at best focus through <i>traditional</i>, the right eye as \
+         the other eye), {DEMO_TRIALS} noisy captures per distance and eye, every capture segmented afresh; the \
+         masked camera decoded with the paper's three filters. Preliminary: see docs/simulation.md for the model \
+         and its caveats.</p>\
+         <table><tr><th>camera</th><th>decoding</th><th>depth of field</th><th>range</th>\
+         <th>best-focus ratio</th></tr>{dof_rows}</table>\
+         <div class=row><img src='score-vs-distance.png'></div>{eyes_html}\
+         <h2>Optics</h2>\
          <p>Object distances 18–28 in, focus at 21.5 in, 780 nm. MTF along fx at the sensor, optics only \
-         (no pixel, no decoding). The imaging-volume experiment (iris score against distance) is not part of \
-         this build yet.</p>\
+         (no pixel, no decoding).</p>\
          <table><tr><th>camera</th><th>F#</th><th>EPD</th><th>mask</th>\
          <th>min MTF at {TABLE_FREQ_LPMM} lp/mm, 18–28 in</th><th>max</th></tr>{rows}</table>{figures}"
     );

@@ -145,7 +145,7 @@ struct Report {
 
 /// The synthetic default: person 1's left eye enrolled (from its image 0), the same person's right eye as the
 /// impostor (paper Sec. 4); probes cycle through images 1..=sources of each.
-fn synthetic_eyes(sources: u32, seed: u64) -> CliResult<((EyeSource, EyeSource), Vec<Scene>)> {
+pub fn synthetic_eyes(sources: u32, seed: u64) -> CliResult<((EyeSource, EyeSource), Vec<Scene>)> {
     let scene = SceneConfig {
         width: 700,
         height: 620,
@@ -218,34 +218,7 @@ pub fn run(args: SimulateArgs) -> CliResult {
         filter: FilterDesign::default(),
         seed: args.seed,
     };
-    let enrol_source = EyeSource {
-        scenes: enrol_scene,
-        ..eyes.0.clone()
-    };
-    let enrolled = enroll(&pipeline, &enrol_source, &settings)
-        .map_err(|e| CliError::failure(e.to_string()))?;
-    let bar = ProgressBar::new((cameras.len() * distances.len()) as u64).with_style(
-        ProgressStyle::with_template("simulate {bar:30} {pos}/{len} {elapsed}")
-            .expect("static template"),
-    );
-    let mut results = Vec::new();
-    for camera in &cameras {
-        let mut s = settings.clone();
-        if camera.mask().is_none() {
-            s.decode = DecodeMode::None;
-        }
-        let r = run_camera(
-            &pipeline,
-            camera,
-            &enrolled,
-            (&eyes.0, &eyes.1),
-            &s,
-            &|| bar.inc(1),
-        )
-        .map_err(|e| CliError::failure(e.to_string()))?;
-        results.push(r);
-    }
-    bar.finish_and_clear();
+    let results = run_cameras(&pipeline, &cameras, &settings, &eyes, enrol_scene)?;
     if let Some(path) = &args.plot {
         ensure_parent(path)?;
         score_figure(&results, pipeline.config().matching.threshold).render(path)?;
@@ -269,6 +242,41 @@ pub fn run(args: SimulateArgs) -> CliResult {
         }
     };
     print(&text)
+}
+
+/// Enrols the first eye from `enrol_scene` and runs every camera (plain lenses undecoded), with a progress bar.
+pub fn run_cameras(
+    pipeline: &wfiris_iris::Pipeline,
+    cameras: &[Camera],
+    settings: &Settings,
+    eyes: &(EyeSource, EyeSource),
+    enrol_scene: Vec<Scene>,
+) -> CliResult<Vec<CameraResult>> {
+    let enrol_source = EyeSource {
+        scenes: enrol_scene,
+        ..eyes.0.clone()
+    };
+    let enrolled =
+        enroll(pipeline, &enrol_source, settings).map_err(|e| CliError::failure(e.to_string()))?;
+    let bar = ProgressBar::new((cameras.len() * settings.distances_mm.len()) as u64).with_style(
+        ProgressStyle::with_template("{msg:>14} {bar:30} {pos}/{len} {elapsed}")
+            .expect("static template"),
+    );
+    let mut results = Vec::new();
+    for camera in cameras {
+        bar.set_message(camera.name().to_string());
+        let mut s = settings.clone();
+        if camera.mask().is_none() {
+            s.decode = DecodeMode::None;
+        }
+        let r = run_camera(pipeline, camera, &enrolled, (&eyes.0, &eyes.1), &s, &|| {
+            bar.inc(1)
+        })
+        .map_err(|e| CliError::failure(e.to_string()))?;
+        results.push(r);
+    }
+    bar.finish_and_clear();
+    Ok(results)
 }
 
 /// Score against distance, enrolled and impostor eye per camera, with the threshold line (paper Fig. 21).
