@@ -1,33 +1,8 @@
 //! `wfiris optics ...` end to end: outputs checked against physics, bad input against the one-line-error contract.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
-fn wfiris(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wfiris"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("wfiris-cli-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// Asserts a bad-input failure: exit code 2, one line on stderr naming `needle`, no panic.
-fn assert_bad_input(out: &Output, needle: &str) {
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "stderr: {stderr}");
-    assert_eq!(
-        stderr.trim_end().lines().count(),
-        1,
-        "one line expected: {stderr}"
-    );
-    assert!(stderr.contains(needle), "'{needle}' not in: {stderr}");
-    assert!(!stderr.contains("panicked"), "{stderr}");
-}
+use common::{assert_bad_input, scratch, wfiris};
 
 fn diffraction_limited(nu: f64) -> f64 {
     let phi = nu.min(1.0).acos();

@@ -2,33 +2,11 @@
 //! one-line error with exit code 2 and leaves the gallery as it was; and, where the data is present, the CASIA-IrisV1
 //! evaluation meets issue 3's figures.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn wfiris(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wfiris"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+use common::{assert_bad_input, scratch, wfiris};
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("wfiris-rec-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn assert_bad_input(out: &Output, needle: &str) {
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "stderr: {stderr}");
-    assert_eq!(
-        stderr.trim_end().lines().count(),
-        1,
-        "one line expected: {stderr}"
-    );
-    assert!(stderr.contains(needle), "'{needle}' not in: {stderr}");
-}
+use std::path::Path;
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()

@@ -263,6 +263,39 @@ pub(crate) fn quantile_abs(values: &[f32], fraction: f32) -> f32 {
     *q
 }
 
+/// The single-band phase-quadrant code shared by [`LogGabor`] and [`Gabor`]: each code row filters a ring smoothed
+/// radially with σ = `radial_sigma_bands` × the band height, samples `grid.cols` cells and keeps the signs of Re and
+/// Im.
+pub(crate) fn single_band_code(
+    grid: &CodeGrid,
+    filter: &AngularFilter,
+    f0_cycles: f32,
+    radial_sigma_bands: f32,
+    texture: &Texture,
+) -> IrisCode {
+    let data = filled(texture);
+    let mut code = IrisCode::new(grid.rows, grid.cols, 2);
+    let band = texture.radial as f32 / grid.rows as f32;
+    let half = (texture.angular as f32 / f0_cycles / 4.0).round() as usize;
+    let step = texture.angular / grid.cols;
+    let mut response = Vec::new();
+    let cells: Vec<Vec<(Complex32, f32)>> = (0..grid.rows)
+        .map(|r| {
+            let centre = (r as f32 + 0.5) * band - 0.5;
+            let ring = radial_ring(&data, texture, centre, band * radial_sigma_bands);
+            filter.apply(&ring, &mut response);
+            let r0 = (r as f32 * band) as usize;
+            let r1 = (((r + 1) as f32 * band) as usize).max(r0 + 1);
+            let valid = valid_fraction_map(texture, r0, r1, half);
+            (0..grid.cols)
+                .map(|c| (response[c * step], valid[c * step]))
+                .collect()
+        })
+        .collect();
+    quadrant_bits(&mut code, 0, &cells, grid);
+    code
+}
+
 /// Writes quadrature-phase bits for the code rows `first_row..` from complex responses sampled per cell, masking
 /// invalid and fragile bits. `cells[row][col]` = (response, valid fraction).
 pub(crate) fn quadrant_bits(
