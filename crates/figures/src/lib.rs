@@ -110,6 +110,27 @@ enum Kind {
     Svg,
 }
 
+/// A figure that can draw itself on any plotters backend.
+trait Draw {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, path: &Path) -> Result<()>;
+}
+
+/// Draws `figure` into a PNG or SVG file, chosen by the extension of `path`.
+fn render_to<F: Draw>(figure: &F, path: &Path, size: (u32, u32)) -> Result<()> {
+    match kind_of(path)? {
+        Kind::Png => {
+            let root = BitMapBackend::new(path, size).into_drawing_area();
+            figure.draw(&root, path)?;
+            root.present().map_err(|e| draw_err(path, e))
+        }
+        Kind::Svg => {
+            let root = SVGBackend::new(path, size).into_drawing_area();
+            figure.draw(&root, path)?;
+            root.present().map_err(|e| draw_err(path, e))
+        }
+    }
+}
+
 fn kind_of(path: &Path) -> Result<Kind> {
     match path
         .extension()
@@ -152,19 +173,7 @@ fn finite_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
 impl LineChart {
     /// Renders to `path` (PNG or SVG by extension).
     pub fn render(&self, path: &Path) -> Result<()> {
-        let size = self.size_px.unwrap_or((900, 600));
-        match kind_of(path)? {
-            Kind::Png => {
-                let root = BitMapBackend::new(path, size).into_drawing_area();
-                self.draw(&root, path)?;
-                root.present().map_err(|e| draw_err(path, e))
-            }
-            Kind::Svg => {
-                let root = SVGBackend::new(path, size).into_drawing_area();
-                self.draw(&root, path)?;
-                root.present().map_err(|e| draw_err(path, e))
-            }
-        }
+        render_to(self, path, self.size_px.unwrap_or((900, 600)))
     }
 
     fn ranges(&self) -> Result<((f64, f64), (f64, f64))> {
@@ -195,7 +204,9 @@ impl LineChart {
         };
         Ok((x, y))
     }
+}
 
+impl Draw for LineChart {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, path: &Path) -> Result<()> {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| draw_err(path, e);
         root.fill(&WHITE).map_err(err)?;
@@ -329,21 +340,11 @@ impl HeatMap {
         if self.values.len() != self.width * self.height || self.values.is_empty() {
             return Err(FigureError::Empty(self.title.clone()));
         }
-        let size = self.size_px.unwrap_or((820, 700));
-        match kind_of(path)? {
-            Kind::Png => {
-                let root = BitMapBackend::new(path, size).into_drawing_area();
-                self.draw(&root, path)?;
-                root.present().map_err(|e| draw_err(path, e))
-            }
-            Kind::Svg => {
-                let root = SVGBackend::new(path, size).into_drawing_area();
-                self.draw(&root, path)?;
-                root.present().map_err(|e| draw_err(path, e))
-            }
-        }
+        render_to(self, path, self.size_px.unwrap_or((820, 700)))
     }
+}
 
+impl Draw for HeatMap {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, path: &Path) -> Result<()> {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| draw_err(path, e);
         root.fill(&WHITE).map_err(err)?;
