@@ -8,7 +8,6 @@
 
 mod convolve;
 
-use num_complex::Complex32;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal, Poisson};
 use rand_pcg::Pcg64;
@@ -290,6 +289,3 @@ pub fn blur(
     }
     Ok(GreyImage::new(sw, sh, out).expect("sizes match"))
 }
-
-/// Complex helper re-exported for the decoder.
-pub type C32 = Complex32;

@@ -132,7 +132,7 @@ pub fn design(
     };
     let w = 1.0 / distances_mm.len().max(1) as f32;
     for &d in distances_mm {
-        let psf = pixel_psf(camera, engine, d, detector_subpixels(detector), n);
+        let psf = pixel_psf(camera, engine, d, detector.subpixels, n);
         // Put the centre (n/2, n/2) at the origin so that the filter corrects the PSF's shift too.
         let mut h: Vec<Complex32> = (0..n * n)
             .map(|i| {
@@ -179,10 +179,6 @@ pub fn design(
         kernel,
         distances_mm: distances_mm.to_vec(),
     }
-}
-
-fn detector_subpixels(d: &Detector) -> usize {
-    d.subpixels
 }
 
 impl DecodingFilter {
