@@ -12,6 +12,12 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+fn enroll(db: &Path, id: &str, eye: &str, images: &[&Path]) -> std::process::Output {
+    let mut args = vec!["enroll", "--db", s(db), "--id", id, "--eye", eye];
+    args.extend(images.iter().map(|p| s(p)));
+    wfiris(&args)
+}
+
 fn synth(dir: &Path, identities: &str, images: &str) {
     let out = wfiris(&[
         "synth",
@@ -102,18 +108,7 @@ fn bad_images_are_refused_and_the_gallery_keeps_its_enrolments() {
     synth(&dir.join("eyes"), "1", "1");
     let good = dir.join("eyes/001L/001L_1.png");
     let db = dir.join("g.db");
-    assert!(wfiris(&[
-        "enroll",
-        "--db",
-        s(&db),
-        "--id",
-        "p1",
-        "--eye",
-        "left",
-        s(&good)
-    ])
-    .status
-    .success());
+    assert!(enroll(&db, "p1", "left", &[&good]).status.success());
 
     let blank = dir.join("blank.png");
     image::GrayImage::from_pixel(320, 280, image::Luma([128]))
@@ -211,18 +206,7 @@ fn locked_damaged_and_tampered_galleries_are_clear_errors() {
     let good = dir.join("eyes/001L/001L_1.png");
     let probe = dir.join("eyes/001L/001L_2.png");
     let db = dir.join("g.db");
-    assert!(wfiris(&[
-        "enroll",
-        "--db",
-        s(&db),
-        "--id",
-        "p1",
-        "--eye",
-        "left",
-        s(&good)
-    ])
-    .status
-    .success());
+    assert!(enroll(&db, "p1", "left", &[&good]).status.success());
 
     // Locked by another writer.
     let other = rusqlite::Connection::open(&db).unwrap();

@@ -35,13 +35,10 @@ impl Encoder for Gabor {
 
     fn descriptor(&self) -> String {
         format!(
-            "gabor;f0={};sigma_on_f={};rows={};cols={};angular={};fragile={}",
+            "gabor;f0={};sigma_on_f={};{}",
             self.f0,
             self.sigma_on_f,
-            self.grid.rows,
-            self.grid.cols,
-            self.grid.angular,
-            self.grid.fragile_fraction
+            self.grid.describe()
         )
     }
 

@@ -54,10 +54,7 @@ impl Encoder for Hilbert {
     }
 
     fn descriptor(&self) -> String {
-        format!(
-            "hilbert;f0={};bands=3;rows={};cols={};angular={};fragile={}",
-            self.f0, self.grid.rows, self.grid.cols, self.grid.angular, self.grid.fragile_fraction
-        )
+        format!("hilbert;f0={};bands=3;{}", self.f0, self.grid.describe())
     }
 
     fn encode(&self, texture: &Texture) -> IrisCode {

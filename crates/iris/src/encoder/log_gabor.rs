@@ -34,13 +34,10 @@ impl Encoder for LogGabor {
 
     fn descriptor(&self) -> String {
         format!(
-            "log-gabor;f0={};sigma_on_f={};rows={};cols={};angular={};fragile={}",
+            "log-gabor;f0={};sigma_on_f={};{}",
             self.f0,
             self.sigma_on_f,
-            self.grid.rows,
-            self.grid.cols,
-            self.grid.angular,
-            self.grid.fragile_fraction
+            self.grid.describe()
         )
     }
 

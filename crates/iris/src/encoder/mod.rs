@@ -141,6 +141,16 @@ pub struct CodeGrid {
     pub min_valid_fraction: f32,
 }
 
+impl CodeGrid {
+    /// The grid's part of an encoder descriptor: `rows=..;cols=..;angular=..;fragile=..`.
+    pub fn describe(&self) -> String {
+        format!(
+            "rows={};cols={};angular={};fragile={}",
+            self.rows, self.cols, self.angular, self.fragile_fraction
+        )
+    }
+}
+
 /// A bank of analytic band-pass filters along θ, applied by FFT.
 pub(crate) struct AngularFilter {
     fft: Arc<dyn Fft<f32>>,
