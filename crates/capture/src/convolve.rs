@@ -1,8 +1,11 @@
 //! Linear convolution of an image with a centred kernel by FFT (zero-padded, edges replicated beyond the image).
+//! Real-to-complex transforms along rows, complex ones along columns; a kernel's spectrum can be computed once and
+//! reused for every image of the same size.
 
 use std::sync::Arc;
 
 use num_complex::Complex32;
+use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::{Fft, FftPlanner};
 
 /// FFT plans for convolving `width`×`height` images with `kernel`×`kernel` kernels.
@@ -12,14 +15,22 @@ pub struct Convolver {
     kernel: usize,
     pw: usize,
     ph: usize,
-    fft_w: Arc<dyn Fft<f32>>,
+    r2c: Arc<dyn RealToComplex<f32>>,
+    c2r: Arc<dyn ComplexToReal<f32>>,
     fft_h: Arc<dyn Fft<f32>>,
-    ifft_w: Arc<dyn Fft<f32>>,
     ifft_h: Arc<dyn Fft<f32>>,
 }
 
-fn good_size(n: usize) -> usize {
-    // Smallest 2^a·3^b ≥ n: fast sizes for rustfft.
+/// A kernel's spectrum on a [`Convolver`]'s padded grid, stored transposed (one column of the 2-D spectrum per
+/// row), scaled by the inverse transform's 1/(pw·ph).
+pub struct KernelSpectrum {
+    pw: usize,
+    ph: usize,
+    data: Vec<Complex32>,
+}
+
+/// Smallest 2^a·3^b ≥ n: fast sizes for rustfft.
+pub fn good_size(n: usize) -> usize {
     let mut best = n.next_power_of_two();
     let mut p3 = 1;
     while p3 <= best {
@@ -36,6 +47,8 @@ fn good_size(n: usize) -> usize {
 impl Convolver {
     pub fn new(width: usize, height: usize, kernel: usize) -> Self {
         let (pw, ph) = (good_size(width + kernel), good_size(height + kernel));
+        let pw = pw + pw % 2;
+        let mut real = RealFftPlanner::<f32>::new();
         let mut planner = FftPlanner::new();
         Self {
             width,
@@ -43,73 +56,93 @@ impl Convolver {
             kernel,
             pw,
             ph,
-            fft_w: planner.plan_fft_forward(pw),
+            r2c: real.plan_fft_forward(pw),
+            c2r: real.plan_fft_inverse(pw),
             fft_h: planner.plan_fft_forward(ph),
-            ifft_w: planner.plan_fft_inverse(pw),
             ifft_h: planner.plan_fft_inverse(ph),
         }
     }
 
-    /// Forward 2-D FFT of `data` (pw wide, ph high); the spectrum is left transposed (ph wide, pw high), which is
-    /// all a pointwise product needs and saves a transpose.
-    fn forward_transposed(&self, data: &mut Vec<Complex32>, scratch: &mut Vec<Complex32>) {
-        self.fft_w.process(data);
-        scratch.resize(data.len(), Complex32::default());
-        transpose(data, scratch, self.pw, self.ph);
-        self.fft_h.process(scratch);
-        std::mem::swap(data, scratch);
+    fn half_width(&self) -> usize {
+        self.pw / 2 + 1
     }
 
-    /// Inverse of [`Self::forward_transposed`]: a transposed spectrum in, the image (pw wide) out.
-    fn inverse_from_transposed(&self, data: &mut Vec<Complex32>, scratch: &mut Vec<Complex32>) {
-        self.ifft_h.process(data);
-        scratch.resize(data.len(), Complex32::default());
-        transpose(data, scratch, self.ph, self.pw);
-        self.ifft_w.process(scratch);
-        std::mem::swap(data, scratch);
+    /// Forward 2-D transform of `rows` (ph rows of pw reals, consumed as scratch); the spectrum comes out
+    /// transposed: `half_width()` rows of ph.
+    fn forward(&self, rows: &mut [f32]) -> Vec<Complex32> {
+        let (pw, ph, cw) = (self.pw, self.ph, self.half_width());
+        let mut spec = vec![Complex32::default(); cw * ph];
+        let mut scratch = self.r2c.make_scratch_vec();
+        for (row, out) in rows.chunks_exact_mut(pw).zip(spec.chunks_exact_mut(cw)) {
+            self.r2c
+                .process_with_scratch(row, out, &mut scratch)
+                .expect("sizes match the plan");
+        }
+        let mut t = vec![Complex32::default(); cw * ph];
+        transpose::transpose(&spec, &mut t, cw, ph);
+        self.fft_h.process(&mut t);
+        t
+    }
+
+    /// The spectrum of `kernel` (`kernel`² samples, centre at the middle) for [`Self::convolve_with`].
+    pub fn spectrum(&self, kernel: &[f32]) -> KernelSpectrum {
+        let (k, pw, ph) = (self.kernel, self.pw, self.ph);
+        let mut rows = vec![0.0f32; pw * ph];
+        for y in 0..k {
+            rows[y * pw..y * pw + k].copy_from_slice(&kernel[y * k..(y + 1) * k]);
+        }
+        let scale = 1.0 / (pw * ph) as f32;
+        let mut data = self.forward(&mut rows);
+        data.iter_mut().for_each(|v| *v *= scale);
+        KernelSpectrum { pw, ph, data }
     }
 
     /// `image` (row-major `width`×`height`) ⊛ `kernel` (`kernel`² samples, centre at the middle); same size out.
     /// Outside the image the nearest edge value is used, so borders do not darken.
     pub fn convolve(&self, image: &[f32], kernel: &[f32]) -> Vec<f32> {
-        let (w, h, k, pw, ph) = (self.width, self.height, self.kernel, self.pw, self.ph);
-        let half = k / 2;
-        let mut a = vec![Complex32::default(); pw * ph];
+        self.convolve_with(image, &self.spectrum(kernel))
+    }
+
+    /// As [`Self::convolve`], with the kernel's spectrum computed beforehand by this convolver's [`Self::spectrum`].
+    pub fn convolve_with(&self, image: &[f32], kernel: &KernelSpectrum) -> Vec<f32> {
+        let (w, h, pw, ph, cw) = (self.width, self.height, self.pw, self.ph, self.half_width());
+        assert!(
+            kernel.pw == pw && kernel.ph == ph,
+            "kernel spectrum from another convolver"
+        );
+        let half = self.kernel / 2;
         // Image placed at (half, half), with replicated borders filling the padding around it.
-        for y in 0..ph {
+        let mut rows = vec![0.0f32; pw * ph];
+        for (y, row) in rows.chunks_exact_mut(pw).enumerate() {
             let sy = (y as isize - half as isize).clamp(0, h as isize - 1) as usize;
-            for x in 0..pw {
-                let sx = (x as isize - half as isize).clamp(0, w as isize - 1) as usize;
-                a[y * pw + x] = Complex32::new(image[sy * w + sx], 0.0);
+            let src = &image[sy * w..(sy + 1) * w];
+            for (x, v) in row.iter_mut().enumerate() {
+                *v = src[(x as isize - half as isize).clamp(0, w as isize - 1) as usize];
             }
         }
-        let mut b = vec![Complex32::default(); pw * ph];
-        for y in 0..k {
-            for x in 0..k {
-                b[y * pw + x] = Complex32::new(kernel[y * k + x], 0.0);
-            }
+        let mut t = self.forward(&mut rows);
+        for (a, b) in t.iter_mut().zip(&kernel.data) {
+            *a *= *b;
         }
-        let mut scratch = Vec::new();
-        self.forward_transposed(&mut a, &mut scratch);
-        self.forward_transposed(&mut b, &mut scratch);
-        let scale = 1.0 / (pw * ph) as f32;
-        for (x, y) in a.iter_mut().zip(&b) {
-            *x = *x * *y * scale;
-        }
-        self.inverse_from_transposed(&mut a, &mut scratch);
+        self.ifft_h.process(&mut t);
+        let mut spec = vec![Complex32::default(); cw * ph];
+        transpose::transpose(&t, &mut spec, ph, cw);
         // Output pixel (x, y) sits at padded (x + 2·half, y + 2·half) after the kernel's own offset.
         let mut out = vec![0.0f32; w * h];
+        let mut line = vec![0.0f32; pw];
+        let mut scratch = self.c2r.make_scratch_vec();
         for y in 0..h {
-            for x in 0..w {
-                out[y * w + x] = a[(y + 2 * half) * pw + x + 2 * half].re;
-            }
+            let bins = &mut spec[(y + 2 * half) * cw..(y + 2 * half + 1) * cw];
+            // A real image's row spectrum has real DC and Nyquist bins; drop rounding residue.
+            bins[0].im = 0.0;
+            bins[cw - 1].im = 0.0;
+            self.c2r
+                .process_with_scratch(bins, &mut line, &mut scratch)
+                .expect("sizes match the plan");
+            out[y * w..(y + 1) * w].copy_from_slice(&line[2 * half..2 * half + w]);
         }
         out
     }
-}
-
-fn transpose(src: &[Complex32], dst: &mut [Complex32], width: usize, height: usize) {
-    transpose::transpose(src, dst, width, height);
 }
 
 #[cfg(test)]
@@ -131,6 +164,34 @@ mod tests {
         k[13] = 1.0;
         let out = Convolver::new(w, h, 5).convolve(&img, &k);
         assert!((out[5 * w + 6] - img[5 * w + 5]).abs() < 1e-4);
+    }
+
+    #[test]
+    fn matches_direct_convolution_with_replicated_edges() {
+        let (w, h, k) = (23, 17, 7);
+        let img: Vec<f32> = (0..w * h).map(|i| ((i * 37 % 101) as f32).sin()).collect();
+        let kernel: Vec<f32> = (0..k * k)
+            .map(|i| ((i * 13 % 29) as f32 / 29.0) - 0.3)
+            .collect();
+        let conv = Convolver::new(w, h, k);
+        let spectrum = conv.spectrum(&kernel);
+        let out = conv.convolve_with(&img, &spectrum);
+        let half = (k / 2) as isize;
+        let at = |x: isize, y: isize| {
+            img[y.clamp(0, h as isize - 1) as usize * w + x.clamp(0, w as isize - 1) as usize]
+        };
+        for y in 0..h as isize {
+            for x in 0..w as isize {
+                let mut direct = 0.0;
+                for j in -half..=half {
+                    for i in -half..=half {
+                        direct += kernel[((j + half) * k as isize + i + half) as usize]
+                            * at(x - i, y - j);
+                    }
+                }
+                assert!((out[y as usize * w + x as usize] - direct).abs() < 1e-4);
+            }
+        }
     }
 
     #[test]

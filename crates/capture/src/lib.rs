@@ -9,13 +9,13 @@
 mod convolve;
 
 use rand::SeedableRng;
-use rand_distr::{Distribution, Normal, Poisson};
+use rand_distr::{Distribution, Normal, Poisson, StandardNormal};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 use wfiris_iris::GreyImage;
 use wfiris_optics::{Camera, Psf, PsfEngine};
 
-pub use convolve::Convolver;
+pub use convolve::{Convolver, KernelSpectrum};
 
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
 pub enum CaptureError {
@@ -130,10 +130,18 @@ impl Detector {
     }
 }
 
-/// One Poisson draw with mean `mean_e` electrons.
+/// Mean electron count above which shot noise is drawn from the normal approximation N(λ, λ) of the Poisson law
+/// (skewness 1/√λ ≤ 0.03; the exact sampler costs several transcendental calls per pixel).
+pub const SHOT_NOISE_NORMAL_ABOVE_E: f64 = 1000.0;
+
+/// One Poisson draw with mean `mean_e` electrons (normal approximation above [`SHOT_NOISE_NORMAL_ABOVE_E`]).
 pub fn shot_noise(mean_e: f64, rng: &mut Pcg64) -> f64 {
     if mean_e <= 0.0 {
         return 0.0;
+    }
+    if mean_e > SHOT_NOISE_NORMAL_ABOVE_E {
+        let z: f64 = StandardNormal.sample(rng);
+        return (mean_e + z * mean_e.sqrt()).round();
     }
     Poisson::new(mean_e)
         .map(|p| p.sample(rng))
@@ -172,10 +180,15 @@ impl Scene {
     }
 }
 
+/// Share of the PSF's energy the convolution kernel keeps: the central square outside which each marginal holds at
+/// most 0.5 % (diffraction's far wings, a faint near-uniform veil); the kernel is renormalised to unit sum, so the
+/// MTF changes by at most 2 % — much less at the iris code's frequencies.
+pub const KERNEL_ENERGY_KEPT: f64 = 0.99;
+
 /// The PSF resampled onto a grid of spacing `spacing_um` (energy-conserving bilinear splatting), cropped to the
-/// square holding 99.9 % of its energy; the chief ray stays at the returned array's centre.
+/// square holding [`KERNEL_ENERGY_KEPT`] of its energy; the chief ray stays at the returned array's centre.
 pub fn resample_psf(psf: &Psf, spacing_um: f64) -> (usize, Vec<f32>) {
-    let window = psf.energy_window(0.999);
+    let window = psf.energy_window(KERNEL_ENERGY_KEPT);
     let src = psf.crop(window);
     let ratio = src.dx_um() / spacing_um;
     let half = ((src.size() / 2) as f64 * ratio).ceil() as usize + 1;
@@ -209,16 +222,31 @@ pub fn resample_psf(psf: &Psf, spacing_um: f64) -> (usize, Vec<f32>) {
 }
 
 /// A PSF engine whose samples fall on the capture's sub-pixel grid (pitch / subpixels), so that the PSF needs no
-/// resampling: the FFT size M is chosen so that λ·F#·N/M = pitch/k (to the rounding of M).
+/// resampling: the FFT size M is the fast size (2^a·3^b) nearest N·Q, Q = λ·F#·k/pitch, and the pupil samples N'
+/// ≈ M/Q (within 10 % of the camera's N), so that λ·F#·N'/M = pitch/k to 1/N'.
 pub fn capture_engine(camera: &Camera, detector: &Detector) -> Result<PsfEngine> {
     detector.validate()?;
     let n = camera.spec().sampling.pupil_samples;
     let q_um = camera.sensor().pitch_um / detector.subpixels as f64;
     let lambda_fno_um = camera.wavelength_nm() * 1e-3 * camera.f_number();
     let q = (lambda_fno_um / q_um).max(1.0);
+    let target = n as f64 * q;
+    let m = [
+        convolve::good_size((target * 0.9) as usize),
+        convolve::good_size(target as usize),
+    ]
+    .into_iter()
+    .filter(|&m| m % 2 == 0)
+    .min_by(|a, b| {
+        (*a as f64 - target)
+            .abs()
+            .total_cmp(&(*b as f64 - target).abs())
+    })
+    .unwrap_or((target.round() as usize + 1) & !1);
+    let n2 = (((m as f64 / q) / 2.0).round() as usize * 2).max(16);
     Ok(PsfEngine::new(
-        n,
-        q,
+        n2,
+        m as f64 / n2 as f64,
         camera.wavelength_nm() * 1e-3,
         camera.f_number(),
     )?)
@@ -234,9 +262,56 @@ pub fn blur(
     distance_mm: f64,
     detector: &Detector,
 ) -> Result<GreyImage> {
+    let mut out = blur_all(
+        camera,
+        psf,
+        std::slice::from_ref(scene),
+        distance_mm,
+        detector,
+    )?;
+    Ok(out.remove(0))
+}
+
+/// [`blur`] for several scenes at one distance; scenes whose sensor images have the same size share one kernel
+/// spectrum.
+pub fn blur_all(
+    camera: &Camera,
+    psf: &Psf,
+    scenes: &[Scene],
+    distance_mm: f64,
+    detector: &Detector,
+) -> Result<Vec<GreyImage>> {
     detector.validate()?;
     let m = camera.magnification(distance_mm)?;
     let k = detector.subpixels;
+    let q_um = camera.sensor().pitch_um / k as f64;
+    let (n, kernel) = if (psf.dx_um() / q_um - 1.0).abs() < 5e-3 {
+        let c = psf.crop(psf.energy_window(KERNEL_ENERGY_KEPT));
+        let total: f32 = c.data().iter().sum();
+        (c.size(), c.data().iter().map(|v| v / total).collect())
+    } else {
+        resample_psf(psf, q_um)
+    };
+    let mut plans: Vec<((usize, usize), Convolver, KernelSpectrum)> = Vec::new();
+    let mut out = Vec::with_capacity(scenes.len());
+    for scene in scenes {
+        let (sw, sh, grid) = subpixel_grid(camera, scene, m, k);
+        let (gw, gh) = (sw * k, sh * k);
+        if !plans.iter().any(|p| p.0 == (gw, gh)) {
+            let conv = Convolver::new(gw, gh, n);
+            let spectrum = conv.spectrum(&kernel);
+            plans.push(((gw, gh), conv, spectrum));
+        }
+        let (_, conv, spectrum) = plans.iter().find(|p| p.0 == (gw, gh)).expect("just added");
+        let blurred = conv.convolve_with(&grid, spectrum);
+        out.push(integrate_pixels(camera, &blurred, sw, sh, k));
+    }
+    Ok(out)
+}
+
+/// The scene resampled to the sub-pixel grid at the sensor (pitch / `k`) for magnification `m`: the sensor size it
+/// covers in pixels and the grid (bilinear; a box pre-filter first when the grid is coarser than the reference).
+fn subpixel_grid(camera: &Camera, scene: &Scene, m: f64, k: usize) -> (usize, usize, Vec<f32>) {
     let pitch_um = camera.sensor().pitch_um;
     let q_um = pitch_um / k as f64;
     // Reference pixel at the sensor, µm; sensor pixels the reference covers.
@@ -246,7 +321,6 @@ pub fn blur(
     let sh = ((scene.image.height() as f64 * ref_um / pitch_um).floor() as usize)
         .clamp(1, camera.sensor().height_px as usize);
     let (gw, gh) = (sw * k, sh * k);
-    // Reference → sub-pixel grid (bilinear; a box pre-filter first when the grid is coarser than the reference).
     let step = q_um / ref_um;
     let pre = step.floor() as usize;
     let reference = if pre >= 2 {
@@ -264,15 +338,12 @@ pub fn blur(
             grid[gy * gw + gx] = reference.sample(x, y).unwrap_or(mean);
         }
     }
-    let (n, kernel) = if (psf.dx_um() / q_um - 1.0).abs() < 5e-3 {
-        let c = psf.crop(psf.energy_window(0.999));
-        let total: f32 = c.data().iter().sum();
-        (c.size(), c.data().iter().map(|v| v / total).collect())
-    } else {
-        resample_psf(psf, q_um)
-    };
-    let blurred = Convolver::new(gw, gh, n).convolve(&grid, &kernel);
-    // Integrate over each pixel (100 % fill factor: all k×k sub-pixels; less: the central ones).
+    (sw, sh, grid)
+}
+
+/// Integrates the sub-pixel image over each pixel (100 % fill factor: all k×k sub-pixels; less: the central ones).
+fn integrate_pixels(camera: &Camera, blurred: &[f32], sw: usize, sh: usize, k: usize) -> GreyImage {
+    let gw = sw * k;
     let active = ((k as f64 * camera.sensor().fill_factor.sqrt()).round() as usize).clamp(1, k);
     let off = (k - active) / 2;
     let inv = 1.0 / (active * active) as f32;
@@ -287,5 +358,5 @@ pub fn blur(
             out[y * sw + x] = acc * inv;
         }
     }
-    Ok(GreyImage::new(sw, sh, out).expect("sizes match"))
+    GreyImage::new(sw, sh, out).expect("sizes match")
 }

@@ -6,11 +6,11 @@
 
 use rayon::prelude::*;
 use serde::Serialize;
-use wfiris_capture::{blur, capture_engine, Detector, Scene};
+use wfiris_capture::{blur, blur_all, capture_engine, Detector, Scene};
 use wfiris_decode::{
     design, distance_from_iris_mm, DecodeMode, FilterBank, FilterDesign, BANK3_RANGES_IN,
 };
-use wfiris_iris::{GreyImage, IrisCode, Pipeline, Probe};
+use wfiris_iris::{IrisCode, Pipeline, Probe};
 use wfiris_optics::units::MM_PER_IN;
 use wfiris_optics::{Camera, OpticsError};
 
@@ -158,11 +158,7 @@ pub fn run_camera(
             let mut scores = [Vec::new(), Vec::new()];
             let mut failed = 0;
             for (e, eye) in [eyes.0, eyes.1].into_iter().enumerate() {
-                let clean: Vec<GreyImage> = eye
-                    .scenes
-                    .iter()
-                    .map(|s| blur(camera, &psf, s, d, det).map_err(capture_err))
-                    .collect::<Result<_, _>>()?;
+                let clean = blur_all(camera, &psf, &eye.scenes, d, det).map_err(capture_err)?;
                 for t in 0..settings.trials {
                     let seed = settings.seed
                         ^ ((d * 1e3) as u64).wrapping_mul(0x9E37_79B9)
