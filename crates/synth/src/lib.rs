@@ -76,6 +76,8 @@ pub struct EyeIdentity {
 }
 
 const TEX_A: usize = 1024;
+const STROMA_SPECKS: usize = 400;
+const STROMA_AMPLITUDE: f64 = 0.05;
 const TEX_R: usize = 96;
 
 fn rng_for(seed: u64, person: u32, side: Side, stream: u64) -> Pcg64 {
@@ -110,6 +112,17 @@ impl EyeIdentity {
                 sigma_theta: rng.gen_range(0.02..0.06),
                 sigma_rho: rng.gen_range(0.03..0.08),
                 amplitude: rng.gen_range(-0.16..-0.06),
+            });
+        }
+        // Stroma: many small, faint specks of either sign, the fine detail that gives a real iris its many degrees of
+        // freedom (without it, impostor scores spread too wide).
+        for _ in 0..STROMA_SPECKS {
+            blobs.push(Blob {
+                theta: rng.gen_range(0.0..std::f64::consts::TAU),
+                rho: rng.gen_range(0.0..1.0),
+                sigma_theta: rng.gen_range(0.03..0.08),
+                sigma_rho: rng.gen_range(0.04..0.1),
+                amplitude: rng.gen_range(-STROMA_AMPLITUDE..STROMA_AMPLITUDE),
             });
         }
         // Concentric furrows: thin in ρ, wide in θ.
