@@ -6,7 +6,9 @@
         times the 21-plane through-focus stack (18:28:0.5 in): PSF and 2-D MTF per plane, pupil 512, Q = 2
 
 Camera constants (EFL 50 mm, F/3.5, 780 nm, focus 21.5 in, cubic a = 19.6 waves at 780 nm) are typed in here from
-the issue text, so the comparison checks wfiris' parsing as well as its physics.
+the issue text, so the comparison checks wfiris' parsing as well as its physics. The presets' spherical aberration
+is the thin-lens Seidel change with the conjugate (docs/optics.md), recomputed here from that formula and
+interpolated in the same table of distances.
 """
 
 import argparse
@@ -48,12 +50,28 @@ class Pupil:
         self.yn = y / (self.epd_mm / 2)
         self.rho2 = (r / (self.epd_mm / 2)) ** 2
 
+    def w040_waves(self, d_mm):
+        # Thin lens, n = 1.5, bent for minimum spherical aberration at infinity (Welford §7.3); W040 = S_I / 8
+        # relative to infinity, negative (under-corrected) in the W020 > 0 for nearer objects convention; the presets
+        # tabulate it at these distances and interpolate linearly, clamped.
+        def seidel(d):
+            n, y, f = 1.5, self.epd_mm / 2, EFL_MM
+            m = -f / (d - f)
+            c = (1 + m) / (1 - m)
+            x = -2 * (n * n - 1) / (n + 2)
+            bracket = lambda c: ((n / (n - 1)) ** 2 + (n + 2) / (n * (n - 1) ** 2)
+                                 * (x + 2 * (n * n - 1) / (n + 2) * c) ** 2 - n / (n + 2) * c * c)
+            return round(-y ** 4 / (32 * f ** 3) * (bracket(c) - bracket(1.0)) / (WVL_UM * 1e-3), 3)
+        table_in = [12.0, 16.0, 18.0, 20.0, 21.5, 23.0, 25.0, 28.0, 36.0]
+        return float(np.interp(d_mm, [t * MM_PER_IN for t in table_in], [seidel(t * MM_PER_IN) for t in table_in]))
+
     def w020_waves(self, d_mm):
         # W020 = EPD²/8 · (1/d − 1/d_focus), a length, divided by λ.
         return self.epd_mm ** 2 / 8.0 * (1.0 / d_mm - 1.0 / FOCUS_MM) / (WVL_UM * 1e-3)
 
     def psf(self, d_mm, Q=2):
-        waves = self.w020_waves(d_mm) * self.rho2 + self.cubic * (self.xn ** 3 + self.yn ** 3)
+        waves = (self.w020_waves(d_mm) * self.rho2 + self.w040_waves(d_mm) * self.rho2 ** 2
+                 + self.cubic * (self.xn ** 3 + self.yn ** 3))
         wf = Wavefront.from_amp_and_phase(self.amp, waves * WVL_UM * 1e3, WVL_UM, self.dx)
         return wf.focus(EFL_MM, Q=Q).intensity
 

@@ -198,6 +198,7 @@ struct MtfRow {
     distance_in: f64,
     distance_mm: f64,
     w020_waves: f64,
+    w040_waves: f64,
     mtf: Vec<f64>,
 }
 
@@ -216,21 +217,22 @@ fn mtf(args: MtfArgs) -> CliResult {
     let planes = through_focus(&camera, &distances, false)?;
     let rows: Vec<MtfRow> = planes
         .iter()
-        .map(|p| {
+        .map(|p| -> CliResult<MtfRow> {
             let mut mtf = p.psf.mtf_x(&freqs);
             if args.pixel {
                 for (m, &f) in mtf.iter_mut().zip(&freqs) {
                     *m *= camera.pixel_mtf(f);
                 }
             }
-            MtfRow {
+            Ok(MtfRow {
                 distance_in: round_to(p.distance_mm / MM_PER_IN, 9),
                 distance_mm: round_to(p.distance_mm, 9),
                 w020_waves: p.w020_waves,
+                w040_waves: camera.w040_waves(p.distance_mm)?,
                 mtf,
-            }
+            })
         })
-        .collect();
+        .collect::<CliResult<_>>()?;
     let text = match args.format {
         Format::Json => to_json(&MtfReport {
             optics: camera.name(),
@@ -239,13 +241,18 @@ fn mtf(args: MtfArgs) -> CliResult {
             rows,
         }),
         Format::Csv => {
-            let mut s = String::from("distance_in,distance_mm,w020_waves");
+            let mut s = String::from("distance_in,distance_mm,w020_waves,w040_waves");
             for f in &freqs {
                 write!(s, ",mtf_{f}lpmm").unwrap();
             }
             s.push('\n');
             for r in &rows {
-                write!(s, "{},{},{:.6}", r.distance_in, r.distance_mm, r.w020_waves).unwrap();
+                write!(
+                    s,
+                    "{},{},{:.6},{:.6}",
+                    r.distance_in, r.distance_mm, r.w020_waves, r.w040_waves
+                )
+                .unwrap();
                 for m in &r.mtf {
                     write!(s, ",{m:.6}").unwrap();
                 }
@@ -255,18 +262,24 @@ fn mtf(args: MtfArgs) -> CliResult {
         }
         Format::Table => {
             let mut s = format!(
-                "# {}: MTF along fx{}, cycles/mm at the sensor\n{:>8} {:>9}",
+                "# {}: MTF along fx{}, cycles/mm at the sensor\n{:>8} {:>9} {:>8}",
                 camera.name(),
                 if args.pixel { " × pixel MTF" } else { "" },
                 "dist_in",
-                "W020_wv"
+                "W020_wv",
+                "W040_wv"
             );
             for f in &freqs {
                 write!(s, " {:>8}", format!("{f}")).unwrap();
             }
             s.push('\n');
             for r in &rows {
-                write!(s, "{:>8.2} {:>9.3}", r.distance_in, r.w020_waves).unwrap();
+                write!(
+                    s,
+                    "{:>8.2} {:>9.3} {:>8.3}",
+                    r.distance_in, r.w020_waves, r.w040_waves
+                )
+                .unwrap();
                 for m in &r.mtf {
                     write!(s, " {m:>8.4}").unwrap();
                 }

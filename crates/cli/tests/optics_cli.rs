@@ -43,10 +43,18 @@ fn mtf_json_has_the_documented_shape_and_physics() {
         .map(|x| x.as_f64().unwrap())
         .collect();
     assert!((mtf[0] - 1.0).abs() < 1e-6);
+    // The preset lens, corrected at infinity, has −0.25 wave of spherical aberration at 21.5 in (docs/optics.md):
+    // in focus its MTF is a little under the diffraction limit, more so at higher frequencies.
+    assert!((focus["w040_waves"].as_f64().unwrap() + 0.252).abs() < 0.001);
     let fc = 1.0 / (780e-6 * 3.5);
-    for (m, f) in mtf.iter().zip([0.0, 20.0, 100.0]) {
-        assert!((m - diffraction_limited(f / fc)).abs() < 0.004, "{f}: {m}");
-    }
+    let below: Vec<f64> = mtf
+        .iter()
+        .zip([0.0, 20.0, 100.0])
+        .map(|(m, f)| diffraction_limited(f / fc) - m)
+        .collect();
+    assert!(below[0].abs() < 1e-6);
+    assert!(below[1] > 0.0 && below[1] < 0.04, "{below:?}");
+    assert!(below[2] > below[1] && below[2] < 0.15, "{below:?}");
 }
 
 #[test]
@@ -99,7 +107,8 @@ fn shown_preset_is_a_camera_file_that_gives_the_same_mtf() {
     };
     let from_file = String::from_utf8(args(file.to_str().unwrap())).unwrap();
     assert_eq!(from_file, String::from_utf8(args("wfc-cubic")).unwrap());
-    assert!(from_file.starts_with("distance_in,distance_mm,w020_waves,mtf_10lpmm,mtf_60lpmm\n"));
+    assert!(from_file
+        .starts_with("distance_in,distance_mm,w020_waves,w040_waves,mtf_10lpmm,mtf_60lpmm\n"));
     std::fs::remove_dir_all(dir).ok();
 }
 

@@ -289,6 +289,12 @@ fn parse_spherical(s: &SphericalSpec) -> Result<Spherical> {
     if s.distances.is_empty() && s.w040_waves_at.is_empty() {
         return Ok(Spherical::Constant(s.w040_waves));
     }
+    if s.w040_waves != 0.0 {
+        return Err(OpticsError::field(
+            "lens.spherical.w040_waves",
+            "give either a constant w040_waves or the distances/w040_waves_at table, not both",
+        ));
+    }
     if s.distances.len() != s.w040_waves_at.len() {
         return Err(OpticsError::field(
             "lens.spherical.w040_waves_at",

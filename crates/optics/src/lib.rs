@@ -11,11 +11,13 @@
 //! use wfiris_optics::{Camera, units::MM_PER_IN};
 //! let camera = Camera::preset("traditional").unwrap();
 //! let psf = camera.psf(21.5 * MM_PER_IN).unwrap();
-//! let mtf = psf.mtf_x(&[0.0, 100.0]);
+//! let mtf = psf.mtf_x(&[0.0, 20.0, 100.0]);
 //! assert!((mtf[0] - 1.0).abs() < 1e-6);
-//! // In focus, the MTF is the diffraction-limited one: 100 lp/mm is 0.273 of the 366 lp/mm cutoff.
-//! let nu = 100.0 / camera.cutoff_lpmm();
-//! assert!((mtf[1] - wfiris_optics::otf::diffraction_limited_mtf(nu)).abs() < 0.005);
+//! // In focus, the MTF is below the diffraction-limited one: the lens, corrected at infinity, has −0.25 wave of
+//! // spherical aberration at 21.5 in. Little at the iris code's low frequencies, more at 100 lp/mm (0.27 cutoff).
+//! let limit = |f: f64| wfiris_optics::otf::diffraction_limited_mtf(f / camera.cutoff_lpmm());
+//! assert!(mtf[1] < limit(20.0) && mtf[1] > limit(20.0) - 0.04, "{} vs {}", mtf[1], limit(20.0));
+//! assert!(mtf[2] < limit(100.0) - 0.05 && mtf[2] > limit(100.0) - 0.15);
 //! ```
 
 pub mod camera;
@@ -27,6 +29,7 @@ pub mod otf;
 pub mod psf;
 pub mod pupil;
 pub mod range;
+pub mod seidel;
 pub mod spec;
 pub mod units;
 

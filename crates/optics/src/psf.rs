@@ -151,6 +151,21 @@ impl PsfEngine {
         // The pupil is filled transposed (row r holds x = coords[r], column c holds y = coords[c]), so that the
         // second FFT pass leaves the PSF in [y][x] order without a final transpose. The aperture is a circle, so
         // the chord of row r is the chord of column r.
+        // Radial terms (spherical aberration) are evaluated on one quadrant: the grid is symmetric about the axis.
+        let half = n / 2;
+        let mirror = |i: usize| if i < half { i } else { n - 1 - i };
+        let radial: Vec<Complex64> = if !rest.is_empty() && rest.iter().all(|t| t.is_radial()) {
+            let mut q = Vec::with_capacity(half * half);
+            for &x in &self.coords[..half] {
+                for &y in &self.coords[..half] {
+                    let w: f64 = rest.iter().map(|t| t.waves(x, y)).sum();
+                    q.push(Complex64::cis(std::f64::consts::TAU * w));
+                }
+            }
+            q
+        } else {
+            Vec::new()
+        };
         let mut open_samples = 0usize;
         for (r, &(lo, hi)) in self.chords.iter().enumerate() {
             let row = &mut ws.a[r * m..(r + 1) * m];
@@ -158,7 +173,9 @@ impl PsfEngine {
             let x = self.coords[r];
             for c in lo..hi {
                 let mut v = axis[r] * axis[c];
-                if !rest.is_empty() {
+                if !radial.is_empty() {
+                    v *= radial[mirror(r) * half + mirror(c)];
+                } else if !rest.is_empty() {
                     let y = self.coords[c];
                     let w: f64 = rest.iter().map(|t| t.waves(x, y)).sum();
                     v *= Complex64::cis(std::f64::consts::TAU * w);

@@ -26,6 +26,14 @@ impl PhaseTerm {
         }
     }
 
+    /// Whether the term depends on ρ alone (so that one quadrant of the pupil gives the rest by symmetry).
+    pub fn is_radial(&self) -> bool {
+        matches!(
+            self,
+            PhaseTerm::Defocus { .. } | PhaseTerm::Spherical { .. }
+        )
+    }
+
     /// The coefficients of f when the term is f(x) + f(y), so that it costs O(N) instead of O(N²) to evaluate.
     fn separable_coefficients(&self) -> Option<Vec<f64>> {
         match self {

@@ -41,7 +41,8 @@ pub struct LensSpec {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SphericalSpec {
-    #[serde(default)]
+    /// A constant W040, waves (or leave it out and give the table).
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub w040_waves: f64,
     /// Object distances of the table, lengths with a unit; empty for a constant W040.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -49,6 +50,10 @@ pub struct SphericalSpec {
     /// W040 in waves at each of `distances`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub w040_waves_at: Vec<f64>,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl SphericalSpec {
@@ -128,6 +133,33 @@ impl Default for SamplingSpec {
     }
 }
 
+/// Object distances, inches, of the presets' spherical-aberration tables (clamped beyond the ends).
+const SPHERICAL_TABLE_IN: [f64; 9] = [12.0, 16.0, 18.0, 20.0, 21.5, 23.0, 25.0, 28.0, 36.0];
+
+/// The presets' W040 table: what a lens corrected at infinity gains at each distance ([`crate::seidel`]), to 0.001
+/// wave.
+fn conjugate_spherical(efl_mm: f64, f_number: f64, wavelength_nm: f64) -> SphericalSpec {
+    SphericalSpec {
+        w040_waves: 0.0,
+        distances: SPHERICAL_TABLE_IN
+            .iter()
+            .map(|d| format!("{d} in"))
+            .collect(),
+        w040_waves_at: SPHERICAL_TABLE_IN
+            .iter()
+            .map(|d| {
+                let w = crate::seidel::conjugate_w040_waves(
+                    efl_mm,
+                    efl_mm / f_number,
+                    wavelength_nm,
+                    d * crate::units::MM_PER_IN,
+                );
+                (w * 1000.0).round() / 1000.0
+            })
+            .collect(),
+    }
+}
+
 /// Names of the built-in cameras.
 pub const PRESETS: [&str; 3] = ["traditional", "commercial-f8", "wfc-cubic"];
 
@@ -144,7 +176,7 @@ impl CameraSpec {
                 f_number: 3.5,
                 wavelength_nm: 780.0,
                 focus_distance: "21.5 in".into(),
-                spherical: SphericalSpec::default(),
+                spherical: conjugate_spherical(50.0, 3.5, 780.0),
             },
             mask: None,
             sensor: SensorSpec {
@@ -164,6 +196,7 @@ impl CameraSpec {
         spec.description =
             "the traditional lens stopped down to F/8, as in commercial iris cameras".into();
         spec.lens.f_number = 8.0;
+        spec.lens.spherical = conjugate_spherical(50.0, 8.0, 780.0);
         spec
     }
 

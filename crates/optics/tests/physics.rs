@@ -35,6 +35,13 @@ fn otf_1d_integral(f: impl Fn(f64) -> f64, h: f64) -> Complex64 {
     simpson(g, -lim, lim, 40_000) / std::f64::consts::PI
 }
 
+/// A preset with its spherical aberration removed, for the tests against defocus-only formulas.
+fn without_spherical(name: &str) -> Camera {
+    let mut spec = CameraSpec::preset(name).unwrap();
+    spec.lens.spherical = Default::default();
+    Camera::from_spec(&spec).unwrap()
+}
+
 fn engine(n: usize) -> PsfEngine {
     PsfEngine::new(n, 2.0, 0.78, 3.5).unwrap()
 }
@@ -43,7 +50,7 @@ const FREQS: [f64; 8] = [5.0, 10.0, 20.0, 40.0, 60.0, 80.0, 120.0, 200.0];
 
 #[test]
 fn in_focus_mtf_is_the_diffraction_limited_formula() {
-    let camera = Camera::preset("traditional").unwrap();
+    let camera = without_spherical("traditional");
     let psf = camera.psf(camera.focus_distance_mm()).unwrap();
     let fc = camera.cutoff_lpmm();
     let freqs: Vec<f64> = (0..=36).map(|i| i as f64 * 10.0).collect();
@@ -55,7 +62,7 @@ fn in_focus_mtf_is_the_diffraction_limited_formula() {
 
 #[test]
 fn defocused_mtf_matches_hopkins_integral() {
-    let camera = Camera::preset("traditional").unwrap();
+    let camera = without_spherical("traditional");
     let engine = camera.psf_engine();
     let fc = camera.cutoff_lpmm();
     for d_in in [18.0, 19.0, 20.0, 23.0, 26.0, 28.0] {
@@ -74,7 +81,7 @@ fn defocused_mtf_matches_hopkins_integral() {
 
 #[test]
 fn cubic_mask_with_defocus_matches_the_1d_integral_in_modulus_and_phase() {
-    let camera = Camera::preset("wfc-cubic").unwrap();
+    let camera = without_spherical("wfc-cubic");
     let engine = camera.psf_engine();
     let fc = camera.cutoff_lpmm();
     let a = camera.mask().unwrap().phase.coefficients_waves()[3];
@@ -108,6 +115,44 @@ fn defocus_strehl_ratio_is_sinc_squared() {
         let got = centre(w) / peak0;
         assert!((got - want).abs() < 0.01, "W020 {w}: {got} vs {want}");
     }
+}
+
+#[test]
+fn spherical_aberration_strehl_ratio_matches_the_radial_integral() {
+    // Strehl = |∫₀¹ exp(i2π(W040·t² + W020·t)) dt|², t = ρ² (Born & Wolf §9.1; rotational symmetry): independent
+    // of the FFT. Balancing W040 by W020 = −W040 raises it (Mahajan §2.3).
+    let engine = engine(256);
+    let centre = |w020: f64, w040: f64| {
+        let psf = engine.psf(&PupilPhase::new(vec![
+            PhaseTerm::Defocus { w020_waves: w020 },
+            PhaseTerm::Spherical { w040_waves: w040 },
+        ]));
+        let c = psf.size() / 2;
+        psf.data()[c * psf.size() + c] as f64
+    };
+    let peak0 = centre(0.0, 0.0);
+    let tau = std::f64::consts::TAU;
+    for (w020, w040) in [
+        (0.0, 0.25),
+        (0.0, 0.6),
+        (-0.6, 0.6),
+        (0.3, -0.5),
+        (-1.0, 1.0),
+    ] {
+        let want = simpson(
+            |t| Complex64::from_polar(1.0, tau * (w040 * t * t + w020 * t)),
+            0.0,
+            1.0,
+            2000,
+        )
+        .norm_sqr();
+        let got = centre(w020, w040) / peak0;
+        assert!(
+            (got - want).abs() < 0.01,
+            "W020 {w020}, W040 {w040}: {got} vs {want}"
+        );
+    }
+    assert!(centre(-0.6, 0.6) > centre(0.0, 0.6));
 }
 
 #[test]
