@@ -4,10 +4,13 @@ use std::path::PathBuf;
 
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
 use serde::Serialize;
 use wfiris_capture::{Detector, Scene};
 use wfiris_decode::{DecodeMode, FilterDesign};
-use wfiris_experiment::{enroll, run_camera, CameraResult, EyeSource, Settings};
+use wfiris_experiment::{
+    enroll, run_camera, run_population, CameraResult, EyeSource, PopulationResult, Settings,
+};
 use wfiris_figures::{LineChart, Series};
 use wfiris_optics::Camera;
 use wfiris_synth::{render, EyeIdentity, SceneConfig, Side};
@@ -52,6 +55,13 @@ pub struct SimulateArgs {
     /// With --eyes: the impostor eye's folder name.
     #[arg(long)]
     impostor: Option<String>,
+    /// Population mode: N synthetic eyes, or a folder of eyes (the evaluate layout). Reports per distance the FNMR
+    /// at --fmr and the range where it stays ≤ 1 %.
+    #[arg(long, conflicts_with_all = ["eyes", "enrolled", "impostor"])]
+    population: Option<String>,
+    /// Population mode: the false-match rate the FNMR is reported at.
+    #[arg(long, default_value_t = 1e-3)]
+    fmr: f64,
     /// Iris diameter assumed for real eyes' scale and for the distance estimate, mm.
     #[arg(long, default_value_t = 11.0)]
     iris_diameter_mm: f64,
@@ -66,9 +76,68 @@ fn session_of(path: &std::path::Path) -> Option<String> {
     (parts.len() == 3).then(|| parts[1].to_string())
 }
 
-/// Real eyes from `dir`: the enrolled eye's first image is the enrolment reference and the probes cycle through the
-/// other images of its session (the paper's rig took its probes in one sitting); the impostor uses its first
-/// session. Each image's scale comes from its segmented iris diameter taken as `iris_mm`.
+/// The readable, segmentable images of one eye's folder with their scale (iris diameter taken as `iris_mm`), sorted
+/// by name, and how many images were skipped.
+fn load_eye(
+    pipeline: &wfiris_iris::Pipeline,
+    folder: &std::path::Path,
+    iris_mm: f64,
+) -> CliResult<(Vec<(PathBuf, Scene)>, usize)> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(folder)
+        .map_err(|e| CliError::input(format!("{}: {e}", folder.display())))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file())
+        .collect();
+    files.sort();
+    let (mut out, mut skipped) = (Vec::new(), 0);
+    for f in files {
+        let Ok(img) = wfiris_iris::GreyImage::open(&f) else {
+            continue;
+        };
+        let Ok(seg) = wfiris_iris::segment(&img, &pipeline.config().segment) else {
+            skipped += 1;
+            continue;
+        };
+        let scene = Scene::from_iris(img, 2.0 * seg.limbus.r as f64, iris_mm)
+            .map_err(|e| CliError::input(e.to_string()))?;
+        out.push((f, scene));
+    }
+    if out.is_empty() {
+        return Err(CliError::input(format!(
+            "{}: no readable, segmentable eye images",
+            folder.display()
+        )));
+    }
+    Ok((out, skipped))
+}
+
+/// One real eye: its first image is the enrolment reference and the probes cycle through the other images of its
+/// session (the paper's rig took its probes in one sitting), or the first image again if it has no others.
+fn real_eye(images: Vec<(PathBuf, Scene)>, name: &str, iris_mm: f64) -> (EyeSource, Scene) {
+    let mut own = images;
+    let (first_path, first) = own.remove(0);
+    let session = session_of(&first_path);
+    let same: Vec<Scene> = own
+        .into_iter()
+        .filter(|(p, _)| session.is_none() || session_of(p) == session)
+        .map(|(_, s)| s)
+        .collect();
+    let probes = if same.is_empty() {
+        vec![first.clone()]
+    } else {
+        same
+    };
+    (
+        EyeSource {
+            name: name.to_string(),
+            scenes: probes,
+            iris_diameter_mm: iris_mm,
+        },
+        first,
+    )
+}
+
+/// Real eyes from `dir`: the enrolled eye as [`real_eye`]; the impostor's probes are its first session.
 fn real_eyes(
     pipeline: &wfiris_iris::Pipeline,
     dir: &std::path::Path,
@@ -76,59 +145,17 @@ fn real_eyes(
     impostor: &str,
     iris_mm: f64,
 ) -> CliResult<(EyeSource, Vec<Scene>, EyeSource)> {
-    let load = |name: &str| -> CliResult<Vec<(PathBuf, Scene)>> {
-        let folder = dir.join(name);
-        let mut files: Vec<PathBuf> = std::fs::read_dir(&folder)
-            .map_err(|e| CliError::input(format!("{}: {e}", folder.display())))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.is_file())
-            .collect();
-        files.sort();
-        let mut out = Vec::new();
-        for f in files {
-            let Ok(img) = wfiris_iris::GreyImage::open(&f) else {
-                continue;
-            };
-            let seg = wfiris_iris::segment(&img, &pipeline.config().segment)
-                .map_err(|e| CliError::input(format!("{}: {e}", f.display())))?;
-            let scene = Scene::from_iris(img, 2.0 * seg.limbus.r as f64, iris_mm)
-                .map_err(|e| CliError::input(e.to_string()))?;
-            out.push((f, scene));
-        }
-        if out.is_empty() {
-            return Err(CliError::input(format!(
-                "{}: no readable eye images",
-                folder.display()
-            )));
-        }
-        Ok(out)
-    };
-    let mut own = load(enrolled)?;
-    let (first_path, first) = own.remove(0);
-    let session = session_of(&first_path);
-    let same: Vec<Scene> = own
-        .iter()
-        .filter(|(p, _)| session.is_none() || session_of(p) == session)
-        .map(|(_, s)| s.clone())
-        .collect();
-    let probes = if same.is_empty() {
-        vec![first.clone()]
-    } else {
-        same
-    };
-    let other = load(impostor)?;
+    let (own, _) = load_eye(pipeline, &dir.join(enrolled), iris_mm)?;
+    let (eye, first) = real_eye(own, enrolled, iris_mm);
+    let (other, _) = load_eye(pipeline, &dir.join(impostor), iris_mm)?;
     let other_session = session_of(&other[0].0);
     let other_scenes: Vec<Scene> = other
-        .iter()
+        .into_iter()
         .filter(|(p, _)| other_session.is_none() || session_of(p) == other_session)
-        .map(|(_, s)| s.clone())
+        .map(|(_, s)| s)
         .collect();
     Ok((
-        EyeSource {
-            name: enrolled.to_string(),
-            scenes: probes,
-            iris_diameter_mm: iris_mm,
-        },
+        eye,
         vec![first],
         EyeSource {
             name: impostor.to_string(),
@@ -138,41 +165,98 @@ fn real_eyes(
     ))
 }
 
+/// The population: every eye folder of `dir` (the evaluate layout), or `n` synthetic eyes (persons 1, 2, … both
+/// sides); each with its enrolment reference. Returns also a description and the images skipped.
+fn population(
+    pipeline: &wfiris_iris::Pipeline,
+    spec: &str,
+    sources: u32,
+    seed: u64,
+    iris_mm: f64,
+) -> CliResult<(Vec<(EyeSource, Scene)>, String, usize)> {
+    if let Ok(n) = spec.parse::<usize>() {
+        if n < 2 {
+            return Err(CliError::input("--population: at least 2 eyes"));
+        }
+        let cfg = synthetic_scene(seed);
+        let eyes = (0..n)
+            .map(|i| {
+                let side = if i % 2 == 0 { Side::Left } else { Side::Right };
+                let id = EyeIdentity::new(seed, (i / 2 + 1) as u32, side);
+                synthetic_eye(&id, sources, &cfg)
+            })
+            .collect();
+        return Ok((eyes, format!("{n} synthetic eyes"), 0));
+    }
+    let dir = std::path::Path::new(spec);
+    let mut folders: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| CliError::input(format!("--population {}: {e}", dir.display())))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_dir())
+        .collect();
+    folders.sort();
+    let (mut eyes, mut skipped) = (Vec::new(), 0);
+    for folder in &folders {
+        let name = folder
+            .file_name()
+            .map_or(String::new(), |n| n.to_string_lossy().to_string());
+        match load_eye(pipeline, folder, iris_mm) {
+            Ok((images, s)) => {
+                skipped += s;
+                eyes.push(real_eye(images, &name, iris_mm));
+            }
+            Err(_) => skipped += 1,
+        }
+    }
+    if eyes.len() < 2 {
+        return Err(CliError::input(format!(
+            "--population {}: needs at least 2 eye folders with segmentable images",
+            dir.display()
+        )));
+    }
+    let n = eyes.len();
+    Ok((eyes, format!("{n} eyes from {}", dir.display()), skipped))
+}
+
 #[derive(Serialize)]
 struct Report {
     cameras: Vec<CameraResult>,
 }
 
-/// The synthetic default: person 1's left eye enrolled (from its image 0), the same person's right eye as the
-/// impostor (paper Sec. 4); probes cycle through images 1..=sources of each.
-pub fn synthetic_eyes(sources: u32, seed: u64) -> CliResult<((EyeSource, EyeSource), Vec<Scene>)> {
-    let scene = SceneConfig {
+/// The synthetic scenes: 700×620 at 40 px/mm, finer than the sensor's sampling at every distance.
+fn synthetic_scene(seed: u64) -> SceneConfig {
+    SceneConfig {
         width: 700,
         height: 620,
         px_per_mm: 40.0,
         seed,
         ..SceneConfig::default()
+    }
+}
+
+/// A synthetic eye: probes are its images 1..=sources, the enrolment reference its image 0.
+fn synthetic_eye(eye: &EyeIdentity, sources: u32, cfg: &SceneConfig) -> (EyeSource, Scene) {
+    let scene = |k| Scene {
+        image: render(eye, k, cfg).0,
+        mm_per_px: 1.0 / cfg.px_per_mm,
     };
-    let make = |side: Side| -> CliResult<EyeSource> {
-        let eye = EyeIdentity::new(seed, 1, side);
-        let scenes = (1..=sources.max(1))
-            .map(|k| Scene {
-                image: render(&eye, k, &scene).0,
-                mm_per_px: 1.0 / scene.px_per_mm,
-            })
-            .collect();
-        Ok(EyeSource {
-            name: format!("001{}", side.letter()),
-            scenes,
+    (
+        EyeSource {
+            name: format!("{:03}{}", eye.person, eye.side.letter()),
+            scenes: (1..=sources.max(1)).map(scene).collect(),
             iris_diameter_mm: 2.0 * eye.iris_radius_mm,
-        })
-    };
-    let left = EyeIdentity::new(seed, 1, Side::Left);
-    let enrol = vec![Scene {
-        image: render(&left, 0, &scene).0,
-        mm_per_px: 1.0 / scene.px_per_mm,
-    }];
-    Ok(((make(Side::Left)?, make(Side::Right)?), enrol))
+        },
+        scene(0),
+    )
+}
+
+/// The synthetic default: person 1's left eye enrolled (from its image 0), the same person's right eye as the
+/// impostor (paper Sec. 4); probes cycle through images 1..=sources of each.
+pub fn synthetic_eyes(sources: u32, seed: u64) -> CliResult<((EyeSource, EyeSource), Vec<Scene>)> {
+    let cfg = synthetic_scene(seed);
+    let (left, enrol) = synthetic_eye(&EyeIdentity::new(seed, 1, Side::Left), sources, &cfg);
+    let (right, _) = synthetic_eye(&EyeIdentity::new(seed, 1, Side::Right), sources, &cfg);
+    Ok(((left, right), vec![enrol]))
 }
 
 pub fn run(args: SimulateArgs) -> CliResult {
@@ -197,6 +281,17 @@ pub fn run(args: SimulateArgs) -> CliResult {
             c.check_distance(d)?;
         }
     }
+    let settings = Settings {
+        distances_mm: distances.clone(),
+        trials: args.trials,
+        decode,
+        detector: Detector::default(),
+        filter: FilterDesign::default(),
+        seed: args.seed,
+    };
+    if let Some(spec) = &args.population {
+        return run_population_mode(&args, &pipeline, &cameras, &settings, spec);
+    }
     let (eyes, enrol_scene) = match &args.eyes {
         None => synthetic_eyes(args.sources, args.seed)?,
         Some(dir) => {
@@ -209,14 +304,6 @@ pub fn run(args: SimulateArgs) -> CliResult {
                 real_eyes(&pipeline, dir, e, i, args.iris_diameter_mm)?;
             ((enrolled, impostor), first)
         }
-    };
-    let settings = Settings {
-        distances_mm: distances.clone(),
-        trials: args.trials,
-        decode,
-        detector: Detector::default(),
-        filter: FilterDesign::default(),
-        seed: args.seed,
     };
     let results = run_cameras(&pipeline, &cameras, &settings, &eyes, enrol_scene)?;
     if let Some(path) = &args.plot {
@@ -242,6 +329,144 @@ pub fn run(args: SimulateArgs) -> CliResult {
         }
     };
     print(&text)
+}
+
+#[derive(Serialize)]
+struct PopulationReport {
+    population: String,
+    images_skipped: usize,
+    trials: usize,
+    cameras: Vec<PopulationResult>,
+}
+
+fn run_population_mode(
+    args: &SimulateArgs,
+    pipeline: &wfiris_iris::Pipeline,
+    cameras: &[Camera],
+    settings: &Settings,
+    spec: &str,
+) -> CliResult {
+    if !(args.fmr > 0.0 && args.fmr < 1.0) {
+        return Err(CliError::input(format!(
+            "--fmr: must be in (0, 1), got {}",
+            args.fmr
+        )));
+    }
+    let (eyes, description, skipped) = population(
+        pipeline,
+        spec,
+        args.sources,
+        args.seed,
+        args.iris_diameter_mm,
+    )?;
+    let bar = ProgressBar::new((eyes.len() + cameras.len() * settings.distances_mm.len()) as u64)
+        .with_style(
+            ProgressStyle::with_template("{msg:>14} {bar:30} {pos}/{len} {elapsed}")
+                .expect("static template"),
+        );
+    bar.set_message("enrolling");
+    let enrolled = eyes
+        .par_iter()
+        .map(|(eye, first)| {
+            let source = EyeSource {
+                scenes: vec![first.clone()],
+                ..eye.clone()
+            };
+            let code = enroll(pipeline, &source, settings)
+                .map_err(|e| CliError::failure(format!("{}: {e}", eye.name)));
+            bar.inc(1);
+            code
+        })
+        .collect::<CliResult<Vec<_>>>()?;
+    let probes: Vec<EyeSource> = eyes.into_iter().map(|(e, _)| e).collect();
+    let mut results = Vec::new();
+    for camera in cameras {
+        bar.set_message(camera.name().to_string());
+        let mut s = settings.clone();
+        if camera.mask().is_none() {
+            s.decode = DecodeMode::None;
+        }
+        let r = run_population(pipeline, camera, &enrolled, &probes, &s, args.fmr, &|| {
+            bar.inc(1)
+        })
+        .map_err(|e| CliError::failure(e.to_string()))?;
+        results.push(r);
+    }
+    bar.finish_and_clear();
+    if let Some(path) = &args.plot {
+        ensure_parent(path)?;
+        population_figure(&results).render(path)?;
+    }
+    let text = match args.format {
+        Format::Json => to_json(&PopulationReport {
+            population: description,
+            images_skipped: skipped,
+            trials: settings.trials,
+            cameras: results,
+        }),
+        _ => {
+            let mut s = format!(
+                "# {description}, {} trials per eye and distance; FNMR at FMR {}\n",
+                settings.trials, args.fmr
+            );
+            for r in &results {
+                s.push_str(&format!(
+                    "{:<15} decode {:<6} FNMR ≤ 1 % over {:.1} in {}\n",
+                    r.optics,
+                    format!("{:?}", r.decode).to_lowercase(),
+                    r.depth_in,
+                    r.range_in
+                        .map_or("(none)".into(), |(a, b)| format!("({a}–{b} in)")),
+                ));
+                s.push_str("  distance_in  fnmr_at_fmr  genuine_mean  impostor_mean  failed\n");
+                for row in &r.rows {
+                    s.push_str(&format!(
+                        "  {:>11.2}  {:>11.4}  {:>12.3}  {:>13.3}  {:>6}\n",
+                        row.distance_in,
+                        row.fnmr_at_fmr,
+                        row.genuine_mean,
+                        row.impostor_mean,
+                        row.failed
+                    ));
+                }
+            }
+            s
+        }
+    };
+    print(&text)
+}
+
+/// FNMR at the target FMR against distance, one colour per camera, with the 1 % line: the imaging volume as a
+/// statistic.
+pub fn population_figure(results: &[PopulationResult]) -> LineChart {
+    let series = results
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let c = wfiris_figures::PALETTE[i % wfiris_figures::PALETTE.len()];
+            Series::line(
+                format!("{} ({} eyes)", r.optics, r.eyes),
+                r.rows
+                    .iter()
+                    .map(|row| (row.distance_in, 100.0 * row.fnmr_at_fmr))
+                    .collect(),
+            )
+            .with_markers()
+            .with_color([c.0, c.1, c.2])
+        })
+        .collect();
+    LineChart {
+        title: format!(
+            "false non-match rate at FMR {} against object distance",
+            results.first().map_or(1e-3, |r| r.fmr)
+        ),
+        x_label: "object distance (in)".into(),
+        y_label: "FNMR (%)".into(),
+        series,
+        hlines: vec![(1.0, "1 %".into())],
+        y_range: Some((0.0, 100.0)),
+        ..Default::default()
+    }
 }
 
 /// Enrols the first eye from `enrol_scene` and runs every camera (plain lenses undecoded), with a progress bar.

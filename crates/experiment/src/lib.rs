@@ -106,6 +106,158 @@ pub fn enroll(
         .map_err(|e| ExperimentError::Enrolment(e.to_string()))
 }
 
+/// A camera ready to capture: its capture PSF engine and, for a masked camera, its decoding filters.
+pub struct Rig<'a> {
+    pub camera: &'a Camera,
+    pub settings: &'a Settings,
+    pipeline: &'a Pipeline,
+    engine: wfiris_optics::PsfEngine,
+    bank: Option<FilterBank>,
+    /// `bank3`: a single wide filter decodes a first look, from which the distance — and the bank's filter — is
+    /// estimated.
+    scout: Option<wfiris_decode::DecodingFilter>,
+}
+
+impl<'a> Rig<'a> {
+    pub fn new(
+        pipeline: &'a Pipeline,
+        camera: &'a Camera,
+        settings: &'a Settings,
+    ) -> Result<Self, ExperimentError> {
+        let det = &settings.detector;
+        let engine = capture_engine(camera, det).map_err(capture_err)?;
+        let ranges: Option<&[&[(f64, f64)]]> = match settings.decode {
+            DecodeMode::Single => Some(&[&[(f64::MIN, f64::MAX)]]),
+            DecodeMode::Bank3 => Some(&BANK3_RANGES_IN),
+            _ => None,
+        };
+        let bank = ranges.map(|r| {
+            FilterBank::from_ranges(
+                camera,
+                &engine,
+                &settings.distances_mm,
+                r,
+                det,
+                &settings.filter,
+            )
+        });
+        let scout = (settings.decode == DecodeMode::Bank3).then(|| {
+            design(
+                camera,
+                &engine,
+                &settings.distances_mm,
+                det,
+                &settings.filter,
+            )
+        });
+        Ok(Self {
+            camera,
+            settings,
+            pipeline,
+            engine,
+            bank,
+            scout,
+        })
+    }
+
+    /// The camera set up at one object distance: its PSF and, for `oracle`, the filter for that distance.
+    pub fn at(&self, distance_mm: f64) -> Result<AtDistance<'_>, ExperimentError> {
+        let (camera, settings) = (self.camera, self.settings);
+        let psf = self.engine.psf(&camera.pupil_phase(distance_mm)?);
+        let oracle = (settings.decode == DecodeMode::Oracle).then(|| {
+            design(
+                camera,
+                &self.engine,
+                &[distance_mm],
+                &settings.detector,
+                &settings.filter,
+            )
+        });
+        Ok(AtDistance {
+            rig: self,
+            distance_mm,
+            psf,
+            oracle,
+        })
+    }
+}
+
+/// A [`Rig`] at one object distance.
+pub struct AtDistance<'r> {
+    rig: &'r Rig<'r>,
+    pub distance_mm: f64,
+    pub psf: wfiris_optics::Psf,
+    oracle: Option<wfiris_decode::DecodingFilter>,
+}
+
+impl AtDistance<'_> {
+    /// The iris codes of `trials` captures of `eye` (new noise each, cycling through its source images), decoded
+    /// and segmented afresh; `None` where segmentation or encoding failed. `stream` separates the noise of
+    /// different eyes.
+    pub fn probe_codes(
+        &self,
+        eye: &EyeSource,
+        stream: usize,
+    ) -> Result<Vec<Option<IrisCode>>, ExperimentError> {
+        let rig = self.rig;
+        let (camera, settings, det) = (rig.camera, rig.settings, &rig.settings.detector);
+        let (d, psf, oracle) = (self.distance_mm, &self.psf, &self.oracle);
+        let clean = blur_all(camera, psf, &eye.scenes, d, det).map_err(capture_err)?;
+        let mut codes = Vec::with_capacity(settings.trials);
+        for t in 0..settings.trials {
+            let seed = settings.seed
+                ^ ((d * 1e3) as u64).wrapping_mul(0x9E37_79B9)
+                ^ ((stream * 1000 + t + 1) as u64) << 32;
+            let raw = det.expose(&clean[t % clean.len()], camera.f_number(), seed);
+            let decoded = match (settings.decode, &rig.bank, oracle) {
+                (DecodeMode::Oracle, _, Some(f)) => f.apply(&raw),
+                (DecodeMode::Single, Some(b), _) => b.select(d).apply(&raw),
+                (DecodeMode::Bank3, Some(b), _) => {
+                    let first = rig
+                        .scout
+                        .as_ref()
+                        .expect("bank3 has a scout filter")
+                        .apply(&raw);
+                    let estimate = wfiris_iris::segment(&first, &rig.pipeline.config().segment)
+                        .map(|s| {
+                            distance_from_iris_mm(
+                                camera,
+                                2.0 * s.limbus.r as f64,
+                                eye.iris_diameter_mm,
+                            )
+                        })
+                        .unwrap_or(camera.focus_distance_mm());
+                    b.select(estimate).apply(&raw)
+                }
+                _ => raw,
+            };
+            codes.push(rig.pipeline.encode(&decoded).ok().map(|e| e.code));
+        }
+        Ok(codes)
+    }
+}
+
+impl Rig<'_> {
+    /// The score of `probe` against `enrolled` (0 for a failed capture or too few common bits).
+    pub fn score(&self, probe: &Option<IrisCode>, enrolled: &IrisCode) -> f64 {
+        let m = &self.pipeline.config().matching;
+        probe.as_ref().map_or(0.0, |code| {
+            Probe::new(code, m.max_shift)
+                .compare(enrolled, m)
+                .map(|s| s.score)
+                .unwrap_or(0.0)
+        })
+    }
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+fn round_in(d_mm: f64) -> f64 {
+    (d_mm / MM_PER_IN * 1e6).round() / 1e6
+}
+
 /// Runs one camera over every distance; `progress` is called after each distance.
 pub fn run_camera(
     pipeline: &Pipeline,
@@ -115,94 +267,23 @@ pub fn run_camera(
     settings: &Settings,
     progress: &(dyn Fn() + Sync),
 ) -> Result<CameraResult, ExperimentError> {
-    let det = &settings.detector;
-    let engine = capture_engine(camera, det).map_err(capture_err)?;
-    let match_cfg = &pipeline.config().matching;
-    let bank = match settings.decode {
-        DecodeMode::Single => Some(FilterBank::from_ranges(
-            camera,
-            &engine,
-            &settings.distances_mm,
-            &[&[(f64::MIN, f64::MAX)]],
-            det,
-            &settings.filter,
-        )),
-        DecodeMode::Bank3 => Some(FilterBank::from_ranges(
-            camera,
-            &engine,
-            &settings.distances_mm,
-            &BANK3_RANGES_IN,
-            det,
-            &settings.filter,
-        )),
-        _ => None,
-    };
-    // A single wide filter decodes a first look, from which the distance — and so the bank's filter — is estimated.
-    let scout = match settings.decode {
-        DecodeMode::Bank3 => Some(design(
-            camera,
-            &engine,
-            &settings.distances_mm,
-            det,
-            &settings.filter,
-        )),
-        _ => None,
-    };
+    let rig = Rig::new(pipeline, camera, settings)?;
     let rows = settings
         .distances_mm
         .par_iter()
         .map(|&d| -> Result<Row, ExperimentError> {
-            let psf = engine.psf(&camera.pupil_phase(d)?);
-            let oracle = (settings.decode == DecodeMode::Oracle)
-                .then(|| design(camera, &engine, &[d], det, &settings.filter));
+            let at = rig.at(d)?;
             let mut scores = [Vec::new(), Vec::new()];
             let mut failed = 0;
             for (e, eye) in [eyes.0, eyes.1].into_iter().enumerate() {
-                let clean = blur_all(camera, &psf, &eye.scenes, d, det).map_err(capture_err)?;
-                for t in 0..settings.trials {
-                    let seed = settings.seed
-                        ^ ((d * 1e3) as u64).wrapping_mul(0x9E37_79B9)
-                        ^ ((e * 1000 + t + 1) as u64) << 32;
-                    let raw = det.expose(&clean[t % clean.len()], camera.f_number(), seed);
-                    let decoded = match (settings.decode, &bank, &oracle) {
-                        (DecodeMode::None, _, _) => raw,
-                        (DecodeMode::Oracle, _, Some(f)) => f.apply(&raw),
-                        (DecodeMode::Single, Some(b), _) => b.select(d).apply(&raw),
-                        (DecodeMode::Bank3, Some(b), _) => {
-                            let first = scout
-                                .as_ref()
-                                .expect("bank3 has a scout filter")
-                                .apply(&raw);
-                            let estimate = wfiris_iris::segment(&first, &pipeline.config().segment)
-                                .map(|s| {
-                                    distance_from_iris_mm(
-                                        camera,
-                                        2.0 * s.limbus.r as f64,
-                                        eye.iris_diameter_mm,
-                                    )
-                                })
-                                .unwrap_or(camera.focus_distance_mm());
-                            b.select(estimate).apply(&raw)
-                        }
-                        _ => raw,
-                    };
-                    let score = match pipeline.encode(&decoded) {
-                        Ok(enc) => Probe::new(&enc.code, match_cfg.max_shift)
-                            .compare(enrolled, match_cfg)
-                            .map(|s| s.score)
-                            .unwrap_or(0.0),
-                        Err(_) => {
-                            failed += 1;
-                            0.0
-                        }
-                    };
-                    scores[e].push(score);
+                for probe in at.probe_codes(eye, e)? {
+                    failed += probe.is_none() as usize;
+                    scores[e].push(rig.score(&probe, enrolled));
                 }
             }
             progress();
-            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
             Ok(Row {
-                distance_in: (d / MM_PER_IN * 1e6).round() / 1e6,
+                distance_in: round_in(d),
                 enrolled_mean: mean(&scores[0]),
                 enrolled_min: scores[0].iter().cloned().fold(f64::INFINITY, f64::min),
                 impostor_mean: mean(&scores[1]),
@@ -211,19 +292,10 @@ pub fn run_camera(
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let (dof_range_in, dof_in) = depth_of_field(
-        &rows,
-        camera.focus_distance_mm() / MM_PER_IN,
-        match_cfg.threshold,
-    );
-    let focus = rows
-        .iter()
-        .min_by(|a, b| {
-            (a.distance_in - camera.focus_distance_mm() / MM_PER_IN)
-                .abs()
-                .total_cmp(&(b.distance_in - camera.focus_distance_mm() / MM_PER_IN).abs())
-        })
-        .expect("at least one distance");
+    let threshold = pipeline.config().matching.threshold;
+    let focus_in = camera.focus_distance_mm() / MM_PER_IN;
+    let (dof_range_in, dof_in) = depth_of_field(&rows, focus_in, threshold);
+    let focus = nearest(&rows, focus_in, |r| r.distance_in);
     Ok(CameraResult {
         optics: camera.name().to_string(),
         decode: settings.decode,
@@ -234,17 +306,150 @@ pub fn run_camera(
     })
 }
 
-/// The contiguous run of distances around `focus_in` where the enrolled mean is ≥ `threshold` and the impostor's
-/// maximum is below it; its length in inches (0 if the distance nearest focus fails).
-pub fn depth_of_field(rows: &[Row], focus_in: f64, threshold: f64) -> (Option<(f64, f64)>, f64) {
-    let ok = |r: &Row| r.enrolled_mean >= threshold && r.impostor_max < threshold;
+/// The row whose distance is nearest `focus_in`.
+fn nearest<T>(rows: &[T], focus_in: f64, distance_in: impl Fn(&T) -> f64) -> &T {
+    rows.iter()
+        .min_by(|a, b| {
+            (distance_in(a) - focus_in)
+                .abs()
+                .total_cmp(&(distance_in(b) - focus_in).abs())
+        })
+        .expect("at least one distance")
+}
+
+/// One distance of a population run.
+#[derive(Debug, Clone, Serialize)]
+pub struct PopulationRow {
+    pub distance_in: f64,
+    pub genuine_mean: f64,
+    pub impostor_mean: f64,
+    /// The score at which this distance's impostor comparisons reach the target FMR.
+    pub threshold_at_fmr: f64,
+    /// Genuine comparisons below `threshold_at_fmr` (failed captures count as non-matches).
+    pub fnmr_at_fmr: f64,
+    /// At the fixed decision threshold (0.3): the error rates a deployed system would see.
+    pub fnmr_at_threshold: f64,
+    pub fmr_at_threshold: f64,
+    pub genuine_comparisons: usize,
+    pub impostor_comparisons: usize,
+    pub failed: usize,
+}
+
+/// A camera over a population: the imaging volume as a statistic.
+#[derive(Debug, Clone, Serialize)]
+pub struct PopulationResult {
+    pub optics: String,
+    pub decode: DecodeMode,
+    pub eyes: usize,
+    pub fmr: f64,
+    /// The largest FNMR allowed inside the range (1 %).
+    pub max_fnmr: f64,
+    /// The contiguous range around focus where FNMR at the target FMR ≤ `max_fnmr`, and its length.
+    pub range_in: Option<(f64, f64)>,
+    pub depth_in: f64,
+    pub rows: Vec<PopulationRow>,
+}
+
+/// The score threshold at which `impostors` (any order) reach false-match rate `fmr`: the smallest t such that the
+/// fraction of impostor scores ≥ t is ≤ `fmr`.
+pub fn threshold_at_fmr(impostors: &[f64], fmr: f64) -> f64 {
+    let mut v = impostors.to_vec();
+    v.sort_by(|a, b| b.total_cmp(a));
+    let allowed = (fmr * v.len() as f64).floor() as usize;
+    match v.get(allowed) {
+        // Scores strictly above the (allowed+1)-th highest are accepted.
+        Some(&s) => s + 1e-9,
+        None => f64::NEG_INFINITY,
+    }
+}
+
+/// Every eye enrolled (best-focus `traditional`, from `enrol[i]`), then at every distance `trials` captures of every
+/// eye scored against every enrolment: genuine against its own, impostor against the others.
+pub fn run_population(
+    pipeline: &Pipeline,
+    camera: &Camera,
+    enrolled: &[IrisCode],
+    eyes: &[EyeSource],
+    settings: &Settings,
+    fmr: f64,
+    progress: &(dyn Fn() + Sync),
+) -> Result<PopulationResult, ExperimentError> {
+    const MAX_FNMR: f64 = 0.01;
+    let rig = Rig::new(pipeline, camera, settings)?;
+    let threshold = pipeline.config().matching.threshold;
+    let rows = settings
+        .distances_mm
+        .par_iter()
+        .map(|&d| -> Result<PopulationRow, ExperimentError> {
+            let at = rig.at(d)?;
+            let (mut genuine, mut impostor) = (Vec::new(), Vec::new());
+            let mut failed = 0;
+            for (i, eye) in eyes.iter().enumerate() {
+                for probe in at.probe_codes(eye, i)? {
+                    failed += probe.is_none() as usize;
+                    for (j, e) in enrolled.iter().enumerate() {
+                        let s = rig.score(&probe, e);
+                        if i == j {
+                            genuine.push(s);
+                        } else {
+                            impostor.push(s);
+                        }
+                    }
+                }
+            }
+            progress();
+            let t = threshold_at_fmr(&impostor, fmr);
+            let frac = |v: &[f64], f: &dyn Fn(f64) -> bool| {
+                v.iter().filter(|&&s| f(s)).count() as f64 / v.len().max(1) as f64
+            };
+            Ok(PopulationRow {
+                distance_in: round_in(d),
+                genuine_mean: mean(&genuine),
+                impostor_mean: mean(&impostor),
+                threshold_at_fmr: t,
+                fnmr_at_fmr: frac(&genuine, &|s| s < t),
+                fnmr_at_threshold: frac(&genuine, &|s| s < threshold),
+                fmr_at_threshold: frac(&impostor, &|s| s >= threshold),
+                genuine_comparisons: genuine.len(),
+                impostor_comparisons: impostor.len(),
+                failed,
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let focus_in = camera.focus_distance_mm() / MM_PER_IN;
+    let (range_in, depth_in) = contiguous_range(
+        &rows,
+        focus_in,
+        |r| r.distance_in,
+        |r| r.fnmr_at_fmr <= MAX_FNMR,
+    );
+    Ok(PopulationResult {
+        optics: camera.name().to_string(),
+        decode: settings.decode,
+        eyes: eyes.len(),
+        fmr,
+        max_fnmr: MAX_FNMR,
+        range_in,
+        depth_in,
+        rows,
+    })
+}
+
+/// The contiguous run of rows around the one nearest `focus_in` that pass `ok`: its end distances and length
+/// (none, 0 if the row nearest focus fails).
+fn contiguous_range<T>(
+    rows: &[T],
+    focus_in: f64,
+    distance_in: impl Fn(&T) -> f64,
+    ok: impl Fn(&T) -> bool,
+) -> (Option<(f64, f64)>, f64) {
     let Some(start) = rows
         .iter()
         .enumerate()
         .min_by(|a, b| {
-            (a.1.distance_in - focus_in)
+            (distance_in(a.1) - focus_in)
                 .abs()
-                .total_cmp(&(b.1.distance_in - focus_in).abs())
+                .total_cmp(&(distance_in(b.1) - focus_in).abs())
         })
         .map(|(i, _)| i)
     else {
@@ -260,8 +465,19 @@ pub fn depth_of_field(rows: &[Row], focus_in: f64, threshold: f64) -> (Option<(f
     while hi + 1 < rows.len() && ok(&rows[hi + 1]) {
         hi += 1;
     }
-    let range = (rows[lo].distance_in, rows[hi].distance_in);
+    let range = (distance_in(&rows[lo]), distance_in(&rows[hi]));
     (Some(range), range.1 - range.0)
+}
+
+/// The contiguous run of distances around `focus_in` where the enrolled mean is ≥ `threshold` and the impostor's
+/// maximum is below it; its length in inches (0 if the distance nearest focus fails).
+pub fn depth_of_field(rows: &[Row], focus_in: f64, threshold: f64) -> (Option<(f64, f64)>, f64) {
+    contiguous_range(
+        rows,
+        focus_in,
+        |r| r.distance_in,
+        |r| r.enrolled_mean >= threshold && r.impostor_max < threshold,
+    )
 }
 
 #[cfg(test)]
@@ -277,6 +493,21 @@ mod tests {
             impostor_max: i,
             failed: 0,
         }
+    }
+
+    #[test]
+    fn threshold_at_fmr_accepts_at_most_that_share_of_impostors() {
+        let imp: Vec<f64> = (0..1000).map(|i| i as f64 / 1000.0).collect();
+        let t = threshold_at_fmr(&imp, 0.01);
+        let accepted = imp.iter().filter(|&&s| s >= t).count();
+        assert_eq!(accepted, 10);
+        assert_eq!(
+            imp.iter()
+                .filter(|&&s| s >= threshold_at_fmr(&imp, 0.0))
+                .count(),
+            0
+        );
+        assert_eq!(threshold_at_fmr(&imp, 1.0), f64::NEG_INFINITY);
     }
 
     #[test]
