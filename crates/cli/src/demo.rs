@@ -11,8 +11,9 @@ use wfiris_optics::units::MM_PER_IN;
 use wfiris_optics::{through_focus, Camera};
 
 use wfiris_capture::{blur, capture_engine, Detector};
-use wfiris_decode::{design, DecodeMode, FilterDesign};
+use wfiris_decode::{decoded_otf_x, design, DecodeMode, FilterBank, FilterDesign, BANK3_RANGES_IN};
 use wfiris_experiment::Settings;
+use wfiris_figures::{colormap_rgb, LineChart, Series};
 use wfiris_iris::{IrisConfig, Pipeline};
 
 use crate::error::{write_error, CliError, CliResult};
@@ -151,6 +152,36 @@ pub fn run(args: DemoArgs) -> CliResult {
         )
         .unwrap();
     }
+    // The masked cameras' transfer functions after decoding with the paper's three filters (Figs. 18 and 20).
+    let mut decoded_html = String::new();
+    for camera in cameras.iter().filter(|c| c.mask().is_some()) {
+        let name = camera.name();
+        let det = &settings.detector;
+        let engine = capture_engine(camera, det).map_err(|e| CliError::failure(e.to_string()))?;
+        let bank = FilterBank::from_ranges(
+            camera,
+            &engine,
+            &settings.distances_mm,
+            &BANK3_RANGES_IN,
+            det,
+            &settings.filter,
+        );
+        for phase in [false, true] {
+            decoded_figure(camera, &engine, &settings.distances_mm, &bank, phase)?.render(
+                &out.join(format!(
+                    "{name}-{}-decoded.png",
+                    if phase { "ptf" } else { "mtf" }
+                )),
+            )?;
+        }
+        write!(
+            decoded_html,
+            "<p>{name}: optics × pixel × the paper's three decoding filters (each distance decoded by the filter of \
+             its range), up to the pixel Nyquist frequency. The dashed lines on the phase are the paper's ±π/3 bound.\
+             </p><div class=row><img src='{name}-mtf-decoded.png'><img src='{name}-ptf-decoded.png'></div>"
+        )
+        .unwrap();
+    }
     // A captured and a decoded eye at three distances.
     let mut eyes_html = String::new();
     let det = &settings.detector;
@@ -217,6 +248,7 @@ pub fn run(args: DemoArgs) -> CliResult {
          <table><tr><th>camera</th><th>decoding</th><th>depth of field</th><th>range</th>\
          <th>best-focus ratio</th></tr>{dof_rows}</table>\
          <div class=row><img src='score-vs-distance.png'></div>{eyes_html}\
+         <h2>After decoding</h2>{decoded_html}\
          <h2>Optics</h2>\
          <p>Object distances 18–28 in, focus at 21.5 in, 780 nm. MTF along fx at the sensor, optics only \
          (no pixel, no decoding).</p>\
@@ -227,4 +259,67 @@ pub fn run(args: DemoArgs) -> CliResult {
     std::fs::write(&index, html).map_err(|e| write_error(&index, e))?;
     eprintln!("wrote {}", index.display());
     Ok(())
+}
+
+/// MTF (or OTF phase) along x after decoding — optics × pixel × the bank's filter for each distance — through
+/// focus, up to the pixel Nyquist frequency (paper Figs. 18 and 20).
+fn decoded_figure(
+    camera: &Camera,
+    engine: &wfiris_optics::PsfEngine,
+    distances_mm: &[f64],
+    bank: &FilterBank,
+    phase: bool,
+) -> CliResult<LineChart> {
+    let nyquist = 1e3 / (2.0 * camera.sensor().pitch_um);
+    let freqs: Vec<f64> = (0..=120).map(|i| nyquist * i as f64 / 120.0).collect();
+    let n = distances_mm.len().max(2) - 1;
+    let mut series = Vec::new();
+    for (i, &d) in distances_mm.iter().enumerate() {
+        let psf = engine.psf(&camera.pupil_phase(d)?);
+        let otf = decoded_otf_x(camera, &psf, Some(bank.select(d)), &freqs);
+        let points = freqs
+            .iter()
+            .zip(&otf)
+            .map(|(&f, c)| {
+                let y = if !phase {
+                    c.norm()
+                } else if c.norm() < 1e-3 {
+                    f64::NAN
+                } else {
+                    c.arg()
+                };
+                (f, y)
+            })
+            .collect();
+        series.push(
+            Series::line(format!("{:.1} in", d / MM_PER_IN), points)
+                .with_color(colormap_rgb(0.9 * i as f64 / n as f64)),
+        );
+    }
+    let third = std::f64::consts::FRAC_PI_3;
+    Ok(LineChart {
+        title: format!(
+            "{}: {} after decoding (three filters)",
+            camera.name(),
+            if phase { "OTF phase" } else { "MTF" }
+        ),
+        x_label: "spatial frequency at the sensor (cycles/mm)".into(),
+        y_label: if phase {
+            "phase (rad)".into()
+        } else {
+            "MTF".into()
+        },
+        series,
+        hlines: if phase {
+            vec![(third, "+π/3".into()), (-third, "−π/3".into())]
+        } else {
+            Vec::new()
+        },
+        y_range: Some(if phase {
+            (-std::f64::consts::PI, std::f64::consts::PI)
+        } else {
+            (0.0, 1.1)
+        }),
+        ..Default::default()
+    })
 }

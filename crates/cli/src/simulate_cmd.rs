@@ -165,15 +165,22 @@ fn real_eyes(
     ))
 }
 
+/// A population: each eye with its enrolment reference, a description, and the images that could not be used.
+struct Population {
+    eyes: Vec<(EyeSource, Scene)>,
+    description: String,
+    skipped: usize,
+}
+
 /// The population: every eye folder of `dir` (the evaluate layout), or `n` synthetic eyes (persons 1, 2, … both
-/// sides); each with its enrolment reference. Returns also a description and the images skipped.
+/// sides).
 fn population(
     pipeline: &wfiris_iris::Pipeline,
     spec: &str,
     sources: u32,
     seed: u64,
     iris_mm: f64,
-) -> CliResult<(Vec<(EyeSource, Scene)>, String, usize)> {
+) -> CliResult<Population> {
     if let Ok(n) = spec.parse::<usize>() {
         if n < 2 {
             return Err(CliError::input("--population: at least 2 eyes"));
@@ -186,7 +193,11 @@ fn population(
                 synthetic_eye(&id, sources, &cfg)
             })
             .collect();
-        return Ok((eyes, format!("{n} synthetic eyes"), 0));
+        return Ok(Population {
+            eyes,
+            description: format!("{n} synthetic eyes"),
+            skipped: 0,
+        });
     }
     let dir = std::path::Path::new(spec);
     let mut folders: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -214,8 +225,11 @@ fn population(
             dir.display()
         )));
     }
-    let n = eyes.len();
-    Ok((eyes, format!("{n} eyes from {}", dir.display()), skipped))
+    Ok(Population {
+        description: format!("{} eyes from {}", eyes.len(), dir.display()),
+        eyes,
+        skipped,
+    })
 }
 
 #[derive(Serialize)]
@@ -352,7 +366,11 @@ fn run_population_mode(
             args.fmr
         )));
     }
-    let (eyes, description, skipped) = population(
+    let Population {
+        eyes,
+        description,
+        skipped,
+    } = population(
         pipeline,
         spec,
         args.sources,

@@ -8,13 +8,13 @@
 //! a spatial kernel of configurable size. [`FilterBank`] holds one filter for a range (`single`), the paper's three
 //! (`bank3`, chosen by the distance estimated from the iris diameter), or one per distance (`oracle`).
 
-use num_complex::Complex32;
+use num_complex::{Complex32, Complex64};
 use rustfft::FftPlanner;
 use serde::{Deserialize, Serialize};
 use wfiris_capture::{Convolver, Detector};
 use wfiris_iris::GreyImage;
 use wfiris_optics::units::MM_PER_IN;
-use wfiris_optics::{Camera, PsfEngine};
+use wfiris_optics::{Camera, Psf, PsfEngine};
 
 /// Filter design settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -182,12 +182,63 @@ pub fn design(
 }
 
 impl DecodingFilter {
+    /// The kernel's frequency response along x at `freqs_cpp` cycles per pixel: its DTFT, phase referred to the
+    /// centre tap.
+    pub fn response_x(&self, freqs_cpp: &[f64]) -> Vec<Complex64> {
+        let k = self.size;
+        let half = (k / 2) as f64;
+        // Summing the rows first: along x the response is that of the kernel's projection.
+        let mut column_sums = vec![0.0f64; k];
+        for row in self.kernel.chunks_exact(k) {
+            for (acc, &v) in column_sums.iter_mut().zip(row) {
+                *acc += v as f64;
+            }
+        }
+        freqs_cpp
+            .iter()
+            .map(|&f| {
+                column_sums
+                    .iter()
+                    .enumerate()
+                    .map(|(x, &v)| {
+                        Complex64::from_polar(v, -std::f64::consts::TAU * f * (x as f64 - half))
+                    })
+                    .sum()
+            })
+            .collect()
+    }
+
     /// The filtered image (edges replicated beyond the image).
     pub fn apply(&self, img: &GreyImage) -> GreyImage {
         let out =
             Convolver::new(img.width(), img.height(), self.size).convolve(img.data(), &self.kernel);
         GreyImage::new(img.width(), img.height(), out).expect("same size")
     }
+}
+
+/// The system's OTF along x up to the pixel Nyquist: the optics' OTF (`psf`, phase referred to the chief ray) × the
+/// pixel aperture × the decoding filter when there is one (paper Figs. 18 and 20; aliasing left out).
+pub fn decoded_otf_x(
+    camera: &Camera,
+    psf: &Psf,
+    filter: Option<&DecodingFilter>,
+    freqs_lpmm: &[f64],
+) -> Vec<Complex64> {
+    let pitch_mm = camera.sensor().pitch_um * 1e-3;
+    let optics = psf.otf_x(freqs_lpmm);
+    let decoding = filter.map(|f| {
+        let cpp: Vec<f64> = freqs_lpmm.iter().map(|f| f * pitch_mm).collect();
+        f.response_x(&cpp)
+    });
+    optics
+        .iter()
+        .zip(freqs_lpmm)
+        .enumerate()
+        .map(|(i, (o, &f))| {
+            let g = decoding.as_ref().map_or(Complex64::new(1.0, 0.0), |d| d[i]);
+            o * camera.pixel_mtf(f) * g
+        })
+        .collect()
 }
 
 /// How captures are decoded.

@@ -2,7 +2,7 @@
 //! no filter does, and the distance estimated from the iris diameter is within 0.25 in over 18–28 in.
 
 use wfiris_capture::{blur, capture_engine, Detector, Scene};
-use wfiris_decode::{design, distance_from_iris_mm, FilterDesign};
+use wfiris_decode::{decoded_otf_x, design, distance_from_iris_mm, DecodingFilter, FilterDesign};
 use wfiris_iris::{segment, GreyImage, SegmentConfig};
 use wfiris_optics::units::MM_PER_IN;
 use wfiris_optics::{Camera, Psf};
@@ -102,5 +102,55 @@ fn distance_from_the_iris_diameter_is_within_a_quarter_inch() {
             (est - d_in).abs() <= 0.25,
             "{d_in} in estimated as {est:.2} in"
         );
+    }
+}
+
+#[test]
+fn a_kernel_response_is_its_fourier_series() {
+    // Rows [¼, ½, ¼] (any number of identical rows, scaled to unit sum): H(f) = ½ + ½·cos 2πf, real.
+    let rows = 3;
+    let mut kernel = vec![0.0f32; 9];
+    for y in 0..rows {
+        kernel[y * 3..y * 3 + 3].copy_from_slice(&[0.25 / 3.0, 0.5 / 3.0, 0.25 / 3.0]);
+    }
+    let f = DecodingFilter {
+        size: 3,
+        kernel,
+        distances_mm: vec![],
+    };
+    for (h, nu) in f
+        .response_x(&[0.0, 0.1, 0.25, 0.5])
+        .iter()
+        .zip([0.0, 0.1, 0.25, 0.5])
+    {
+        let want = 0.5 + 0.5 * (std::f64::consts::TAU * nu).cos();
+        assert!((h.re - want).abs() < 1e-6 && h.im.abs() < 1e-6, "{nu}: {h}");
+    }
+}
+
+#[test]
+fn decoding_restores_the_cubic_cameras_mid_frequency_modulation() {
+    let camera = Camera::preset("wfc-cubic").unwrap();
+    let det = Detector::default();
+    let engine = capture_engine(&camera, &det).unwrap();
+    let d = camera.focus_distance_mm();
+    let filter = design(&camera, &engine, &[d], &det, &FilterDesign::default());
+    let psf = engine.psf(&camera.pupil_phase(d).unwrap());
+    // Where the iris texture carries power above the noise; further out (≳ 60 lp/mm) the MMSE filter holds back.
+    let freqs = [0.0, 10.0, 20.0, 40.0];
+    let before = decoded_otf_x(&camera, &psf, None, &freqs);
+    let after = decoded_otf_x(&camera, &psf, Some(&filter), &freqs);
+    assert!((after[0].norm() - 1.0).abs() < 1e-3, "unit DC gain");
+    for i in 1..freqs.len() {
+        assert!(
+            after[i].norm() > 1.5 * before[i].norm(),
+            "{} lp/mm: {} vs {}",
+            freqs[i],
+            after[i].norm(),
+            before[i].norm()
+        );
+        // Before decoding: optics × pixel, as the optics model gives them.
+        let optics = psf.mtf_x(&[freqs[i]])[0] * camera.pixel_mtf(freqs[i]);
+        assert!((before[i].norm() - optics).abs() < 1e-9);
     }
 }
