@@ -26,8 +26,10 @@ pub struct FilterDesign {
     pub design_px: usize,
     /// Standard deviation of the iris texture (white = 1).
     pub texture_sigma: f64,
-    /// Corner of the texture's Lorentzian spectrum, cycles/pixel.
+    /// Corner of the texture's spectrum, cycles/pixel.
     pub texture_corner_cpp: f64,
+    /// Exponent p of the texture spectrum S(u) = σ²/(1 + (u/u_c)²)^p (1: a Lorentzian).
+    pub texture_exponent: f64,
     /// Mean level the noise is evaluated at (white = 1).
     pub mean_level: f64,
 }
@@ -39,6 +41,7 @@ impl Default for FilterDesign {
             design_px: 256,
             texture_sigma: 0.08,
             texture_corner_cpp: 0.05,
+            texture_exponent: 1.0,
             mean_level: 0.45,
         }
     }
@@ -128,7 +131,7 @@ pub fn design(
         let fx = ((kx as isize + half).rem_euclid(n as isize) - half) as f64 / n as f64;
         let fy = ((ky as isize + half).rem_euclid(n as isize) - half) as f64 / n as f64;
         let u2 = (fx * fx + fy * fy) / cfg.texture_corner_cpp.powi(2);
-        (cfg.texture_sigma.powi(2) / (1.0 + u2)) as f32
+        (cfg.texture_sigma.powi(2) / (1.0 + u2).powf(cfg.texture_exponent)) as f32
     };
     let w = 1.0 / distances_mm.len().max(1) as f32;
     for &d in distances_mm {
