@@ -67,7 +67,7 @@ fn main() {
     let engine = capture_engine(&camera, &det).unwrap();
     let d = camera.focus_distance_mm();
     let psf = engine.psf(&camera.pupil_phase(d).unwrap());
-    let mut pooled = vec![0.0f64; PATCH / 2 + 1];
+    let mut pooled = [0.0f64; PATCH / 2 + 1];
     let mut eyes = 0;
     for k in 1..=20u32 {
         let scene = if which == "syn" {
