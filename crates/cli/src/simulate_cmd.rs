@@ -56,12 +56,15 @@ pub struct SimulateArgs {
     #[arg(long)]
     impostor: Option<String>,
     /// Population mode: N synthetic eyes, or a folder of eyes (the evaluate layout). Reports per distance the FNMR
-    /// at --fmr and the range where it stays ≤ 1 %.
+    /// at --fmr and the range where it stays ≤ --max-fnmr.
     #[arg(long, conflicts_with_all = ["eyes", "enrolled", "impostor"])]
     population: Option<String>,
     /// Population mode: the false-match rate the FNMR is reported at.
     #[arg(long, default_value_t = 1e-3)]
     fmr: f64,
+    /// Population mode: the largest FNMR inside the reported range.
+    #[arg(long, default_value_t = 0.01)]
+    max_fnmr: f64,
     /// Iris diameter assumed for real eyes' scale and for the distance estimate, mm.
     #[arg(long, default_value_t = 11.0)]
     iris_diameter_mm: f64,
@@ -360,11 +363,12 @@ fn run_population_mode(
     settings: &Settings,
     spec: &str,
 ) -> CliResult {
-    if !(args.fmr > 0.0 && args.fmr < 1.0) {
-        return Err(CliError::input(format!(
-            "--fmr: must be in (0, 1), got {}",
-            args.fmr
-        )));
+    for (flag, v) in [("--fmr", args.fmr), ("--max-fnmr", args.max_fnmr)] {
+        if !(v > 0.0 && v < 1.0) {
+            return Err(CliError::input(format!(
+                "{flag}: must be in (0, 1), got {v}"
+            )));
+        }
     }
     let Population {
         eyes,
@@ -404,9 +408,16 @@ fn run_population_mode(
         if camera.mask().is_none() {
             s.decode = DecodeMode::None;
         }
-        let r = run_population(pipeline, camera, &enrolled, &probes, &s, args.fmr, &|| {
-            bar.inc(1)
-        })
+        let r = run_population(
+            pipeline,
+            camera,
+            &enrolled,
+            &probes,
+            &s,
+            args.fmr,
+            args.max_fnmr,
+            &|| bar.inc(1),
+        )
         .map_err(|e| CliError::failure(e.to_string()))?;
         results.push(r);
     }
@@ -429,9 +440,10 @@ fn run_population_mode(
             );
             for r in &results {
                 s.push_str(&format!(
-                    "{:<15} decode {:<6} FNMR ≤ 1 % over {:.1} in {}\n",
+                    "{:<15} decode {:<6} FNMR ≤ {} % over {:.1} in {}\n",
                     r.optics,
                     format!("{:?}", r.decode).to_lowercase(),
+                    100.0 * r.max_fnmr,
                     r.depth_in,
                     r.range_in
                         .map_or("(none)".into(), |(a, b)| format!("({a}–{b} in)")),
@@ -481,7 +493,10 @@ pub fn population_figure(results: &[PopulationResult]) -> LineChart {
         x_label: "object distance (in)".into(),
         y_label: "FNMR (%)".into(),
         series,
-        hlines: vec![(1.0, "1 %".into())],
+        hlines: results
+            .first()
+            .map(|r| vec![(100.0 * r.max_fnmr, format!("{} %", 100.0 * r.max_fnmr))])
+            .unwrap_or_default(),
         y_range: Some((0.0, 100.0)),
         ..Default::default()
     }

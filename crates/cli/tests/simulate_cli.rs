@@ -69,6 +69,7 @@ fn population_run_reports_fnmr_per_distance_and_the_range() {
     let cam = &v["cameras"][0];
     assert_eq!(cam["eyes"], 4);
     assert_eq!(cam["fmr"], 0.001);
+    assert_eq!(cam["max_fnmr"], 0.01);
     let rows = cam["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 3);
     for r in rows {
@@ -89,6 +90,10 @@ fn bad_simulation_input_is_refused_with_one_line() {
     assert_bad_input(
         &wfiris(&["simulate", "--population", "4", "--fmr", "0"]),
         "--fmr",
+    );
+    assert_bad_input(
+        &wfiris(&["simulate", "--population", "4", "--max-fnmr", "1.5"]),
+        "--max-fnmr",
     );
     assert_bad_input(
         &wfiris(&[

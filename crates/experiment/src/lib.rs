@@ -342,7 +342,7 @@ pub struct PopulationResult {
     pub decode: DecodeMode,
     pub eyes: usize,
     pub fmr: f64,
-    /// The largest FNMR allowed inside the range (1 %).
+    /// The largest FNMR allowed inside the range (default 1 %).
     pub max_fnmr: f64,
     /// The contiguous range around focus where FNMR at the target FMR ≤ `max_fnmr`, and its length.
     pub range_in: Option<(f64, f64)>,
@@ -364,7 +364,8 @@ pub fn threshold_at_fmr(impostors: &[f64], fmr: f64) -> f64 {
 }
 
 /// Every eye enrolled (best-focus `traditional`, from `enrol[i]`), then at every distance `trials` captures of every
-/// eye scored against every enrolment: genuine against its own, impostor against the others.
+/// eye scored against every enrolment: genuine against its own, impostor against the others. The range is where
+/// FNMR at `fmr` stays ≤ `max_fnmr`.
 pub fn run_population(
     pipeline: &Pipeline,
     camera: &Camera,
@@ -372,9 +373,9 @@ pub fn run_population(
     eyes: &[EyeSource],
     settings: &Settings,
     fmr: f64,
+    max_fnmr: f64,
     progress: &(dyn Fn() + Sync),
 ) -> Result<PopulationResult, ExperimentError> {
-    const MAX_FNMR: f64 = 0.01;
     let rig = Rig::new(pipeline, camera, settings)?;
     let threshold = pipeline.config().matching.threshold;
     let rows = settings
@@ -421,14 +422,14 @@ pub fn run_population(
         &rows,
         focus_in,
         |r| r.distance_in,
-        |r| r.fnmr_at_fmr <= MAX_FNMR,
+        |r| r.fnmr_at_fmr <= max_fnmr,
     );
     Ok(PopulationResult {
         optics: camera.name().to_string(),
         decode: settings.decode,
         eyes: eyes.len(),
         fmr,
-        max_fnmr: MAX_FNMR,
+        max_fnmr,
         range_in,
         depth_in,
         rows,
