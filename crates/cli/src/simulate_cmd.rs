@@ -9,7 +9,8 @@ use serde::Serialize;
 use wfiris_capture::{Detector, Scene};
 use wfiris_decode::{DecodeMode, FilterDesign};
 use wfiris_experiment::{
-    enroll, run_camera, run_population, CameraResult, EyeSource, PopulationResult, Settings,
+    enroll, run_camera, run_population, CameraResult, Criteria, EyeSource, PopulationResult,
+    Settings,
 };
 use wfiris_figures::{LineChart, Series};
 use wfiris_optics::Camera;
@@ -414,8 +415,10 @@ fn run_population_mode(
             &enrolled,
             &probes,
             &s,
-            args.fmr,
-            args.max_fnmr,
+            Criteria {
+                fmr: args.fmr,
+                max_fnmr: args.max_fnmr,
+            },
             &|| bar.inc(1),
         )
         .map_err(|e| CliError::failure(e.to_string()))?;

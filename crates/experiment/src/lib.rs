@@ -363,19 +363,35 @@ pub fn threshold_at_fmr(impostors: &[f64], fmr: f64) -> f64 {
     }
 }
 
+/// The population's operating point: FNMR is read at false-match rate `fmr`, and the range is where it stays
+/// ≤ `max_fnmr`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Criteria {
+    pub fmr: f64,
+    pub max_fnmr: f64,
+}
+
+impl Default for Criteria {
+    fn default() -> Self {
+        Self {
+            fmr: 1e-3,
+            max_fnmr: 0.01,
+        }
+    }
+}
+
 /// Every eye enrolled (best-focus `traditional`, from `enrol[i]`), then at every distance `trials` captures of every
-/// eye scored against every enrolment: genuine against its own, impostor against the others. The range is where
-/// FNMR at `fmr` stays ≤ `max_fnmr`.
+/// eye scored against every enrolment: genuine against its own, impostor against the others.
 pub fn run_population(
     pipeline: &Pipeline,
     camera: &Camera,
     enrolled: &[IrisCode],
     eyes: &[EyeSource],
     settings: &Settings,
-    fmr: f64,
-    max_fnmr: f64,
+    criteria: Criteria,
     progress: &(dyn Fn() + Sync),
 ) -> Result<PopulationResult, ExperimentError> {
+    let Criteria { fmr, max_fnmr } = criteria;
     let rig = Rig::new(pipeline, camera, settings)?;
     let threshold = pipeline.config().matching.threshold;
     let rows = settings
