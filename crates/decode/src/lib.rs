@@ -281,7 +281,9 @@ pub struct FilterBank {
 }
 
 impl FilterBank {
-    /// One filter per group of `ranges_in`, each designed over the distances of `distances_mm` inside it.
+    /// One filter per group of `ranges_in`, each designed over the distances of `distances_mm` it serves: those
+    /// inside its ranges, and those outside every range that are nearest to it (so that a wider range of distances
+    /// than the bank's extends its outer filters).
     pub fn from_ranges(
         camera: &Camera,
         engine: &PsfEngine,
@@ -290,24 +292,35 @@ impl FilterBank {
         detector: &Detector,
         cfg: &FilterDesign,
     ) -> Self {
-        let filters = ranges_in
+        let groups: Vec<Vec<(f64, f64)>> = ranges_in
             .iter()
             .map(|group| {
-                let mm: Vec<(f64, f64)> = group
+                group
                     .iter()
                     .map(|&(a, b)| (a * MM_PER_IN, b * MM_PER_IN))
-                    .collect();
-                let inside: Vec<f64> = distances_mm
+                    .collect()
+            })
+            .collect();
+        let filters = groups
+            .iter()
+            .map(|mm| {
+                let served: Vec<f64> = distances_mm
                     .iter()
                     .copied()
-                    .filter(|d| mm.iter().any(|&(a, b)| *d >= a - 1e-6 && *d <= b + 1e-6))
+                    .filter(|&d| {
+                        let best = groups
+                            .iter()
+                            .map(|g| gap_mm(g, d))
+                            .fold(f64::INFINITY, f64::min);
+                        gap_mm(mm, d) <= best + 1e-6
+                    })
                     .collect();
-                let ds = if inside.is_empty() {
+                let ds = if served.is_empty() {
                     vec![mm[0].0 * 0.5 + mm[0].1 * 0.5]
                 } else {
-                    inside
+                    served
                 };
-                (mm, design(camera, engine, &ds, detector, cfg))
+                (mm.clone(), design(camera, engine, &ds, detector, cfg))
             })
             .collect();
         Self { filters }
@@ -315,27 +328,29 @@ impl FilterBank {
 
     /// The filter whose ranges contain `distance_mm` (the nearest range otherwise).
     pub fn select(&self, distance_mm: f64) -> &DecodingFilter {
-        let gap = |ranges: &[(f64, f64)]| {
-            ranges
-                .iter()
-                .map(|&(a, b)| {
-                    if distance_mm < a {
-                        a - distance_mm
-                    } else if distance_mm > b {
-                        distance_mm - b
-                    } else {
-                        0.0
-                    }
-                })
-                .fold(f64::INFINITY, f64::min)
-        };
         &self
             .filters
             .iter()
-            .min_by(|a, b| gap(&a.0).total_cmp(&gap(&b.0)))
+            .min_by(|a, b| gap_mm(&a.0, distance_mm).total_cmp(&gap_mm(&b.0, distance_mm)))
             .expect("a bank has filters")
             .1
     }
+}
+
+/// Distance from `d` to the nearest of `ranges` (0 inside one), mm.
+fn gap_mm(ranges: &[(f64, f64)], d: f64) -> f64 {
+    ranges
+        .iter()
+        .map(|&(a, b)| {
+            if d < a - 1e-6 {
+                a - d
+            } else if d > b + 1e-6 {
+                d - b
+            } else {
+                0.0
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Object distance from the iris diameter measured in the image (paper Fig. 17): the thin-lens magnification

@@ -2,7 +2,10 @@
 //! no filter does, and the distance estimated from the iris diameter is within 0.25 in over 18–28 in.
 
 use wfiris_capture::{blur, capture_engine, Detector, Scene};
-use wfiris_decode::{decoded_otf_x, design, distance_from_iris_mm, DecodingFilter, FilterDesign};
+use wfiris_decode::{
+    decoded_otf_x, design, distance_from_iris_mm, DecodingFilter, FilterBank, FilterDesign,
+    BANK3_RANGES_IN,
+};
 use wfiris_iris::{segment, GreyImage, SegmentConfig};
 use wfiris_optics::units::MM_PER_IN;
 use wfiris_optics::{Camera, Psf};
@@ -153,4 +156,42 @@ fn decoding_restores_the_cubic_cameras_mid_frequency_modulation() {
         let optics = psf.mtf_x(&[freqs[i]])[0] * camera.pixel_mtf(freqs[i]);
         assert!((before[i].norm() - optics).abs() < 1e-9);
     }
+}
+
+#[test]
+fn a_bank_over_a_wider_range_extends_its_outer_filters() {
+    let camera = Camera::preset("wfc-cubic").unwrap();
+    let det = Detector::default();
+    let engine = capture_engine(&camera, &det).unwrap();
+    let distances: Vec<f64> = [16.0, 18.0, 21.0, 25.0, 27.0, 32.0]
+        .iter()
+        .map(|d| d * MM_PER_IN)
+        .collect();
+    let bank = FilterBank::from_ranges(
+        &camera,
+        &engine,
+        &distances,
+        &BANK3_RANGES_IN,
+        &det,
+        &FilterDesign::default(),
+    );
+    let served = |i: usize| -> Vec<f64> {
+        bank.filters[i]
+            .1
+            .distances_mm
+            .iter()
+            .map(|d| (d / MM_PER_IN * 10.0).round() / 10.0)
+            .collect()
+    };
+    assert_eq!(served(0), vec![21.0]);
+    assert_eq!(served(1), vec![25.0]);
+    assert_eq!(served(2), vec![16.0, 18.0, 27.0, 32.0]);
+    assert_eq!(
+        bank.select(32.0 * MM_PER_IN).distances_mm,
+        bank.filters[2].1.distances_mm
+    );
+    assert_eq!(
+        bank.select(22.0 * MM_PER_IN).distances_mm,
+        bank.filters[0].1.distances_mm
+    );
 }
