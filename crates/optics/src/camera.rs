@@ -4,13 +4,14 @@
 use std::sync::Arc;
 
 use crate::error::{finite, positive, OpticsError, Result};
-use crate::mask::{MaskStats, SeparablePolynomial};
+use crate::mask::{MaskPhase, MaskStats, SeparablePolynomial};
 use crate::material::Material;
 use crate::otf::{pixel_mtf, OtfEngine};
 use crate::psf::{Psf, PsfEngine};
 use crate::pupil::{PhaseTerm, PupilPhase};
 use crate::spec::{CameraSpec, MaskSpec, SphericalSpec};
 use crate::units::{format_length, parse_length_mm, LengthUnit};
+use crate::zernike::ZernikeSeries;
 
 /// A camera ready to image: built from a [`CameraSpec`] by [`Camera::from_spec`], which checks every field.
 #[derive(Debug, Clone)]
@@ -31,7 +32,7 @@ pub struct Camera {
 /// The mask as the optics sees it: phase in waves at the working wavelength, plus how it is made.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mask {
-    pub phase: SeparablePolynomial,
+    pub phase: MaskPhase,
     pub material: Material,
     /// µm of sag per wave of phase at the working wavelength.
     pub sag_um_per_wave: f64,
@@ -244,7 +245,10 @@ impl Camera {
             terms.push(PhaseTerm::Spherical { w040_waves: w040 });
         }
         if let Some(mask) = &self.mask {
-            terms.push(PhaseTerm::Separable(mask.phase.clone()));
+            terms.push(match &mask.phase {
+                MaskPhase::Separable(p) => PhaseTerm::Separable(p.clone()),
+                MaskPhase::Zernike(z) => PhaseTerm::Zernike(z.clone()),
+            });
         }
         Ok(PupilPhase::new(terms))
     }
@@ -319,11 +323,11 @@ fn parse_spherical(s: &SphericalSpec) -> Result<Spherical> {
 }
 
 fn parse_mask(m: &MaskSpec, wavelength_nm: f64) -> Result<Mask> {
-    if m.kind != "separable-polynomial" {
+    if m.kind != "separable-polynomial" && m.kind != "zernike" {
         return Err(OpticsError::field(
             "mask.kind",
             format!(
-                "unknown mask kind '{}' (known: separable-polynomial)",
+                "unknown mask kind '{}' (known: separable-polynomial, zernike)",
                 m.kind
             ),
         ));
@@ -357,12 +361,16 @@ fn parse_mask(m: &MaskSpec, wavelength_nm: f64) -> Result<Mask> {
             })
         }
     };
-    let phase = SeparablePolynomial::new(
-        m.coefficients
-            .iter()
-            .map(|c| c * to_working_waves)
-            .collect(),
-    );
+    let working: Vec<f64> = m
+        .coefficients
+        .iter()
+        .map(|c| c * to_working_waves)
+        .collect();
+    let phase = if m.kind == "zernike" {
+        MaskPhase::Zernike(ZernikeSeries::new(working))
+    } else {
+        MaskPhase::Separable(SeparablePolynomial::new(working))
+    };
     Ok(Mask {
         phase,
         material,
@@ -433,6 +441,8 @@ mod tests {
             .mask()
             .unwrap()
             .phase
+            .separable()
+            .unwrap()
             .coefficients_waves()[3];
         assert!((a - 19.6).abs() < 0.1, "{a}");
         let m = spec.mask.as_mut().unwrap();

@@ -32,13 +32,15 @@ pub mod range;
 pub mod seidel;
 pub mod spec;
 pub mod units;
+pub mod zernike;
 
 pub use camera::{Camera, Mask, Sensor};
 pub use error::{OpticsError, Result};
 pub use focus::{through_focus, FocusPlane};
-pub use mask::{MaskStats, SeparablePolynomial};
+pub use mask::{MaskPhase, MaskStats, SeparablePolynomial};
 pub use material::Material;
 pub use otf::{Otf2d, OtfEngine};
 pub use psf::{Psf, PsfEngine, PsfWorkspace};
 pub use pupil::{PhaseTerm, PupilPhase};
 pub use spec::CameraSpec;
+pub use zernike::ZernikeSeries;

@@ -1,4 +1,75 @@
-//! Phase masks: the separable polynomial family P(x, y) = exp{i 2π [f(x) + f(y)]} of the paper (Sec. 5.B).
+//! Phase masks: the separable polynomial family P(x, y) = exp{i 2π [f(x) + f(y)]} of the paper (Sec. 5.B), and a
+//! non-separable Zernike series for comparison.
+
+use crate::zernike::ZernikeSeries;
+
+/// A mask's phase, waves at the working wavelength over the normalised pupil.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MaskPhase {
+    Separable(SeparablePolynomial),
+    Zernike(ZernikeSeries),
+}
+
+impl MaskPhase {
+    pub fn waves(&self, x: f64, y: f64) -> f64 {
+        match self {
+            MaskPhase::Separable(p) => p.waves(x, y),
+            MaskPhase::Zernike(z) => z.waves(x, y),
+        }
+    }
+
+    /// The separable polynomial, if the mask is one.
+    pub fn separable(&self) -> Option<&SeparablePolynomial> {
+        match self {
+            MaskPhase::Separable(p) => Some(p),
+            MaskPhase::Zernike(_) => None,
+        }
+    }
+
+    /// Peak-to-valley and slope over the unit disk on a `samples`² grid (see [`SeparablePolynomial::stats`]).
+    pub fn stats(&self, waves_to_sag_um: f64, radius_mm: f64, samples: usize) -> MaskStats {
+        match self {
+            MaskPhase::Separable(p) => p.stats(waves_to_sag_um, radius_mm, samples),
+            MaskPhase::Zernike(z) => {
+                grid_stats(|x, y| z.waves(x, y), waves_to_sag_um, radius_mm, samples)
+            }
+        }
+    }
+}
+
+/// PV and largest slope of any phase over the unit disk on a grid; the slope by central differences.
+pub fn grid_stats(
+    waves: impl Fn(f64, f64) -> f64,
+    waves_to_sag_um: f64,
+    radius_mm: f64,
+    samples: usize,
+) -> MaskStats {
+    let samples = samples.max(3);
+    let step = 2.0 / (samples - 1) as f64;
+    let h = 1e-5;
+    let (mut lo, mut hi, mut slope2) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+    for j in 0..samples {
+        let y = -1.0 + step * j as f64;
+        for i in 0..samples {
+            let x = -1.0 + step * i as f64;
+            if x * x + y * y > 1.0 + 1e-12 {
+                continue;
+            }
+            let v = waves(x, y);
+            lo = lo.min(v);
+            hi = hi.max(v);
+            let gx = (waves(x + h, y) - waves(x - h, y)) / (2.0 * h);
+            let gy = (waves(x, y + h) - waves(x, y - h)) / (2.0 * h);
+            slope2 = slope2.max(gx * gx + gy * gy);
+        }
+    }
+    let pv_waves = hi - lo;
+    MaskStats {
+        pv_waves,
+        pv_sag_um: pv_waves * waves_to_sag_um,
+        max_slope_mrad: slope2.sqrt() * waves_to_sag_um / radius_mm,
+    }
+}
 
 /// A separable polynomial phase f(x) + f(y), f(x) = Σ c_k x^k, in waves at the working wavelength, with x and y
 /// normalised to the pupil radius.

@@ -1,6 +1,7 @@
 //! The pupil phase: a sum of aberration and mask terms over the normalised pupil (x, y), x² + y² ≤ 1.
 
 use crate::mask::SeparablePolynomial;
+use crate::zernike::ZernikeSeries;
 
 /// One term of the pupil phase, in waves.
 #[derive(Debug, Clone, PartialEq)]
@@ -11,6 +12,8 @@ pub enum PhaseTerm {
     Spherical { w040_waves: f64 },
     /// A separable mask f(x) + f(y).
     Separable(SeparablePolynomial),
+    /// A non-separable mask, Σ c_j Z_j.
+    Zernike(ZernikeSeries),
 }
 
 impl PhaseTerm {
@@ -23,6 +26,7 @@ impl PhaseTerm {
                 w040_waves * r2 * r2
             }
             PhaseTerm::Separable(poly) => poly.waves(x, y),
+            PhaseTerm::Zernike(z) => z.waves(x, y),
         }
     }
 
@@ -40,7 +44,7 @@ impl PhaseTerm {
             PhaseTerm::Defocus { w020_waves } => Some(vec![0.0, 0.0, *w020_waves]),
             PhaseTerm::Separable(poly) => Some(poly.coefficients_waves().to_vec()),
             PhaseTerm::Spherical { w040_waves } if *w040_waves == 0.0 => Some(Vec::new()),
-            PhaseTerm::Spherical { .. } => None,
+            PhaseTerm::Spherical { .. } | PhaseTerm::Zernike(_) => None,
         }
     }
 }

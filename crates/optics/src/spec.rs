@@ -66,9 +66,10 @@ impl SphericalSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaskSpec {
-    /// Only `"separable-polynomial"` for now: f(x) + f(y), x, y normalised to the pupil radius.
+    /// `"separable-polynomial"`: f(x) + f(y), x, y normalised to the pupil radius; or `"zernike"`: Σ c_j Z_j, Noll
+    /// ordering and normalisation (unit RMS), `coefficients[i]` multiplying Z_{i+1}.
     pub kind: String,
-    /// Ascending coefficients: `coefficients[k]` multiplies x^k.
+    /// Separable: ascending, `coefficients[k]` multiplies x^k. Zernike: by Noll index from Z1.
     pub coefficients: Vec<f64>,
     /// `"waves"` (phase, at `reference_wavelength_nm`) or `"sag-um"` (surface sag of `material`, µm).
     pub unit: String,

@@ -84,7 +84,13 @@ fn cubic_mask_with_defocus_matches_the_1d_integral_in_modulus_and_phase() {
     let camera = without_spherical("wfc-cubic");
     let engine = camera.psf_engine();
     let fc = camera.cutoff_lpmm();
-    let a = camera.mask().unwrap().phase.coefficients_waves()[3];
+    let a = camera
+        .mask()
+        .unwrap()
+        .phase
+        .separable()
+        .unwrap()
+        .coefficients_waves()[3];
     for d_in in [18.0, 21.5, 24.0, 28.0] {
         let d = d_in * MM_PER_IN;
         let w = camera.w020_waves(d).unwrap();

@@ -1,0 +1,134 @@
+//! Zernike polynomials over the unit disk, Noll's ordering and normalisation (Noll, J. Opt. Soc. Am. 66, 207, 1976):
+//! Z_j = √(n+1)·R_n^m(ρ) for m = 0, and √(2(n+1))·R_n^m(ρ)·cos(mθ) (j even) or ·sin(mθ) (j odd) otherwise, so
+//! that each has unit RMS over the disk. A [`ZernikeSeries`] is the non-separable mask family.
+
+/// (n, m) of Noll index `j` ≥ 1.
+pub fn noll_to_nm(j: usize) -> (usize, usize) {
+    let j = j.max(1);
+    let mut n = 0;
+    while (n + 1) * (n + 2) / 2 < j {
+        n += 1;
+    }
+    // Index within the order, 1-based; the m values of order n run |m| = n%2, n%2, …, pairs at each |m| > 0.
+    let k = j - n * (n + 1) / 2;
+    let m = if n % 2 == 0 {
+        2 * (k / 2)
+    } else {
+        2 * ((k - 1) / 2) + 1
+    };
+    (n, m)
+}
+
+/// The radial polynomial R_n^m(ρ) (n − m even).
+pub fn radial(n: usize, m: usize, rho: f64) -> f64 {
+    let mut sum = 0.0;
+    let fact = |k: usize| (1..=k).fold(1.0f64, |a, b| a * b as f64);
+    for s in 0..=(n - m) / 2 {
+        let c = if s % 2 == 0 { 1.0 } else { -1.0 } * fact(n - s)
+            / (fact(s) * fact((n + m) / 2 - s) * fact((n - m) / 2 - s));
+        sum += c * rho.powi((n - 2 * s) as i32);
+    }
+    sum
+}
+
+/// Z_j at normalised pupil coordinates (x, y).
+pub fn zernike(j: usize, x: f64, y: f64) -> f64 {
+    let (n, m) = noll_to_nm(j);
+    let rho = x.hypot(y);
+    let r = radial(n, m, rho);
+    if m == 0 {
+        ((n + 1) as f64).sqrt() * r
+    } else {
+        let theta = y.atan2(x);
+        let angular = if j % 2 == 0 {
+            (m as f64 * theta).cos()
+        } else {
+            (m as f64 * theta).sin()
+        };
+        (2.0 * (n + 1) as f64).sqrt() * r * angular
+    }
+}
+
+/// Σ c_j Z_j, waves at the working wavelength; `coefficients_waves[i]` multiplies Z_{i+1}.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ZernikeSeries {
+    coefficients_waves: Vec<f64>,
+}
+
+impl ZernikeSeries {
+    pub fn new(coefficients_waves: Vec<f64>) -> Self {
+        Self { coefficients_waves }
+    }
+
+    pub fn coefficients_waves(&self) -> &[f64] {
+        &self.coefficients_waves
+    }
+
+    /// Phase in waves at (x, y).
+    pub fn waves(&self, x: f64, y: f64) -> f64 {
+        self.coefficients_waves
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| **c != 0.0)
+            .map(|(i, c)| c * zernike(i + 1, x, y))
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn noll_indices_follow_the_table() {
+        let want = [
+            (0, 0),
+            (1, 1),
+            (1, 1),
+            (2, 0),
+            (2, 2),
+            (2, 2),
+            (3, 1),
+            (3, 1),
+            (3, 3),
+            (3, 3),
+            (4, 0),
+        ];
+        for (j, nm) in want.iter().enumerate() {
+            assert_eq!(noll_to_nm(j + 1), *nm, "j = {}", j + 1);
+        }
+    }
+
+    #[test]
+    fn low_orders_are_the_textbook_polynomials_and_orthonormal() {
+        let (x, y) = (0.3, -0.5);
+        let r2 = x * x + y * y;
+        assert!((zernike(4, x, y) - 3f64.sqrt() * (2.0 * r2 - 1.0)).abs() < 1e-12);
+        assert!((zernike(11, x, y) - 5f64.sqrt() * (6.0 * r2 * r2 - 6.0 * r2 + 1.0)).abs() < 1e-12);
+        // Z8 = √8 (3ρ³ − 2ρ) cos θ (x-coma, Noll's even j ↔ cos).
+        assert!((zernike(8, x, y) - 8f64.sqrt() * (3.0 * r2 - 2.0) * x).abs() < 1e-12);
+        // ⟨Z_i Z_j⟩ over the disk = δ_ij, by a midpoint rule on a 400² grid.
+        let n = 400;
+        for (i, j) in [(4, 4), (7, 7), (9, 9), (4, 11), (7, 8), (8, 10), (12, 13)] {
+            let (mut s, mut count) = (0.0, 0usize);
+            for a in 0..n {
+                for b in 0..n {
+                    let (x, y) = (
+                        (a as f64 + 0.5) / n as f64 * 2.0 - 1.0,
+                        (b as f64 + 0.5) / n as f64 * 2.0 - 1.0,
+                    );
+                    if x * x + y * y <= 1.0 {
+                        s += zernike(i, x, y) * zernike(j, x, y);
+                        count += 1;
+                    }
+                }
+            }
+            let want = if i == j { 1.0 } else { 0.0 };
+            assert!(
+                (s / count as f64 - want).abs() < 0.01,
+                "<Z{i} Z{j}> = {}",
+                s / count as f64
+            );
+        }
+    }
+}
