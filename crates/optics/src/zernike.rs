@@ -40,7 +40,7 @@ pub fn zernike(j: usize, x: f64, y: f64) -> f64 {
         ((n + 1) as f64).sqrt() * r
     } else {
         let theta = y.atan2(x);
-        let angular = if j % 2 == 0 {
+        let angular = if j.is_multiple_of(2) {
             (m as f64 * theta).cos()
         } else {
             (m as f64 * theta).sin()
