@@ -30,8 +30,8 @@ pub struct DemoArgs {
 
 /// Distances of the through-focus figures and the MTF table: the paper's 18–28 in range.
 const RANGE_IN: (f64, f64, f64) = (18.0, 28.0, 0.5);
-/// Captures per distance and eye in the demo's experiment (the full sweep uses 10; see `wfiris simulate`).
-const DEMO_TRIALS: usize = 3;
+/// Captures per distance and eye in the demo's experiment: the paper's ten.
+const DEMO_TRIALS: usize = 10;
 /// Frequency the depth-of-field table quotes, cycles/mm at the sensor.
 const TABLE_FREQ_LPMM: f64 = 20.0;
 
@@ -125,9 +125,8 @@ pub fn run(args: DemoArgs) -> CliResult {
     // The experiment on the built-in default: synthetic eyes, the three cameras, bank3 decoding for the mask.
     let pipeline =
         Pipeline::new(IrisConfig::default()).map_err(|e| CliError::failure(e.to_string()))?;
-    let exp_distances: Vec<f64> = (0..=10).map(|i| (18.0 + i as f64) * MM_PER_IN).collect();
     let settings = Settings {
-        distances_mm: exp_distances,
+        distances_mm: distances.clone(),
         trials: DEMO_TRIALS,
         decode: DecodeMode::Bank3,
         detector: Detector::default(),
@@ -167,12 +166,10 @@ pub fn run(args: DemoArgs) -> CliResult {
             &settings.filter,
         );
         for phase in [false, true] {
-            decoded_figure(camera, &engine, &settings.distances_mm, &bank, phase)?.render(
-                &out.join(format!(
-                    "{name}-{}-decoded.png",
-                    if phase { "ptf" } else { "mtf" }
-                )),
-            )?;
+            let whole_inches: Vec<f64> = (18..=28).map(|d| d as f64 * MM_PER_IN).collect();
+            decoded_figure(camera, &engine, &whole_inches, &bank, phase)?.render(&out.join(
+                format!("{name}-{}-decoded.png", if phase { "ptf" } else { "mtf" }),
+            ))?;
         }
         write!(
             decoded_html,
@@ -242,9 +239,9 @@ pub fn run(args: DemoArgs) -> CliResult {
          <h1>wfiris demo: the paper's cameras through focus</h1>\
          <h2>Iris score against object distance</h2>\
          <p>Synthetic eyes (a person's left eye enrolled at best focus through <i>traditional</i>, the right eye as \
-         the other eye), {DEMO_TRIALS} noisy captures per distance and eye, every capture segmented afresh; the \
-         masked camera decoded with the paper's three filters. Preliminary: see docs/simulation.md for the model \
-         and its caveats.</p>\
+         the other eye), {DEMO_TRIALS} noisy captures per distance and eye every 0.5 in, every capture segmented \
+         afresh; the masked camera decoded with the paper's three filters, chosen by the distance estimated from \
+         the iris diameter. The model, its assumptions and the results on real eyes: docs/simulation.md.</p>\
          <table><tr><th>camera</th><th>decoding</th><th>depth of field</th><th>range</th>\
          <th>best-focus ratio</th></tr>{dof_rows}</table>\
          <div class=row><img src='score-vs-distance.png'></div>{eyes_html}\
