@@ -9,12 +9,12 @@ use serde::Serialize;
 use wfiris_capture::{Detector, Scene};
 use wfiris_decode::{DecodeMode, FilterDesign};
 use wfiris_experiment::{
-    enroll, run_camera, run_population, CameraResult, Criteria, EyeSource, PopulationResult,
-    Settings,
+    enroll, run_camera, run_population, synthetic_eye, synthetic_pair, synthetic_scene,
+    CameraResult, Criteria, EyeSource, PopulationResult, Settings,
 };
 use wfiris_figures::{LineChart, Series};
 use wfiris_optics::Camera;
-use wfiris_synth::{render, EyeIdentity, SceneConfig, Side};
+use wfiris_synth::{EyeIdentity, Side};
 
 use crate::error::{CliError, CliResult};
 use crate::iris_cmd::RecognitionArgs;
@@ -241,39 +241,9 @@ struct Report {
     cameras: Vec<CameraResult>,
 }
 
-/// The synthetic scenes: 700×620 at 40 px/mm, finer than the sensor's sampling at every distance.
-fn synthetic_scene(seed: u64) -> SceneConfig {
-    SceneConfig {
-        width: 700,
-        height: 620,
-        px_per_mm: 40.0,
-        seed,
-        ..SceneConfig::default()
-    }
-}
-
-/// A synthetic eye: probes are its images 1..=sources, the enrolment reference its image 0.
-fn synthetic_eye(eye: &EyeIdentity, sources: u32, cfg: &SceneConfig) -> (EyeSource, Scene) {
-    let scene = |k| Scene {
-        image: render(eye, k, cfg).0,
-        mm_per_px: 1.0 / cfg.px_per_mm,
-    };
-    (
-        EyeSource {
-            name: format!("{:03}{}", eye.person, eye.side.letter()),
-            scenes: (1..=sources.max(1)).map(scene).collect(),
-            iris_diameter_mm: 2.0 * eye.iris_radius_mm,
-        },
-        scene(0),
-    )
-}
-
-/// The synthetic default: person 1's left eye enrolled (from its image 0), the same person's right eye as the
-/// impostor (paper Sec. 4); probes cycle through images 1..=sources of each.
+/// The synthetic default pair (see [`wfiris_experiment::synthetic_pair`]).
 pub fn synthetic_eyes(sources: u32, seed: u64) -> CliResult<((EyeSource, EyeSource), Vec<Scene>)> {
-    let cfg = synthetic_scene(seed);
-    let (left, enrol) = synthetic_eye(&EyeIdentity::new(seed, 1, Side::Left), sources, &cfg);
-    let (right, _) = synthetic_eye(&EyeIdentity::new(seed, 1, Side::Right), sources, &cfg);
+    let (left, right, enrol) = synthetic_pair(sources, seed);
     Ok(((left, right), vec![enrol]))
 }
 

@@ -23,6 +23,48 @@ pub struct EyeSource {
     pub iris_diameter_mm: f64,
 }
 
+/// The synthetic scenes: 700×620 at 40 px/mm, finer than the sensor's sampling at every distance.
+pub fn synthetic_scene(seed: u64) -> wfiris_synth::SceneConfig {
+    wfiris_synth::SceneConfig {
+        width: 700,
+        height: 620,
+        px_per_mm: 40.0,
+        seed,
+        ..wfiris_synth::SceneConfig::default()
+    }
+}
+
+/// A synthetic eye: probes are its images 1..=sources, the enrolment reference its image 0.
+pub fn synthetic_eye(
+    eye: &wfiris_synth::EyeIdentity,
+    sources: u32,
+    cfg: &wfiris_synth::SceneConfig,
+) -> (EyeSource, Scene) {
+    let scene = |k| Scene {
+        image: wfiris_synth::render(eye, k, cfg).0,
+        mm_per_px: 1.0 / cfg.px_per_mm,
+    };
+    (
+        EyeSource {
+            name: format!("{:03}{}", eye.person, eye.side.letter()),
+            scenes: (1..=sources.max(1)).map(scene).collect(),
+            iris_diameter_mm: 2.0 * eye.iris_radius_mm,
+        },
+        scene(0),
+    )
+}
+
+/// The synthetic default (paper Sec. 4): person 1's left eye, enrolled from its image 0, and the same person's
+/// right eye as the impostor; probes cycle through images 1..=sources of each. Returns (enrolled, impostor,
+/// enrolment reference).
+pub fn synthetic_pair(sources: u32, seed: u64) -> (EyeSource, EyeSource, Scene) {
+    use wfiris_synth::{EyeIdentity, Side};
+    let cfg = synthetic_scene(seed);
+    let (left, enrol) = synthetic_eye(&EyeIdentity::new(seed, 1, Side::Left), sources, &cfg);
+    let (right, _) = synthetic_eye(&EyeIdentity::new(seed, 1, Side::Right), sources, &cfg);
+    (left, right, enrol)
+}
+
 /// Experiment settings.
 #[derive(Debug, Clone)]
 pub struct Settings {
