@@ -53,11 +53,51 @@ pub fn zernike(j: usize, x: f64, y: f64) -> f64 {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ZernikeSeries {
     coefficients_waves: Vec<f64>,
+    /// Non-zero terms, expanded: c_j·N·Σ_s r_s·ρ^(n−m−2s) times Re or Im of (x + iy)^m.
+    terms: Vec<Term>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct Term {
+    m: usize,
+    cosine: bool,
+    /// (power of ρ², coefficient) pairs of R_n^m(ρ)/ρ^m, scaled by c_j and the normalisation.
+    radial: Vec<(i32, f64)>,
 }
 
 impl ZernikeSeries {
     pub fn new(coefficients_waves: Vec<f64>) -> Self {
-        Self { coefficients_waves }
+        let fact = |k: usize| (1..=k).fold(1.0f64, |a, b| a * b as f64);
+        let terms = coefficients_waves
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| **c != 0.0)
+            .map(|(i, &c)| {
+                let j = i + 1;
+                let (n, m) = noll_to_nm(j);
+                let norm = if m == 0 {
+                    ((n + 1) as f64).sqrt()
+                } else {
+                    (2.0 * (n + 1) as f64).sqrt()
+                };
+                let radial = (0..=(n - m) / 2)
+                    .map(|s| {
+                        let r = if s % 2 == 0 { 1.0 } else { -1.0 } * fact(n - s)
+                            / (fact(s) * fact((n + m) / 2 - s) * fact((n - m) / 2 - s));
+                        (((n - m) / 2 - s) as i32, c * norm * r)
+                    })
+                    .collect();
+                Term {
+                    m,
+                    cosine: m == 0 || j.is_multiple_of(2),
+                    radial,
+                }
+            })
+            .collect();
+        Self {
+            coefficients_waves,
+            terms,
+        }
     }
 
     pub fn coefficients_waves(&self) -> &[f64] {
@@ -66,12 +106,18 @@ impl ZernikeSeries {
 
     /// Phase in waves at (x, y).
     pub fn waves(&self, x: f64, y: f64) -> f64 {
-        self.coefficients_waves
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| **c != 0.0)
-            .map(|(i, c)| c * zernike(i + 1, x, y))
-            .sum()
+        let r2 = x * x + y * y;
+        let mut total = 0.0;
+        for t in &self.terms {
+            // ρ^m·cos mθ and ρ^m·sin mθ are Re and Im of (x + iy)^m.
+            let (mut re, mut im) = (1.0, 0.0);
+            for _ in 0..t.m {
+                (re, im) = (re * x - im * y, re * y + im * x);
+            }
+            let radial: f64 = t.radial.iter().map(|&(p, c)| c * r2.powi(p)).sum();
+            total += radial * if t.cosine { re } else { im };
+        }
+        total
     }
 }
 
@@ -96,6 +142,22 @@ mod tests {
         ];
         for (j, nm) in want.iter().enumerate() {
             assert_eq!(noll_to_nm(j + 1), *nm, "j = {}", j + 1);
+        }
+    }
+
+    #[test]
+    fn a_series_equals_the_sum_of_its_polynomials() {
+        let c = vec![
+            0.0, 0.3, -0.2, 1.0, 0.5, 0.0, 2.0, -1.0, 0.7, 0.1, 0.4, 0.0, -0.6,
+        ];
+        let series = ZernikeSeries::new(c.clone());
+        for (x, y) in [(0.3, -0.5), (-0.9, 0.1), (0.0, 0.0), (0.6, 0.6)] {
+            let direct: f64 = c
+                .iter()
+                .enumerate()
+                .map(|(i, v)| v * zernike(i + 1, x, y))
+                .sum();
+            assert!((series.waves(x, y) - direct).abs() < 1e-12);
         }
     }
 

@@ -1,0 +1,57 @@
+//! The integrated OTF against the FFT optics model (two independent computations of the same physics).
+
+use wfiris_design::otf::PupilModel;
+use wfiris_optics::spec::{CameraSpec, MaskSpec};
+use wfiris_optics::units::MM_PER_IN;
+use wfiris_optics::Camera;
+
+fn check(camera: &Camera, distances_in: &[f64]) {
+    let freqs = [5.0, 10.0, 20.0, 40.0, 60.0, 100.0];
+    let fc = camera.cutoff_lpmm();
+    for &d_in in distances_in {
+        let d = d_in * MM_PER_IN;
+        let fft = camera.psf(d).unwrap().otf_x(&freqs);
+        let model = PupilModel::new(
+            camera.w020_waves(d).unwrap(),
+            camera.w040_waves(d).unwrap(),
+            camera.mask().map(|m| m.phase.clone()),
+        );
+        for (f, want) in freqs.iter().zip(fft) {
+            let got = model.otf_x(2.0 * f / fc);
+            assert!(
+                (got - want).norm() < 0.005,
+                "{} at {d_in} in, {f} lp/mm: {got} vs FFT {want}",
+                camera.name()
+            );
+        }
+    }
+}
+
+#[test]
+fn integrated_otf_matches_the_fft_model_for_the_presets() {
+    for name in ["traditional", "wfc-cubic"] {
+        check(
+            &Camera::preset(name).unwrap(),
+            &[18.0, 20.0, 21.5, 24.0, 28.0],
+        );
+    }
+}
+
+#[test]
+fn integrated_otf_matches_the_fft_model_for_a_zernike_mask() {
+    let mut spec = CameraSpec::traditional();
+    spec.name = "zernike-test".into();
+    // Coma, trefoil and secondary astigmatism: no symmetry for the integration to lean on.
+    let mut coefficients = vec![0.0; 13];
+    coefficients[7] = 3.0;
+    coefficients[9] = -2.0;
+    coefficients[12] = 1.5;
+    spec.mask = Some(MaskSpec {
+        kind: "zernike".into(),
+        coefficients,
+        unit: "waves".into(),
+        reference_wavelength_nm: None,
+        material: "PMMA".into(),
+    });
+    check(&Camera::from_spec(&spec).unwrap(), &[19.0, 21.5, 26.0]);
+}
