@@ -337,8 +337,9 @@ impl FilterBank {
     }
 }
 
-/// Distance from `d` to the nearest of `ranges` (0 inside one), mm.
-fn gap_mm(ranges: &[(f64, f64)], d: f64) -> f64 {
+/// Distance from `d` to the nearest of `ranges` (0 inside one), mm: a bank's filter serves the distances for which
+/// its gap is the smallest.
+pub fn gap_mm(ranges: &[(f64, f64)], d: f64) -> f64 {
     ranges
         .iter()
         .map(|&(a, b)| {

@@ -51,6 +51,15 @@ impl PupilModel {
         !matches!(self.mask, Some(MaskPhase::Zernike(_)))
     }
 
+    /// `Some(mask)` when the phase is separable apart from W040 (the clear pupil: `Some(None)`).
+    fn separable_mask(&self) -> Option<Option<&wfiris_optics::SeparablePolynomial>> {
+        match &self.mask {
+            None => Some(None),
+            Some(MaskPhase::Separable(p)) => Some(Some(p)),
+            Some(MaskPhase::Zernike(_)) => None,
+        }
+    }
+
     /// The OTF along fx at shear `s` (normalised frequency f/f_c = s/2), phase referred to the chief ray, with the
     /// sign convention of [`wfiris_optics::Psf::otf_x`].
     pub fn otf_x(&self, s: f64) -> Complex64 {
@@ -85,6 +94,24 @@ impl PupilModel {
         };
         let tau = std::f64::consts::TAU;
         let mut acc = Complex64::new(0.0, 0.0);
+        if let Some(sep) = self.separable_mask() {
+            // f(x) + g(y): g cancels; W020's and W040's differences are −2xs·W020 and −2xs(2x² + s²/2 + 2y²)·W040,
+            // so the y integral is ∫ exp(−iβy²) dy over [−Y, Y], β = 8π·W040·x·s, by its power series.
+            let (w2, w4) = (self.w020_waves, self.w040_waves);
+            for &(x, wx) in &xs {
+                let edge = 1.0 - (x.abs() + s / 2.0).powi(2);
+                if edge <= 0.0 {
+                    continue;
+                }
+                let half = edge.sqrt();
+                let a = sep.map_or(0.0, |p| p.f(x - s / 2.0) - p.f(x + s / 2.0))
+                    - 2.0 * x * s * w2
+                    - 2.0 * x * s * (2.0 * x * x + s * s / 2.0) * w4;
+                let beta = 4.0 * tau * w4 * x * s;
+                acc += Complex64::from_polar(wx, tau * a) * fresnel_chord(beta, half);
+            }
+            return acc / std::f64::consts::PI;
+        }
         for &(x, wx) in &xs {
             let edge = 1.0 - (x.abs() + s / 2.0).powi(2);
             if edge <= 0.0 {
@@ -126,6 +153,29 @@ impl PupilModel {
         let var = sxx / sw - (sx / sw).powi(2) - (sy / sw).powi(2);
         2.0 * f_number * wavelength_um * var.max(0.0).sqrt()
     }
+}
+
+/// ∫_{−Y}^{Y} exp(−iβy²) dy = 2Y·Σ_n (−iβY²)ⁿ / (n!(2n + 1)); the series for |βY²| ≤ 6, Gauss–Legendre beyond.
+fn fresnel_chord(beta: f64, half: f64) -> Complex64 {
+    let z = beta * half * half;
+    if z.abs() <= 6.0 {
+        let mut term = Complex64::new(1.0, 0.0);
+        let mut sum = Complex64::new(1.0, 0.0);
+        for n in 1..60 {
+            term *= Complex64::new(0.0, -z) / n as f64;
+            let add = term / (2 * n + 1) as f64;
+            sum += add;
+            if add.norm() < 1e-13 {
+                break;
+            }
+        }
+        return sum * (2.0 * half);
+    }
+    let (t, w) = gauss_legendre(24);
+    t.iter()
+        .zip(&w)
+        .map(|(t, w)| Complex64::from_polar(w * half, -beta * (half * t).powi(2)))
+        .sum()
 }
 
 /// max(|∂²W/∂x²|, |∂²W/∂x∂y|) on a 33² grid over the disk, by central differences, with a margin.

@@ -38,6 +38,18 @@ fn integrated_otf_matches_the_fft_model_for_the_presets() {
 }
 
 #[test]
+fn integrated_otf_matches_the_fft_model_for_a_decentred_cubic() {
+    let mut spec = CameraSpec::wfc_cubic();
+    spec.mask.as_mut().unwrap().decenter = vec!["150 um".into(), "-80 um".into()];
+    let camera = Camera::from_spec(&spec).unwrap();
+    // The decentre turns f(x) + f(y) into f(x − dx) + f(y − dy): different x and y polynomials.
+    let phase = &camera.mask().unwrap().phase;
+    let sep = phase.separable().unwrap();
+    assert_ne!(sep.coefficients_waves(), sep.y_coefficients_waves());
+    check(&camera, &[18.0, 21.5, 28.0]);
+}
+
+#[test]
 fn integrated_otf_matches_the_fft_model_for_a_zernike_mask() {
     let mut spec = CameraSpec::traditional();
     spec.name = "zernike-test".into();
@@ -52,6 +64,7 @@ fn integrated_otf_matches_the_fft_model_for_a_zernike_mask() {
         unit: "waves".into(),
         reference_wavelength_nm: None,
         material: "PMMA".into(),
+        decenter: Vec::new(),
     });
     check(&Camera::from_spec(&spec).unwrap(), &[19.0, 21.5, 26.0]);
 }

@@ -106,7 +106,7 @@ impl Camera {
         let mask = spec
             .mask
             .as_ref()
-            .map(|m| parse_mask(m, wavelength_nm))
+            .map(|m| parse_mask(m, wavelength_nm, efl_mm / f_number / 2.0))
             .transpose()?;
         let s = &spec.sensor;
         if s.width_px == 0 || s.height_px == 0 {
@@ -322,7 +322,7 @@ fn parse_spherical(s: &SphericalSpec) -> Result<Spherical> {
     Ok(Spherical::Table(table))
 }
 
-fn parse_mask(m: &MaskSpec, wavelength_nm: f64) -> Result<Mask> {
+fn parse_mask(m: &MaskSpec, wavelength_nm: f64, pupil_radius_mm: f64) -> Result<Mask> {
     if m.kind != "separable-polynomial" && m.kind != "zernike" {
         return Err(OpticsError::field(
             "mask.kind",
@@ -366,10 +366,23 @@ fn parse_mask(m: &MaskSpec, wavelength_nm: f64) -> Result<Mask> {
         .iter()
         .map(|c| c * to_working_waves)
         .collect();
+    let (dx, dy) = match m.decenter.as_slice() {
+        [] => (0.0, 0.0),
+        [x, y] => (
+            parse_length_mm("mask.decenter[0]", x, None)? / pupil_radius_mm,
+            parse_length_mm("mask.decenter[1]", y, None)? / pupil_radius_mm,
+        ),
+        other => {
+            return Err(OpticsError::field(
+                "mask.decenter",
+                format!("needs two lengths (x, y), got {}", other.len()),
+            ))
+        }
+    };
     let phase = if m.kind == "zernike" {
-        MaskPhase::Zernike(ZernikeSeries::new(working))
+        MaskPhase::Zernike(ZernikeSeries::new(working).decentered(dx, dy))
     } else {
-        MaskPhase::Separable(SeparablePolynomial::new(working))
+        MaskPhase::Separable(SeparablePolynomial::new(working).decentered(dx, dy))
     };
     Ok(Mask {
         phase,
@@ -427,6 +440,20 @@ mod tests {
         let stats = c.mask_stats().unwrap();
         assert!((stats.pv_waves - 39.2).abs() < 1e-6, "{stats:?}");
         assert!((stats.pv_sag_um - 62.9).abs() < 0.3, "{stats:?}");
+    }
+
+    #[test]
+    fn a_decentre_moves_the_mask_surface() {
+        let mut spec = CameraSpec::wfc_cubic();
+        spec.mask.as_mut().unwrap().decenter = vec!["714.29 um".into(), "0 mm".into()];
+        let moved = Camera::from_spec(&spec).unwrap();
+        let centred = Camera::preset("wfc-cubic").unwrap();
+        // 714.29 µm is a tenth of the 7.1429 mm pupil radius.
+        let (a, b) = (moved.mask_sag_um(0.3, 0.2), centred.mask_sag_um(0.2, 0.2));
+        assert!((a - b).abs() < 1e-3, "{a} vs {b}");
+        spec.mask.as_mut().unwrap().decenter = vec!["1 mm".into()];
+        let e = Camera::from_spec(&spec).unwrap_err().to_string();
+        assert!(e.contains("mask.decenter"), "{e}");
     }
 
     #[test]

@@ -71,11 +71,13 @@ pub fn grid_stats(
     }
 }
 
-/// A separable polynomial phase f(x) + f(y), f(x) = Σ c_k x^k, in waves at the working wavelength, with x and y
-/// normalised to the pupil radius.
+/// A separable polynomial phase f(x) + g(y), f(x) = Σ c_k x^k, in waves at the working wavelength, with x and y
+/// normalised to the pupil radius. The paper's masks have g = f; a decentred mask ([`Self::decentered`]) does not.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SeparablePolynomial {
     coefficients_waves: Vec<f64>,
+    /// g's coefficients when they differ from f's.
+    y_coefficients_waves: Option<Vec<f64>>,
 }
 
 /// Peak-to-valley and slope of a mask, as a fabricator needs them.
@@ -90,9 +92,43 @@ pub struct MaskStats {
 }
 
 impl SeparablePolynomial {
-    /// `coefficients_waves[k]` multiplies x^k.
+    /// `coefficients_waves[k]` multiplies x^k (and y^k).
     pub fn new(coefficients_waves: Vec<f64>) -> Self {
-        Self { coefficients_waves }
+        Self {
+            coefficients_waves,
+            y_coefficients_waves: None,
+        }
+    }
+
+    /// f(x) + g(y) with different polynomials.
+    pub fn with_axes(x_waves: Vec<f64>, y_waves: Vec<f64>) -> Self {
+        if x_waves == y_waves {
+            return Self::new(x_waves);
+        }
+        Self {
+            coefficients_waves: x_waves,
+            y_coefficients_waves: Some(y_waves),
+        }
+    }
+
+    /// The mask moved by (dx, dy) pupil radii: f(x − dx) + g(y − dy), expanded exactly (binomial theorem).
+    pub fn decentered(&self, dx: f64, dy: f64) -> Self {
+        let shift = |c: &[f64], d: f64| -> Vec<f64> {
+            let mut out = vec![0.0; c.len()];
+            for (k, &ck) in c.iter().enumerate() {
+                let mut binom = 1.0;
+                for j in (0..=k).rev() {
+                    // C(k, j)·x^j·(−d)^(k−j)
+                    out[j] += ck * binom * (-d).powi((k - j) as i32);
+                    binom = binom * j as f64 / (k - j + 1) as f64;
+                }
+            }
+            out
+        };
+        Self::with_axes(
+            shift(&self.coefficients_waves, dx),
+            shift(self.y_coefficients_waves(), dy),
+        )
     }
 
     /// The off-the-shelf cubic a·(x³ + y³).
@@ -100,31 +136,41 @@ impl SeparablePolynomial {
         Self::new(vec![0.0, 0.0, 0.0, a_waves])
     }
 
+    /// f's coefficients (x^k).
     pub fn coefficients_waves(&self) -> &[f64] {
         &self.coefficients_waves
     }
 
+    /// g's coefficients (y^k).
+    pub fn y_coefficients_waves(&self) -> &[f64] {
+        self.y_coefficients_waves
+            .as_deref()
+            .unwrap_or(&self.coefficients_waves)
+    }
+
     /// f(x) in waves (Horner).
     pub fn f(&self, x: f64) -> f64 {
-        self.coefficients_waves
-            .iter()
-            .rev()
-            .fold(0.0, |acc, &c| acc * x + c)
+        horner(&self.coefficients_waves, x)
+    }
+
+    /// g(y) in waves.
+    pub fn g(&self, y: f64) -> f64 {
+        horner(self.y_coefficients_waves(), y)
     }
 
     /// f′(x) in waves per unit normalised coordinate.
     pub fn df(&self, x: f64) -> f64 {
-        self.coefficients_waves
-            .iter()
-            .enumerate()
-            .skip(1)
-            .rev()
-            .fold(0.0, |acc, (k, &c)| acc * x + k as f64 * c)
+        derivative(&self.coefficients_waves, x)
     }
 
-    /// Phase f(x) + f(y) in waves.
+    /// g′(y).
+    pub fn dg(&self, y: f64) -> f64 {
+        derivative(self.y_coefficients_waves(), y)
+    }
+
+    /// Phase f(x) + g(y) in waves.
     pub fn waves(&self, x: f64, y: f64) -> f64 {
-        self.f(x) + self.f(y)
+        self.f(x) + self.g(y)
     }
 
     /// Peak-to-valley phase and slope over the unit disk, sampled on a `samples`² grid (1001 is ample for
@@ -136,13 +182,15 @@ impl SeparablePolynomial {
         let coords: Vec<f64> = (0..samples).map(|i| -1.0 + step * i as f64).collect();
         let fx: Vec<f64> = coords.iter().map(|&x| self.f(x)).collect();
         let dfx: Vec<f64> = coords.iter().map(|&x| self.df(x)).collect();
+        let gy: Vec<f64> = coords.iter().map(|&y| self.g(y)).collect();
+        let dgy: Vec<f64> = coords.iter().map(|&y| self.dg(y)).collect();
         for (j, &y) in coords.iter().enumerate() {
             for (i, &x) in coords.iter().enumerate() {
                 if x * x + y * y <= 1.0 + 1e-12 {
-                    let v = fx[i] + fx[j];
+                    let v = fx[i] + gy[j];
                     lo = lo.min(v);
                     hi = hi.max(v);
-                    slope2 = slope2.max(dfx[i] * dfx[i] + dfx[j] * dfx[j]);
+                    slope2 = slope2.max(dfx[i] * dfx[i] + dgy[j] * dgy[j]);
                 }
             }
         }
@@ -155,9 +203,32 @@ impl SeparablePolynomial {
     }
 }
 
+fn horner(c: &[f64], x: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &c| acc * x + c)
+}
+
+fn derivative(c: &[f64], x: f64) -> f64 {
+    c.iter()
+        .enumerate()
+        .skip(1)
+        .rev()
+        .fold(0.0, |acc, (k, &c)| acc * x + k as f64 * c)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_decentred_mask_is_the_same_surface_moved() {
+        let m = SeparablePolynomial::new(vec![0.1, -0.4, 1.5, 19.6, 0.0, -2.0]);
+        let d = m.decentered(0.03, -0.05);
+        for (x, y) in [(0.2, -0.7), (-0.9, 0.1), (0.0, 0.0), (0.5, 0.5)] {
+            assert!((d.waves(x, y) - m.waves(x - 0.03, y + 0.05)).abs() < 1e-12);
+        }
+        assert_ne!(d.coefficients_waves(), d.y_coefficients_waves());
+        assert_eq!(m.decentered(0.0, 0.0), m);
+    }
 
     #[test]
     fn cubic_pv_over_disk_is_2a() {

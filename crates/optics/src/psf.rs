@@ -132,16 +132,19 @@ impl PsfEngine {
     pub fn psf_with(&self, phase: &PupilPhase, ws: &mut PsfWorkspace) -> Psf {
         let (n, m) = (self.pupil_samples, self.fft_size);
         let (separable, rest) = phase.split();
-        // exp(i2π f(x)) once per axis; (−1)^i moves the PSF centre from index 0 to M/2.
-        let axis: Vec<Complex64> = self
-            .coords
-            .iter()
-            .enumerate()
-            .map(|(i, &x)| {
-                let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
-                Complex64::cis(std::f64::consts::TAU * separable.f(x)) * sign
-            })
-            .collect();
+        // exp(i2π f(x)) and exp(i2π g(y)) once per axis; (−1)^i moves the PSF centre from index 0 to M/2.
+        let axis = |poly: &dyn Fn(f64) -> f64| -> Vec<Complex64> {
+            self.coords
+                .iter()
+                .enumerate()
+                .map(|(i, &x)| {
+                    let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+                    Complex64::cis(std::f64::consts::TAU * poly(x)) * sign
+                })
+                .collect()
+        };
+        let axis_x = axis(&|x| separable.f(x));
+        let axis_y = axis(&|y| separable.g(y));
 
         ws.a.resize(m * m, Complex32::default());
         ws.b.resize(m * m, Complex32::default());
@@ -172,7 +175,7 @@ impl PsfEngine {
             row.fill(Complex32::default());
             let x = self.coords[r];
             for c in lo..hi {
-                let mut v = axis[r] * axis[c];
+                let mut v = axis_x[r] * axis_y[c];
                 if !radial.is_empty() {
                     v *= radial[mirror(r) * half + mirror(c)];
                 } else if !rest.is_empty() {

@@ -38,12 +38,21 @@ impl PhaseTerm {
         )
     }
 
-    /// The coefficients of f when the term is f(x) + f(y), so that it costs O(N) instead of O(N²) to evaluate.
-    fn separable_coefficients(&self) -> Option<Vec<f64>> {
+    /// The coefficients of f and g when the term is f(x) + g(y), so that it costs O(N) instead of O(N²) to
+    /// evaluate.
+    fn separable_coefficients(&self) -> Option<(Vec<f64>, Vec<f64>)> {
         match self {
-            PhaseTerm::Defocus { w020_waves } => Some(vec![0.0, 0.0, *w020_waves]),
-            PhaseTerm::Separable(poly) => Some(poly.coefficients_waves().to_vec()),
-            PhaseTerm::Spherical { w040_waves } if *w040_waves == 0.0 => Some(Vec::new()),
+            PhaseTerm::Defocus { w020_waves } => {
+                let c = vec![0.0, 0.0, *w020_waves];
+                Some((c.clone(), c))
+            }
+            PhaseTerm::Separable(poly) => Some((
+                poly.coefficients_waves().to_vec(),
+                poly.y_coefficients_waves().to_vec(),
+            )),
+            PhaseTerm::Spherical { w040_waves } if *w040_waves == 0.0 => {
+                Some((Vec::new(), Vec::new()))
+            }
             PhaseTerm::Spherical { .. } | PhaseTerm::Zernike(_) => None,
         }
     }
@@ -67,22 +76,26 @@ impl PupilPhase {
 
     /// Splits the phase into one separable polynomial (the sum of all separable terms) and the other terms.
     pub fn split(&self) -> (SeparablePolynomial, Vec<&PhaseTerm>) {
-        let mut sum: Vec<f64> = Vec::new();
+        let (mut sx, mut sy): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
         let mut rest = Vec::new();
+        let add = |sum: &mut Vec<f64>, c: Vec<f64>| {
+            if sum.len() < c.len() {
+                sum.resize(c.len(), 0.0);
+            }
+            for (s, v) in sum.iter_mut().zip(c) {
+                *s += v;
+            }
+        };
         for term in &self.terms {
             match term.separable_coefficients() {
-                Some(c) => {
-                    if sum.len() < c.len() {
-                        sum.resize(c.len(), 0.0);
-                    }
-                    for (s, v) in sum.iter_mut().zip(c) {
-                        *s += v;
-                    }
+                Some((cx, cy)) => {
+                    add(&mut sx, cx);
+                    add(&mut sy, cy);
                 }
                 None => rest.push(term),
             }
         }
-        (SeparablePolynomial::new(sum), rest)
+        (SeparablePolynomial::with_axes(sx, sy), rest)
     }
 }
 
@@ -95,7 +108,7 @@ mod tests {
         let phase = PupilPhase::new(vec![
             PhaseTerm::Defocus { w020_waves: 3.0 },
             PhaseTerm::Spherical { w040_waves: 0.7 },
-            PhaseTerm::Separable(SeparablePolynomial::cubic(19.6)),
+            PhaseTerm::Separable(SeparablePolynomial::cubic(19.6).decentered(0.02, -0.01)),
         ]);
         let (sep, rest) = phase.split();
         assert_eq!(rest.len(), 1);

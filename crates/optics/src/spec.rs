@@ -78,6 +78,9 @@ pub struct MaskSpec {
     pub reference_wavelength_nm: Option<f64>,
     #[serde(default = "default_material")]
     pub material: String,
+    /// The mask's offset from the pupil's centre, two lengths with a unit (x, y); none when centred.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub decenter: Vec<String>,
 }
 
 fn default_material() -> String {
@@ -215,6 +218,7 @@ impl CameraSpec {
             unit: "waves".into(),
             reference_wavelength_nm: Some(780.0),
             material: "PMMA".into(),
+            decenter: Vec::new(),
         });
         spec
     }

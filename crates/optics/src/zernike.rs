@@ -53,6 +53,8 @@ pub fn zernike(j: usize, x: f64, y: f64) -> f64 {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ZernikeSeries {
     coefficients_waves: Vec<f64>,
+    /// The series is evaluated at (x − dx, y − dy): a decentred mask, pupil radii.
+    shift: (f64, f64),
     /// Non-zero terms, expanded: c_j·N·Σ_s r_s·ρ^(n−m−2s) times Re or Im of (x + iy)^m.
     terms: Vec<Term>,
 }
@@ -96,8 +98,15 @@ impl ZernikeSeries {
             .collect();
         Self {
             coefficients_waves,
+            shift: (0.0, 0.0),
             terms,
         }
+    }
+
+    /// The mask moved by (dx, dy) pupil radii.
+    pub fn decentered(mut self, dx: f64, dy: f64) -> Self {
+        self.shift = (self.shift.0 + dx, self.shift.1 + dy);
+        self
     }
 
     pub fn coefficients_waves(&self) -> &[f64] {
@@ -106,6 +115,7 @@ impl ZernikeSeries {
 
     /// Phase in waves at (x, y).
     pub fn waves(&self, x: f64, y: f64) -> f64 {
+        let (x, y) = (x - self.shift.0, y - self.shift.1);
         let r2 = x * x + y * y;
         let mut total = 0.0;
         for t in &self.terms {

@@ -1,0 +1,344 @@
+//! The merit function (lower is better), evaluated from the integrated OTF at each design distance:
+//!
+//! - main term: the soft minimum of the system MTF (optics × pixel, before decoding) over the iris code's band and
+//!   the distance range — what the decoding filter cannot restore (paper Sec. 5.B);
+//! - the OTF phase after decoding beyond ±limit up to `phase_max_lpmm` (paper Fig. 20), with the decoding filters
+//!   designed as `bank3` designs them (1-D MMSE along fx, the same signal and noise model);
+//! - the geometric RMS spot radius beyond its bound (the specular reflection grows with the PSF);
+//! - ln(noise gain) of the filters and the decoded MTF's overshoot above 1.05 (ringing artefacts);
+//! - fabrication: sag peak-to-valley and slope beyond their limits.
+
+use num_complex::Complex64;
+use rayon::prelude::*;
+use serde::Serialize;
+use wfiris_capture::Detector;
+use wfiris_decode::{gap_mm, FilterDesign, BANK3_RANGES_IN};
+use wfiris_optics::range::parse_distances_mm;
+use wfiris_optics::spec::{CameraSpec, MaskSpec};
+use wfiris_optics::units::{LengthUnit, MM_PER_IN};
+use wfiris_optics::{Camera, MaskPhase, Material, SeparablePolynomial, ZernikeSeries};
+
+use crate::config::{DesignConfig, MeritConfig};
+use crate::otf::PupilModel;
+use crate::DesignError;
+
+/// Frequencies of the evaluation grid between 0 and the pixel Nyquist frequency.
+const GRID: usize = 24;
+
+/// The merit's parts, for reports.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Terms {
+    /// Smallest system MTF (optics × pixel) over the band and the range.
+    pub min_mtf: f64,
+    pub softmin_mtf: f64,
+    /// Mean squared excess of |decoded OTF phase| over the limit, rad².
+    pub phase_excess: f64,
+    /// Largest |decoded OTF phase| up to `phase_max_lpmm` over the range, rad.
+    pub max_phase_rad: f64,
+    pub max_rms_spot_um: f64,
+    /// Largest white-noise gain of the decoding filters (1-D estimate along fx).
+    pub noise_gain: f64,
+    pub overshoot: f64,
+    pub pv_sag_um: f64,
+    pub max_slope_mrad: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Evaluation {
+    pub merit: f64,
+    pub terms: Terms,
+}
+
+/// A design problem: the lens, the family, the distances and everything the merit needs, prepared once.
+pub struct Problem {
+    base: CameraSpec,
+    camera: Camera,
+    kind: String,
+    terms: Vec<usize>,
+    material: Material,
+    sag_um_per_wave: f64,
+    pub distances_mm: Vec<f64>,
+    /// For each distance, the bank filters that serve it (ties: several).
+    groups: Vec<Vec<usize>>,
+    freqs_lpmm: Vec<f64>,
+    band: Vec<usize>,
+    phase_upto: usize,
+    texture: Vec<f64>,
+    pixel: Vec<f64>,
+    noise: f64,
+    cfg: MeritConfig,
+}
+
+impl Problem {
+    pub fn new(cfg: &DesignConfig) -> Result<Self, DesignError> {
+        cfg.validate()?;
+        let mut base = CameraSpec::resolve(&cfg.base)?;
+        base.mask = None;
+        let camera = Camera::from_spec(&base)?;
+        let distances_mm =
+            parse_distances_mm("range.distances", &cfg.range.distances, LengthUnit::Inch)?;
+        for &d in &distances_mm {
+            camera.check_distance(d)?;
+        }
+        let material = Material::parse("mask.material", &cfg.mask.material)?;
+        let sag_um_per_wave = material.waves_to_sag_um(1.0, camera.wavelength_nm());
+        let bank: Vec<Vec<(f64, f64)>> = BANK3_RANGES_IN
+            .iter()
+            .map(|g| {
+                g.iter()
+                    .map(|&(a, b)| (a * MM_PER_IN, b * MM_PER_IN))
+                    .collect()
+            })
+            .collect();
+        let groups = distances_mm
+            .iter()
+            .map(|&d| {
+                let best = bank
+                    .iter()
+                    .map(|g| gap_mm(g, d))
+                    .fold(f64::INFINITY, f64::min);
+                (0..bank.len())
+                    .filter(|&i| gap_mm(&bank[i], d) <= best + 1e-6)
+                    .collect()
+            })
+            .collect();
+        let pitch_mm = camera.sensor().pitch_um * 1e-3;
+        let nyquist = 0.5 / pitch_mm;
+        let freqs_lpmm: Vec<f64> = (0..=GRID)
+            .map(|i| nyquist * i as f64 / GRID as f64)
+            .collect();
+        let m = &cfg.merit;
+        let band = (0..=GRID)
+            .filter(|&i| {
+                freqs_lpmm[i] >= m.band_lpmm[0] - 1e-9 && freqs_lpmm[i] <= m.band_lpmm[1] + 1e-9
+            })
+            .collect::<Vec<_>>();
+        let band = if band.is_empty() {
+            // A band narrower than the grid step: its nearest grid frequency.
+            let mid = 0.5 * (m.band_lpmm[0] + m.band_lpmm[1]);
+            vec![((mid / nyquist * GRID as f64).round() as usize).clamp(1, GRID)]
+        } else {
+            band
+        };
+        let phase_upto = (0..=GRID)
+            .filter(|&i| freqs_lpmm[i] <= m.phase_max_lpmm + 1e-9)
+            .count();
+        let filter = FilterDesign::default();
+        let texture = freqs_lpmm
+            .iter()
+            .map(|f| {
+                let u = f * pitch_mm / filter.texture_corner_cpp;
+                filter.texture_sigma.powi(2) / (1.0 + u * u).powf(filter.texture_exponent)
+            })
+            .collect();
+        let pixel = freqs_lpmm.iter().map(|&f| camera.pixel_mtf(f)).collect();
+        let sigma = Detector::default().noise_sigma(filter.mean_level, camera.f_number());
+        Ok(Self {
+            base,
+            camera,
+            kind: cfg.mask.kind.clone(),
+            terms: cfg.mask.terms.clone(),
+            material,
+            sag_um_per_wave,
+            distances_mm,
+            groups,
+            freqs_lpmm,
+            band,
+            phase_upto,
+            texture,
+            pixel,
+            noise: sigma * sigma,
+            cfg: cfg.merit.clone(),
+        })
+    }
+
+    /// The camera the mask is designed for (without a mask).
+    pub fn base_camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// The full coefficient vector of the family for `params` (one value per free term), waves at the lens
+    /// wavelength.
+    pub fn coefficients(&self, params: &[f64]) -> Vec<f64> {
+        let len = self.terms.iter().max().map_or(0, |&t| t + 1);
+        let mut c = vec![0.0; len];
+        for (&t, &p) in self.terms.iter().zip(params) {
+            // Zernike: Noll index j lives at position j − 1.
+            let at = if self.kind == "zernike" { t - 1 } else { t };
+            c[at] = p;
+        }
+        if self.kind == "zernike" {
+            c.truncate(len - 1);
+        }
+        c
+    }
+
+    pub fn mask_phase(&self, params: &[f64]) -> MaskPhase {
+        let c = self.coefficients(params);
+        if self.kind == "zernike" {
+            MaskPhase::Zernike(ZernikeSeries::new(c))
+        } else {
+            MaskPhase::Separable(SeparablePolynomial::new(c))
+        }
+    }
+
+    /// The designed camera's file.
+    pub fn camera_spec(&self, params: &[f64], name: &str, description: &str) -> CameraSpec {
+        let mut spec = self.base.clone();
+        spec.name = name.to_string();
+        spec.description = description.to_string();
+        spec.mask = Some(MaskSpec {
+            kind: self.kind.clone(),
+            coefficients: self
+                .coefficients(params)
+                .iter()
+                .map(|c| (c * 1e6).round() / 1e6)
+                .collect(),
+            unit: "waves".into(),
+            reference_wavelength_nm: Some(self.camera.wavelength_nm()),
+            material: self.material.name().to_string(),
+            decenter: Vec::new(),
+        });
+        spec
+    }
+
+    /// The system OTF (optics × pixel) along fx at each grid frequency, for each distance.
+    pub fn system_otf(&self, mask: &MaskPhase) -> Vec<Vec<Complex64>> {
+        let fc = self.camera.cutoff_lpmm();
+        self.distances_mm
+            .par_iter()
+            .map(|&d| {
+                let pupil = self.pupil(mask, d);
+                self.freqs_lpmm
+                    .iter()
+                    .zip(&self.pixel)
+                    .map(|(&f, &p)| pupil.otf_x(2.0 * f / fc) * p)
+                    .collect()
+            })
+            .collect()
+    }
+
+    fn pupil(&self, mask: &MaskPhase, d: f64) -> PupilModel {
+        PupilModel::new(
+            self.camera.w020_waves(d).expect("distances checked"),
+            self.camera.w040_waves(d).expect("distances checked"),
+            Some(mask.clone()),
+        )
+    }
+
+    pub fn freqs_lpmm(&self) -> &[f64] {
+        &self.freqs_lpmm
+    }
+
+    /// The 1-D MMSE decoding filter of each bank group, from the system OTFs `h` (as `wfiris_decode::design`:
+    /// G = ⟨H*⟩S / (⟨|H|²⟩S + N), equal weights over the distances the group serves).
+    pub fn filters(&self, h: &[Vec<Complex64>]) -> Vec<Vec<Complex64>> {
+        (0..BANK3_RANGES_IN.len())
+            .map(|g| {
+                let members: Vec<usize> = (0..h.len())
+                    .filter(|&k| self.groups[k].contains(&g))
+                    .collect();
+                (0..=GRID)
+                    .map(|i| {
+                        if members.is_empty() {
+                            return Complex64::new(1.0, 0.0);
+                        }
+                        let w = 1.0 / members.len() as f64;
+                        let s = self.texture[i];
+                        let num: Complex64 =
+                            members.iter().map(|&k| h[k][i].conj() * (w * s)).sum();
+                        let den: f64 = members.iter().map(|&k| w * h[k][i].norm_sqr() * s).sum();
+                        num / (den + self.noise)
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// The decoded system OTF at each distance: its group's filter × its system OTF.
+    pub fn decoded(&self, h: &[Vec<Complex64>], g: &[Vec<Complex64>]) -> Vec<Vec<Complex64>> {
+        h.iter()
+            .enumerate()
+            .map(|(k, hk)| {
+                let grp = self.groups[k][0];
+                hk.iter().zip(&g[grp]).map(|(a, b)| a * b).collect()
+            })
+            .collect()
+    }
+
+    pub fn evaluate(&self, params: &[f64]) -> Evaluation {
+        let mask = self.mask_phase(params);
+        let m = &self.cfg;
+        let h = self.system_otf(&mask);
+        let g = self.filters(&h);
+        let dec = self.decoded(&h, &g);
+
+        let band: Vec<f64> = h
+            .iter()
+            .flat_map(|hk| self.band.iter().map(move |&i| hk[i].norm()))
+            .collect();
+        let min_mtf = band.iter().cloned().fold(f64::INFINITY, f64::min);
+        let softmin_mtf = if m.softmin_temperature > 0.0 {
+            let t = m.softmin_temperature;
+            let mean =
+                band.iter().map(|v| (-(v - min_mtf) / t).exp()).sum::<f64>() / band.len() as f64;
+            min_mtf - t * mean.ln()
+        } else {
+            min_mtf
+        };
+
+        let (mut excess, mut count, mut max_phase) = (0.0, 0usize, 0.0f64);
+        for dk in &dec {
+            for v in &dk[1..self.phase_upto] {
+                if v.norm() < 0.02 {
+                    continue;
+                }
+                let p = v.arg().abs();
+                max_phase = max_phase.max(p);
+                excess += (p - m.phase_limit_rad).max(0.0).powi(2);
+                count += 1;
+            }
+        }
+        let phase_excess = excess / count.max(1) as f64;
+
+        let noise_gain = g
+            .iter()
+            .map(|gg| gg.iter().map(|v| v.norm_sqr()).sum::<f64>() / gg.len() as f64)
+            .fold(0.0, f64::max);
+        let overshoot = dec
+            .iter()
+            .flat_map(|dk| dk.iter().map(|v| (v.norm() - 1.05).max(0.0)))
+            .fold(0.0, f64::max);
+        let (fno, lambda_um) = (self.camera.f_number(), self.camera.wavelength_nm() * 1e-3);
+        let max_rms_spot_um = self
+            .distances_mm
+            .iter()
+            .map(|&d| self.pupil(&mask, d).rms_spot_radius_um(fno, lambda_um))
+            .fold(0.0, f64::max);
+        let stats = mask.stats(self.sag_um_per_wave, self.camera.epd_mm() / 2.0, 101);
+
+        let over = |v: f64, limit: f64| (v / limit - 1.0).max(0.0).powi(2);
+        let merit = -softmin_mtf
+            + m.weight_phase * phase_excess
+            + m.weight_spot * over(max_rms_spot_um, m.max_rms_spot_um)
+            + m.weight_noise * noise_gain.max(1e-12).ln()
+            + m.weight_overshoot * overshoot * overshoot
+            + m.weight_fabrication
+                * (over(stats.pv_sag_um, m.max_pv_sag_um)
+                    + over(stats.max_slope_mrad, m.max_slope_mrad));
+        Evaluation {
+            merit,
+            terms: Terms {
+                min_mtf,
+                softmin_mtf,
+                phase_excess,
+                max_phase_rad: max_phase,
+                max_rms_spot_um,
+                noise_gain,
+                overshoot,
+                pv_sag_um: stats.pv_sag_um,
+                max_slope_mrad: stats.max_slope_mrad,
+            },
+        }
+    }
+}
