@@ -11,13 +11,12 @@ use wfiris_optics::units::MM_PER_IN;
 use wfiris_optics::{through_focus, Camera};
 
 use wfiris_capture::{blur, capture_engine, Detector};
-use wfiris_decode::{decoded_otf_x, design, DecodeMode, FilterBank, FilterDesign, BANK3_RANGES_IN};
+use wfiris_decode::{design, DecodeMode, FilterBank, FilterDesign, BANK3_RANGES_IN};
 use wfiris_experiment::Settings;
-use wfiris_figures::{colormap_rgb, LineChart, Series};
 use wfiris_iris::{IrisConfig, Pipeline};
 
 use crate::error::{write_error, CliError, CliResult};
-use crate::optics_cmd::{mask_figure, through_focus_figure, write_psf_png};
+use crate::optics_cmd::{decoded_figure, mask_figure, through_focus_figure, write_psf_png};
 use crate::output::ensure_parent;
 use crate::simulate_cmd::{run_cameras, score_figure, synthetic_eyes};
 
@@ -256,67 +255,4 @@ pub fn run(args: DemoArgs) -> CliResult {
     std::fs::write(&index, html).map_err(|e| write_error(&index, e))?;
     eprintln!("wrote {}", index.display());
     Ok(())
-}
-
-/// MTF (or OTF phase) along x after decoding — optics × pixel × the bank's filter for each distance — through
-/// focus, up to the pixel Nyquist frequency (paper Figs. 18 and 20).
-fn decoded_figure(
-    camera: &Camera,
-    engine: &wfiris_optics::PsfEngine,
-    distances_mm: &[f64],
-    bank: &FilterBank,
-    phase: bool,
-) -> CliResult<LineChart> {
-    let nyquist = 1e3 / (2.0 * camera.sensor().pitch_um);
-    let freqs: Vec<f64> = (0..=120).map(|i| nyquist * i as f64 / 120.0).collect();
-    let n = distances_mm.len().max(2) - 1;
-    let mut series = Vec::new();
-    for (i, &d) in distances_mm.iter().enumerate() {
-        let psf = engine.psf(&camera.pupil_phase(d)?);
-        let otf = decoded_otf_x(camera, &psf, Some(bank.select(d)), &freqs);
-        let points = freqs
-            .iter()
-            .zip(&otf)
-            .map(|(&f, c)| {
-                let y = if !phase {
-                    c.norm()
-                } else if c.norm() < 1e-3 {
-                    f64::NAN
-                } else {
-                    c.arg()
-                };
-                (f, y)
-            })
-            .collect();
-        series.push(
-            Series::line(format!("{:.1} in", d / MM_PER_IN), points)
-                .with_color(colormap_rgb(0.9 * i as f64 / n as f64)),
-        );
-    }
-    let third = std::f64::consts::FRAC_PI_3;
-    Ok(LineChart {
-        title: format!(
-            "{}: {} after decoding (three filters)",
-            camera.name(),
-            if phase { "OTF phase" } else { "MTF" }
-        ),
-        x_label: "spatial frequency at the sensor (cycles/mm)".into(),
-        y_label: if phase {
-            "phase (rad)".into()
-        } else {
-            "MTF".into()
-        },
-        series,
-        hlines: if phase {
-            vec![(third, "+π/3".into()), (-third, "−π/3".into())]
-        } else {
-            Vec::new()
-        },
-        y_range: Some(if phase {
-            (-std::f64::consts::PI, std::f64::consts::PI)
-        } else {
-            (0.0, 1.1)
-        }),
-        ..Default::default()
-    })
 }

@@ -2,6 +2,7 @@
 //! error becomes one line on stderr and a non-zero exit code (2 for bad input).
 
 mod demo;
+mod design_cmd;
 mod error;
 mod gallery_cmd;
 mod iris_cmd;
@@ -49,6 +50,8 @@ enum Command {
     Identify(gallery_cmd::IdentifyArgs),
     /// The imaging-volume experiment: iris score against object distance per camera.
     Simulate(simulate_cmd::SimulateArgs),
+    /// Optimises a phase mask and its decoding filters for iris recognition; writes a camera file and a report.
+    Design(design_cmd::DesignArgs),
     /// Lists or removes enrolments.
     Gallery {
         #[command(subcommand)]
@@ -68,6 +71,7 @@ fn run(cli: Cli) -> CliResult {
         Command::Identify(args) => gallery_cmd::identify(args),
         Command::Gallery { command } => gallery_cmd::gallery(command),
         Command::Simulate(args) => simulate_cmd::run(args),
+        Command::Design(args) => design_cmd::run(args),
     }
 }
 

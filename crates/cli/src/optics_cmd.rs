@@ -519,3 +519,66 @@ pub fn mask_figure(camera: &Camera) -> CliResult<HeatMap> {
         size_px: None,
     })
 }
+
+/// MTF (or OTF phase) along x after decoding — optics × pixel × the bank's filter for each distance — through
+/// focus, up to the pixel Nyquist frequency (paper Figs. 18 and 20).
+pub fn decoded_figure(
+    camera: &Camera,
+    engine: &wfiris_optics::PsfEngine,
+    distances_mm: &[f64],
+    bank: &wfiris_decode::FilterBank,
+    phase: bool,
+) -> CliResult<LineChart> {
+    let nyquist = 1e3 / (2.0 * camera.sensor().pitch_um);
+    let freqs: Vec<f64> = (0..=120).map(|i| nyquist * i as f64 / 120.0).collect();
+    let n = distances_mm.len().max(2) - 1;
+    let mut series = Vec::new();
+    for (i, &d) in distances_mm.iter().enumerate() {
+        let psf = engine.psf(&camera.pupil_phase(d)?);
+        let otf = wfiris_decode::decoded_otf_x(camera, &psf, Some(bank.select(d)), &freqs);
+        let points = freqs
+            .iter()
+            .zip(&otf)
+            .map(|(&f, c)| {
+                let y = if !phase {
+                    c.norm()
+                } else if c.norm() < 1e-3 {
+                    f64::NAN
+                } else {
+                    c.arg()
+                };
+                (f, y)
+            })
+            .collect();
+        series.push(
+            Series::line(format!("{:.1} in", d / MM_PER_IN), points)
+                .with_color(colormap_rgb(0.9 * i as f64 / n as f64)),
+        );
+    }
+    let third = std::f64::consts::FRAC_PI_3;
+    Ok(LineChart {
+        title: format!(
+            "{}: {} after decoding (three filters)",
+            camera.name(),
+            if phase { "OTF phase" } else { "MTF" }
+        ),
+        x_label: "spatial frequency at the sensor (cycles/mm)".into(),
+        y_label: if phase {
+            "phase (rad)".into()
+        } else {
+            "MTF".into()
+        },
+        series,
+        hlines: if phase {
+            vec![(third, "+π/3".into()), (-third, "−π/3".into())]
+        } else {
+            Vec::new()
+        },
+        y_range: Some(if phase {
+            (-std::f64::consts::PI, std::f64::consts::PI)
+        } else {
+            (0.0, 1.1)
+        }),
+        ..Default::default()
+    })
+}
