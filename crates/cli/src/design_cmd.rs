@@ -36,6 +36,16 @@ pub struct DesignArgs {
     /// Skips the Monte Carlo tolerance analysis.
     #[arg(long)]
     no_tolerance: bool,
+    /// The report's comparison: distances (as `wfiris simulate`).
+    #[arg(
+        long = "distances-in",
+        default_value = "18:28:0.5",
+        allow_hyphen_values = true
+    )]
+    distances: String,
+    /// The report's comparison: captures per eye and distance.
+    #[arg(long, default_value_t = 10)]
+    trials: usize,
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
 }
@@ -61,6 +71,8 @@ struct Comparison {
 #[derive(Serialize)]
 struct Report<'a> {
     design: &'a Outcome,
+    /// The comparison's distances and trials.
+    protocol: String,
     camera_file: String,
     comparison: Vec<Comparison>,
     tolerance: Option<tolerance::Report>,
@@ -69,6 +81,10 @@ struct Report<'a> {
 pub fn run(args: DesignArgs) -> CliResult {
     if args.print_config {
         return print(DEFAULT_CONFIG);
+    }
+    let compare_mm = crate::optics_cmd::distances_mm("--distances-in", &args.distances)?;
+    if args.trials == 0 {
+        return Err(CliError::input("--trials must be at least 1"));
     }
     let cfg = match &args.config {
         Some(path) => {
@@ -146,9 +162,14 @@ pub fn run(args: DesignArgs) -> CliResult {
         Camera::preset("wfc-cubic")?,
         camera.clone(),
     ];
+    for c in &cameras {
+        for &d in &compare_mm {
+            c.check_distance(d)?;
+        }
+    }
     let settings = wfiris_experiment::Settings {
-        distances_mm: half_inches.clone(),
-        trials: 10,
+        distances_mm: compare_mm,
+        trials: args.trials,
         decode: wfiris_decode::DecodeMode::Bank3,
         detector: det.clone(),
         filter: FilterDesign::default(),
@@ -183,6 +204,7 @@ pub fn run(args: DesignArgs) -> CliResult {
 
     let report = Report {
         design: &outcome,
+        protocol: format!("{} trials, {} in", args.trials, args.distances),
         camera_file: args.out.display().to_string(),
         comparison,
         tolerance: tol,
