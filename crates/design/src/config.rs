@@ -87,14 +87,16 @@ pub struct OptimizerConfig {
     pub seed: u64,
 }
 
-/// The task check: each run's result is simulated (synthetic default eyes, `bank3`) and the design with the
-/// longest depth of field — then the highest minimum score — is kept.
+/// The task check: each run's result is simulated (synthetic default eyes, `bank3`) and, among those whose
+/// best-focus ratio reaches `min_ratio` (all, if none does), the design with the longest depth of field — then the
+/// highest minimum enrolled score — is kept.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TaskConfig {
     pub enabled: bool,
     pub trials: usize,
     pub distances: String,
+    pub min_ratio: f64,
 }
 
 /// Monte Carlo tolerancing of the final design through the same experiment.
@@ -183,7 +185,8 @@ impl Default for TaskConfig {
         Self {
             enabled: true,
             trials: 3,
-            distances: "18:28:1".into(),
+            distances: "17:30:1".into(),
+            min_ratio: 5.0,
         }
     }
 }
@@ -278,6 +281,7 @@ impl DesignConfig {
             ("tolerance.sag_scale", self.tolerance.sag_scale),
             ("tolerance.decenter_um", self.tolerance.decenter_um),
             ("tolerance.focus_in", self.tolerance.focus_in),
+            ("task.min_ratio", self.task.min_ratio),
         ];
         for (field, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {

@@ -232,7 +232,14 @@ pub fn design(
             let t = c.task.as_ref().expect("checked above");
             (t.dof_in, t.min_enrolled)
         };
+        let ratio_ok = |c: &Candidate| {
+            c.task
+                .as_ref()
+                .is_some_and(|t| t.best_focus_ratio >= cfg.task.min_ratio)
+        };
+        let any_ok = candidates.iter().any(ratio_ok);
         chosen = (0..candidates.len())
+            .filter(|&i| !any_ok || ratio_ok(&candidates[i]))
             .max_by(|&a, &b| {
                 let (ka, kb) = (key(&candidates[a]), key(&candidates[b]));
                 ka.0.total_cmp(&kb.0)
