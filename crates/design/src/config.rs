@@ -199,7 +199,7 @@ impl Default for ToleranceConfig {
             decenter_um: 50.0,
             focus_in: 0.25,
             trials: 3,
-            distances: "18:28:0.5".into(),
+            distances: "17:30:0.5".into(),
         }
     }
 }

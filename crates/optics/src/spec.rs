@@ -165,7 +165,7 @@ fn conjugate_spherical(efl_mm: f64, f_number: f64, wavelength_nm: f64) -> Spheri
 }
 
 /// Names of the built-in cameras.
-pub const PRESETS: [&str; 3] = ["traditional", "commercial-f8", "wfc-cubic"];
+pub const PRESETS: [&str; 4] = ["traditional", "commercial-f8", "wfc-cubic", "wfc-designed"];
 
 impl CameraSpec {
     /// The paper's 50 mm CCTV lens at F/3.5, 780 nm, focused at 21.5 in, on a 1024×768 sensor of 4.65 µm pixels.
@@ -223,12 +223,35 @@ impl CameraSpec {
         spec
     }
 
+    /// `traditional` with the mask `wfiris design` finds with its shipped default design file (`docs/design.md`):
+    /// f(x) = 2.496x² + 11.287x³ − 0.561x⁴ + 1.120x⁵ − 1.465x⁷ waves at 780 nm, 35.1 µm PV of PMMA.
+    pub fn wfc_designed() -> Self {
+        let mut spec = Self::traditional();
+        spec.name = "wfc-designed".into();
+        spec.description =
+            "traditional + the separable polynomial element designed by `wfiris design` (default \
+                            design file): 35 µm PV of PMMA, within the 40 µm fabrication limit"
+                .into();
+        spec.mask = Some(MaskSpec {
+            kind: "separable-polynomial".into(),
+            coefficients: vec![
+                0.0, 0.0, 2.496122, 11.286535, -0.561004, 1.119988, 0.0, -1.464869,
+            ],
+            unit: "waves".into(),
+            reference_wavelength_nm: Some(780.0),
+            material: "PMMA".into(),
+            decenter: Vec::new(),
+        });
+        spec
+    }
+
     /// A built-in camera by name.
     pub fn preset(name: &str) -> Result<Self> {
         match name {
             "traditional" => Ok(Self::traditional()),
             "commercial-f8" => Ok(Self::commercial_f8()),
             "wfc-cubic" => Ok(Self::wfc_cubic()),
+            "wfc-designed" => Ok(Self::wfc_designed()),
             _ => Err(OpticsError::UnknownPreset {
                 name: name.to_string(),
                 known: PRESETS.join(", "),

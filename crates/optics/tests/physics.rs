@@ -292,3 +292,38 @@ fn two_d_otf_agrees_with_the_line_spread_slice() {
     }
     assert!((otf.at(0, 0).re - 1.0).abs() < 1e-6);
 }
+
+#[test]
+fn designed_preset_keeps_more_code_band_modulation_than_the_cubic_within_the_sag_limit() {
+    // The shipped design (docs/design.md) against the off-the-shelf element, through the FFT model: its smallest
+    // MTF over 18–28 in at the iris code's 4–25 lp/mm is higher, and its sag stays within 40 µm of PMMA.
+    let min_mtf = |name: &str| {
+        let camera = Camera::preset(name).unwrap();
+        let freqs = [4.0, 8.0, 12.0, 16.0, 20.0, 25.0];
+        (0..=10)
+            .flat_map(|i| {
+                let psf = camera.psf((18.0 + i as f64) * MM_PER_IN).unwrap();
+                psf.mtf_x(&freqs)
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let (designed, cubic) = (min_mtf("wfc-designed"), min_mtf("wfc-cubic"));
+    assert!(
+        designed > 1.1 * cubic,
+        "designed {designed} vs cubic {cubic}"
+    );
+    let sag = Camera::preset("wfc-designed")
+        .unwrap()
+        .mask_stats()
+        .unwrap()
+        .pv_sag_um;
+    assert!(sag <= 40.0, "{sag} µm");
+    assert!(
+        Camera::preset("wfc-cubic")
+            .unwrap()
+            .mask_stats()
+            .unwrap()
+            .pv_sag_um
+            > 40.0
+    );
+}
