@@ -16,7 +16,10 @@ use wfiris_decode::{gap_mm, FilterDesign, BANK3_RANGES_IN};
 use wfiris_optics::range::parse_distances_mm;
 use wfiris_optics::spec::{CameraSpec, MaskSpec};
 use wfiris_optics::units::{LengthUnit, MM_PER_IN};
-use wfiris_optics::{Camera, MaskPhase, Material, SeparablePolynomial, ZernikeSeries};
+use wfiris_optics::{
+    Camera, MaskPhase, Material, PhaseTerm, PsfEngine, PupilPhase, SeparablePolynomial,
+    ZernikeSeries,
+};
 
 use crate::config::{DesignConfig, MeritConfig};
 use crate::otf::PupilModel;
@@ -67,6 +70,8 @@ pub struct Problem {
     pixel: Vec<f64>,
     noise: f64,
     cfg: MeritConfig,
+    /// For non-separable masks: an FFT PSF engine (the integrated OTF's 2-D quadrature would cost seconds).
+    engine: Option<PsfEngine>,
 }
 
 impl Problem {
@@ -133,6 +138,18 @@ impl Problem {
             .collect();
         let pixel = freqs_lpmm.iter().map(|&f| camera.pixel_mtf(f)).collect();
         let sigma = Detector::default().noise_sigma(filter.mean_level, camera.f_number());
+        // 256 pupil samples keep the phase step below half a wave for the range's defocus and a few waves of
+        // Zernike terms; Q = 2 samples the PSF at Nyquist.
+        let engine = if cfg.mask.kind == "zernike" {
+            Some(PsfEngine::new(
+                256,
+                2.0,
+                camera.wavelength_nm() * 1e-3,
+                camera.f_number(),
+            )?)
+        } else {
+            None
+        };
         Ok(Self {
             base,
             camera,
@@ -149,6 +166,7 @@ impl Problem {
             pixel,
             noise: sigma * sigma,
             cfg: cfg.merit.clone(),
+            engine,
         })
     }
 
@@ -205,6 +223,30 @@ impl Problem {
     /// The system OTF (optics × pixel) along fx at each grid frequency, for each distance.
     pub fn system_otf(&self, mask: &MaskPhase) -> Vec<Vec<Complex64>> {
         let fc = self.camera.cutoff_lpmm();
+        if let (Some(engine), MaskPhase::Zernike(z)) = (&self.engine, mask) {
+            return self
+                .distances_mm
+                .par_iter()
+                .map(|&d| {
+                    let phase = PupilPhase::new(vec![
+                        PhaseTerm::Defocus {
+                            w020_waves: self.camera.w020_waves(d).expect("distances checked"),
+                        },
+                        PhaseTerm::Spherical {
+                            w040_waves: self.camera.w040_waves(d).expect("distances checked"),
+                        },
+                        PhaseTerm::Zernike(z.clone()),
+                    ]);
+                    engine
+                        .psf(&phase)
+                        .otf_x(&self.freqs_lpmm)
+                        .iter()
+                        .zip(&self.pixel)
+                        .map(|(h, &p)| h * p)
+                        .collect()
+                })
+                .collect();
+        }
         self.distances_mm
             .par_iter()
             .map(|&d| {
