@@ -277,11 +277,7 @@ fn summary(r: &Report, report_dir: &Path) -> String {
             .unwrap();
         }
     }
-    writeln!(
-        s,
-        "simulate (synthetic default, 10 trials, 18:28:0.5 in, bank3):"
-    )
-    .unwrap();
+    writeln!(s, "simulate (synthetic default, bank3; {}):", r.protocol).unwrap();
     for c in &r.comparison {
         writeln!(
             s,
@@ -354,7 +350,8 @@ fn write_html(dir: &Path, r: &Report) -> CliResult {
          .row{{display:flex;flex-wrap:wrap}}td,th{{padding:4px 10px;border-bottom:1px solid #ddd}}</style>\
          <h1>{name}</h1><p>{family}, terms {terms:?}, coefficients {coef} waves; merit {merit:.4}; min MTF {mtf:.3}; \
          sag {pv:.1} µm PV. Camera file: <code>{file}</code>.</p>\
-         <h2>Iris score against distance (paper Fig. 21)</h2><table><tr><th>camera</th><th>DOF</th><th>range</th>\
+         <h2>Iris score against distance (paper Fig. 21)</h2><p>Synthetic default eyes, {protocol}, masked \
+         cameras decoded with the three filters.</p><table><tr><th>camera</th><th>DOF</th><th>range</th>\
          <th>best-focus ratio</th></tr>{rows}</table><div class=row><img src='score.png'></div>\
          <h2>Mask (Fig. 15), MTF through focus before (Fig. 16) and after decoding (Fig. 18), OTF phase after \
          decoding (Fig. 20)</h2><div class=row><img src='mask.png'><img src='mtf.png'></div>\
@@ -367,6 +364,7 @@ fn write_html(dir: &Path, r: &Report) -> CliResult {
         mtf = t.min_mtf,
         pv = t.pv_sag_um,
         file = r.camera_file,
+        protocol = r.protocol,
     );
     let index = dir.join("index.html");
     std::fs::write(&index, html).map_err(|e| write_error(&index, e))
