@@ -59,6 +59,8 @@ pub struct MeritConfig {
     /// Post-decoding OTF phase bound (the paper's ±π/3) and the frequency it applies up to, lp/mm.
     pub phase_limit_rad: f64,
     pub phase_max_lpmm: f64,
+    /// Judge the phase after removing its best linear fit at each distance: a linear phase only shifts the image.
+    pub phase_remove_shift: bool,
     pub weight_phase: f64,
     /// Largest geometric RMS spot radius over the range, µm (the specular reflection grows with it).
     pub max_rms_spot_um: f64,
@@ -156,6 +158,7 @@ impl Default for MeritConfig {
             softmin_temperature: 0.01,
             phase_limit_rad: std::f64::consts::FRAC_PI_3,
             phase_max_lpmm: 53.75,
+            phase_remove_shift: true,
             weight_phase: 1.0,
             max_rms_spot_um: 175.0,
             weight_spot: 1.0,

@@ -2,8 +2,9 @@
 //!
 //! - main term: the soft minimum of the system MTF (optics × pixel, before decoding) over the iris code's band and
 //!   the distance range — what the decoding filter cannot restore (paper Sec. 5.B);
-//! - the OTF phase after decoding beyond ±limit up to `phase_max_lpmm` (paper Fig. 20), with the decoding filters
-//!   designed as `bank3` designs them (1-D MMSE along fx, the same signal and noise model);
+//! - the OTF phase after decoding beyond ±limit up to `phase_max_lpmm` (paper Fig. 20), less its linear part (an
+//!   image shift) by default, with the decoding filters designed as `bank3` designs them (1-D MMSE along fx, the
+//!   same signal and noise model);
 //! - the geometric RMS spot radius beyond its bound (the specular reflection grows with the PSF);
 //! - ln(noise gain) of the filters and the decoded MTF's overshoot above 1.05 (ringing artefacts);
 //! - fabrication: sag peak-to-valley and slope beyond their limits.
@@ -38,6 +39,8 @@ pub struct Terms {
     pub phase_excess: f64,
     /// Largest |decoded OTF phase| up to `phase_max_lpmm` over the range, rad.
     pub max_phase_rad: f64,
+    /// The same, after removing each distance's linear phase (an image shift) when the merit does.
+    pub max_residual_phase_rad: f64,
     pub max_rms_spot_um: f64,
     /// Largest white-noise gain of the decoding filters (1-D estimate along fx).
     pub noise_gain: f64,
@@ -308,6 +311,51 @@ impl Problem {
             .collect()
     }
 
+    /// The decoded phase at the grid frequencies up to `phase_max_lpmm` where the decoded MTF is at least 0.02:
+    /// unwrapped along frequency and, with `remove_shift`, less its best linear fit through the origin (weighted by
+    /// the modulation) — a linear phase is a translation of the image, which segmentation absorbs; what remains
+    /// distorts the texture. Returns (grid index, residual phase in (−π, π]).
+    pub fn phase_residual(&self, decoded: &[Complex64], remove_shift: bool) -> Vec<(usize, f64)> {
+        let mut points: Vec<(usize, f64, f64)> = Vec::new();
+        let mut previous = 0.0;
+        for (i, v) in decoded.iter().enumerate().take(self.phase_upto).skip(1) {
+            if v.norm() < 0.02 {
+                continue;
+            }
+            let mut p = v.arg();
+            while p - previous > std::f64::consts::PI {
+                p -= std::f64::consts::TAU;
+            }
+            while p - previous < -std::f64::consts::PI {
+                p += std::f64::consts::TAU;
+            }
+            previous = p;
+            points.push((i, p, v.norm()));
+        }
+        let slope = if remove_shift {
+            let f = |i: usize| self.freqs_lpmm[i];
+            let num: f64 = points.iter().map(|&(i, p, w)| w * f(i) * p).sum();
+            let den: f64 = points.iter().map(|&(i, _, w)| w * f(i) * f(i)).sum();
+            if den > 0.0 {
+                num / den
+            } else {
+                0.0
+            }
+        } else {
+            0.0
+        };
+        points
+            .iter()
+            .map(|&(i, p, _)| {
+                let r = p - slope * self.freqs_lpmm[i];
+                (
+                    i,
+                    r - std::f64::consts::TAU * (r / std::f64::consts::TAU).round(),
+                )
+            })
+            .collect()
+    }
+
     pub fn evaluate(&self, params: &[f64]) -> Evaluation {
         let mask = self.mask_phase(params);
         let m = &self.cfg;
@@ -329,15 +377,14 @@ impl Problem {
             min_mtf
         };
 
-        let (mut excess, mut count, mut max_phase) = (0.0, 0usize, 0.0f64);
+        let (mut excess, mut count, mut max_phase, mut max_residual) =
+            (0.0, 0usize, 0.0f64, 0.0f64);
         for dk in &dec {
-            for v in &dk[1..self.phase_upto] {
-                if v.norm() < 0.02 {
-                    continue;
-                }
-                let p = v.arg().abs();
-                max_phase = max_phase.max(p);
-                excess += (p - m.phase_limit_rad).max(0.0).powi(2);
+            let residual = self.phase_residual(dk, m.phase_remove_shift);
+            for (i, r) in residual {
+                max_phase = max_phase.max(dk[i].arg().abs());
+                max_residual = max_residual.max(r.abs());
+                excess += (r.abs() - m.phase_limit_rad).max(0.0).powi(2);
                 count += 1;
             }
         }
@@ -375,6 +422,7 @@ impl Problem {
                 softmin_mtf,
                 phase_excess,
                 max_phase_rad: max_phase,
+                max_residual_phase_rad: max_residual,
                 max_rms_spot_um,
                 noise_gain,
                 overshoot,
@@ -382,5 +430,37 @@ impl Problem {
                 max_slope_mrad: stats.max_slope_mrad,
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_pure_image_shift_leaves_no_phase_residual() {
+        let p = Problem::new(&DesignConfig::default()).unwrap();
+        // exp(−i2π f Δx): a shift of Δx = 20 µm, several turns of phase by half the Nyquist frequency.
+        let shift_mm = 0.020;
+        let decoded: Vec<Complex64> = p
+            .freqs_lpmm()
+            .iter()
+            .map(|f| Complex64::from_polar(0.5, -std::f64::consts::TAU * f * shift_mm))
+            .collect();
+        let kept = p.phase_residual(&decoded, true);
+        assert!(!kept.is_empty());
+        assert!(kept.iter().all(|(_, r)| r.abs() < 1e-9), "{kept:?}");
+        let raw = p.phase_residual(&decoded, false);
+        assert!(raw.iter().any(|(_, r)| r.abs() > 2.0), "{raw:?}");
+        // A quadratic phase (a distortion) survives.
+        let bent: Vec<Complex64> = p
+            .freqs_lpmm()
+            .iter()
+            .map(|f| Complex64::from_polar(0.5, 1e-3 * f * f))
+            .collect();
+        assert!(p
+            .phase_residual(&bent, true)
+            .iter()
+            .any(|(_, r)| r.abs() > 0.3));
     }
 }
