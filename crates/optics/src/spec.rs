@@ -224,18 +224,18 @@ impl CameraSpec {
     }
 
     /// `traditional` with the mask `wfiris design` finds with its shipped default design file (`docs/design.md`):
-    /// f(x) = 2.496x² + 11.287x³ − 0.561x⁴ + 1.120x⁵ − 1.465x⁷ waves at 780 nm, 35.1 µm PV of PMMA.
+    /// f(x) = 4.028x² + 12.015x³ − 0.415x⁴ − 1.947x⁵ + 0.349x⁷ waves at 780 nm, 33.4 µm PV of PMMA.
     pub fn wfc_designed() -> Self {
         let mut spec = Self::traditional();
         spec.name = "wfc-designed".into();
         spec.description =
             "traditional + the separable polynomial element designed by `wfiris design` (default \
-                            design file): 35 µm PV of PMMA, within the 40 µm fabrication limit"
+                            design file): 33 µm PV of PMMA, within the 40 µm fabrication limit"
                 .into();
         spec.mask = Some(MaskSpec {
             kind: "separable-polynomial".into(),
             coefficients: vec![
-                0.0, 0.0, 2.496122, 11.286535, -0.561004, 1.119988, 0.0, -1.464869,
+                0.0, 0.0, 4.027778, 12.01533, -0.415107, -1.947395, 0.0, 0.348811,
             ],
             unit: "waves".into(),
             reference_wavelength_nm: Some(780.0),
