@@ -80,6 +80,16 @@ fn session_of(path: &std::path::Path) -> Option<String> {
     (parts.len() == 3).then(|| parts[1].to_string())
 }
 
+/// The files (or, with `dirs`, the sub-folders) of `dir`, sorted by name.
+fn sorted_entries(dir: &std::path::Path, dirs: bool) -> std::io::Result<Vec<PathBuf>> {
+    let mut out: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| if dirs { p.is_dir() } else { p.is_file() })
+        .collect();
+    out.sort();
+    Ok(out)
+}
+
 /// The readable, segmentable images of one eye's folder with their scale (iris diameter taken as `iris_mm`), sorted
 /// by name, and how many images were skipped.
 fn load_eye(
@@ -87,12 +97,8 @@ fn load_eye(
     folder: &std::path::Path,
     iris_mm: f64,
 ) -> CliResult<(Vec<(PathBuf, Scene)>, usize)> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(folder)
-        .map_err(|e| CliError::input(format!("{}: {e}", folder.display())))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file())
-        .collect();
-    files.sort();
+    let files = sorted_entries(folder, false)
+        .map_err(|e| CliError::input(format!("{}: {e}", folder.display())))?;
     let (mut out, mut skipped) = (Vec::new(), 0);
     for f in files {
         let Ok(img) = wfiris_iris::GreyImage::open(&f) else {
@@ -204,12 +210,8 @@ fn population(
         });
     }
     let dir = std::path::Path::new(spec);
-    let mut folders: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| CliError::input(format!("--population {}: {e}", dir.display())))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_dir())
-        .collect();
-    folders.sort();
+    let folders = sorted_entries(dir, true)
+        .map_err(|e| CliError::input(format!("--population {}: {e}", dir.display())))?;
     let (mut eyes, mut skipped) = (Vec::new(), 0);
     for folder in &folders {
         let name = folder
