@@ -5,8 +5,7 @@
 //! restarts, a progress callback per evaluation and seeded restarts — about a hundred lines, tested below on
 //! Rosenbrock's function.
 
-use rand::SeedableRng;
-use rand_distr_normal::sample_normal;
+use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
 /// How the search ran.
@@ -153,14 +152,10 @@ pub fn minimize(
 }
 
 /// A standard normal draw (Box–Muller), so that the restarts need no further dependency.
-mod rand_distr_normal {
-    use rand::Rng;
-
-    pub fn sample_normal(rng: &mut impl Rng) -> f64 {
-        let u1: f64 = rng.gen_range(f64::EPSILON..1.0);
-        let u2: f64 = rng.gen_range(0.0..1.0);
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
+pub(crate) fn sample_normal(rng: &mut impl Rng) -> f64 {
+    let u1: f64 = rng.gen_range(f64::EPSILON..1.0);
+    let u2: f64 = rng.gen_range(0.0..1.0);
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 #[cfg(test)]

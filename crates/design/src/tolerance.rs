@@ -11,6 +11,7 @@ use wfiris_optics::units::{format_length, parse_length_mm, LengthUnit, MM_PER_IN
 use wfiris_optics::Camera;
 
 use crate::config::ToleranceConfig;
+use crate::optimize::sample_normal;
 use crate::{DesignError, Progress, Task, TaskSummary};
 
 /// One perturbed camera and its result.
@@ -56,13 +57,6 @@ pub fn perturb(
     Ok(s)
 }
 
-/// Standard normal draw (Box–Muller).
-fn normal(rng: &mut Pcg64) -> f64 {
-    let u1: f64 = rng.gen_range(f64::EPSILON..1.0);
-    let u2: f64 = rng.gen_range(0.0..1.0);
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
-
 pub fn run(
     spec: &CameraSpec,
     cfg: &ToleranceConfig,
@@ -83,8 +77,8 @@ pub fn run(
         });
         let sag_scale = 1.0 + cfg.sag_scale * rng.gen_range(-1.0..=1.0);
         let decenter_um = (
-            cfg.decenter_um * normal(&mut rng),
-            cfg.decenter_um * normal(&mut rng),
+            cfg.decenter_um * sample_normal(&mut rng),
+            cfg.decenter_um * sample_normal(&mut rng),
         );
         let focus_error_in = cfg.focus_in * rng.gen_range(-1.0..=1.0);
         let camera = Camera::from_spec(&perturb(spec, sag_scale, decenter_um, focus_error_in)?)?;
@@ -111,4 +105,24 @@ pub fn run(
         nominal,
         samples,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_perturbed_camera_has_the_scaled_moved_mask_and_the_shifted_focus() {
+        let spec = CameraSpec::wfc_cubic();
+        let p = perturb(&spec, 1.05, (30.0, -10.0), 0.5).unwrap();
+        let camera = Camera::from_spec(&p).unwrap();
+        let nominal = Camera::from_spec(&spec).unwrap();
+        assert!((camera.focus_distance_mm() - nominal.focus_distance_mm() - 12.7).abs() < 1e-6);
+        // The sag at a point equals the nominal sag ×1.05 at the point moved back by the decentre.
+        let r_mm = nominal.epd_mm() / 2.0;
+        let (x, y) = (0.4, -0.3);
+        let moved = camera.mask_sag_um(x, y);
+        let want = 1.05 * nominal.mask_sag_um(x - 0.030 / r_mm, y + 0.010 / r_mm);
+        assert!((moved - want).abs() < 1e-6, "{moved} vs {want}");
+    }
 }
