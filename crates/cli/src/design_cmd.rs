@@ -261,9 +261,15 @@ fn summary(r: &Report, report_dir: &Path) -> String {
     .unwrap();
     writeln!(
         s,
-        "  min MTF {:.3} over the band and range; decoded phase ≤ {:.2} rad; RMS spot ≤ {:.0} µm; noise gain {:.2}; \
-         sag {:.1} µm PV, slope {:.1} mrad",
-        t.min_mtf, t.max_phase_rad, t.max_rms_spot_um, t.noise_gain, t.pv_sag_um, t.max_slope_mrad
+        "  min MTF {:.3} over the band and range; decoded phase ≤ {:.2} rad ({:.2} less its shift); RMS spot ≤ {:.0} \
+         µm; noise gain {:.2}; sag {:.1} µm PV, slope {:.1} mrad",
+        t.min_mtf,
+        t.max_phase_rad,
+        t.max_residual_phase_rad,
+        t.max_rms_spot_um,
+        t.noise_gain,
+        t.pv_sag_um,
+        t.max_slope_mrad
     )
     .unwrap();
     for c in &d.candidates {
