@@ -1,4 +1,4 @@
-//! `wfiris demo`: the README's first command. It runs on built-in defaults only (the paper's cameras) and writes
+//! `wfiris demo`: the README's first command. It runs on built-in defaults only (the paper's cameras and our designed element) and writes
 //! a self-contained HTML report with its figures.
 
 use std::fmt::Write as _;
@@ -235,11 +235,11 @@ pub fn run(args: DemoArgs) -> CliResult {
         "<!doctype html><meta charset=utf-8><title>wfiris demo</title>\
          <style>body{{font-family:sans-serif;max-width:1900px;margin:2em}}img{{max-width:900px;margin:4px}}\
          img.psf{{width:300px}}img.eye{{width:260px}}figure{{margin:4px}}.row{{display:flex;flex-wrap:wrap}}td,th{{padding:4px 10px;border-bottom:1px solid #ddd}}</style>\
-         <h1>wfiris demo: the paper's cameras through focus</h1>\
+         <h1>wfiris demo: the paper's cameras and the designed element through focus</h1>\
          <h2>Iris score against object distance</h2>\
          <p>Synthetic eyes (a person's left eye enrolled at best focus through <i>traditional</i>, the right eye as \
          the other eye), {DEMO_TRIALS} noisy captures per distance and eye every 0.5 in, every capture segmented \
-         afresh; the masked camera decoded with the paper's three filters, chosen by the distance estimated from \
+         afresh; the masked cameras decoded with the paper's three filters, chosen by the distance estimated from \
          the iris diameter. The model, its assumptions and the results on real eyes: docs/simulation.md.</p>\
          <table><tr><th>camera</th><th>decoding</th><th>depth of field</th><th>range</th>\
          <th>best-focus ratio</th></tr>{dof_rows}</table>\
