@@ -1,5 +1,5 @@
-//! `wfiris demo`: the README's first command. It runs on built-in defaults only (the paper's cameras and our designed element) and writes
-//! a self-contained HTML report with its figures.
+//! `wfiris demo`: the README's first command. It runs on built-in defaults only (the paper's cameras and our
+//! designed element) and writes a self-contained HTML report with its figures.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
