@@ -140,9 +140,9 @@ pub fn run(args: DemoArgs) -> CliResult {
     for r in &results {
         writeln!(
             dof_rows,
-            "<tr><td>{}</td><td>{:?}</td><td>{:.1} in</td><td>{}</td><td>{:.1}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{:.1} in</td><td>{}</td><td>{:.1}</td></tr>",
             r.optics,
-            r.decode,
+            format!("{:?}", r.decode).to_lowercase(),
             r.dof_in,
             r.dof_range_in
                 .map_or("—".into(), |(a, b)| format!("{a}–{b} in")),
