@@ -422,46 +422,67 @@ pub fn through_focus_figure(
     let freqs: Vec<f64> = (0..=240)
         .map(|i| max_freq_lpmm * i as f64 / 240.0)
         .collect();
-    let n = planes.len().max(2) - 1;
-    let series = planes
+    let curves = planes
+        .iter()
+        .map(|p| {
+            let mut otf = p.psf.otf_x(&freqs);
+            if pixel && !phase {
+                for (c, &f) in otf.iter_mut().zip(&freqs) {
+                    *c *= camera.pixel_mtf(f);
+                }
+            }
+            (p.distance_mm, otf)
+        })
+        .collect();
+    let title = format!(
+        "{}: {} through focus (focus {:.1} in)",
+        camera.name(),
+        if phase { "OTF phase" } else { "MTF" },
+        camera.focus_distance_mm() / MM_PER_IN
+    );
+    let mut chart = transfer_chart(title, &freqs, curves, phase, 1.0, Vec::new());
+    chart.x_range = Some((0.0, max_freq_lpmm));
+    Ok(chart)
+}
+
+/// MTF (or OTF phase, left out where there is no modulation to carry it) against frequency, one curve per
+/// distance coloured along the range.
+fn transfer_chart(
+    title: String,
+    freqs: &[f64],
+    curves: Vec<(f64, Vec<num_complex::Complex64>)>,
+    phase: bool,
+    mtf_max: f64,
+    hlines: Vec<(f64, String)>,
+) -> LineChart {
+    let n = curves.len().max(2) - 1;
+    let series = curves
         .iter()
         .enumerate()
-        .map(|(i, p)| {
-            let otf = p.psf.otf_x(&freqs);
+        .map(|(i, (d_mm, otf))| {
             let points = freqs
                 .iter()
-                .zip(&otf)
+                .zip(otf)
                 .map(|(&f, c)| {
-                    let y = if phase {
-                        // A real OTF's sign flips read as ±π by rounding; show them as +π, and leave the phase
-                        // out where there is no modulation to carry it.
-                        let arg = c.arg();
-                        if c.norm() < 1e-3 {
-                            f64::NAN
-                        } else if arg < -std::f64::consts::PI + 1e-3 {
-                            std::f64::consts::PI
-                        } else {
-                            arg
-                        }
-                    } else if pixel {
-                        c.norm() * camera.pixel_mtf(f)
-                    } else {
+                    let y = if !phase {
                         c.norm()
+                    } else if c.norm() < 1e-3 {
+                        f64::NAN
+                    } else if c.arg() < -std::f64::consts::PI + 1e-3 {
+                        // A real OTF's sign flips read as ±π by rounding; show them as +π.
+                        std::f64::consts::PI
+                    } else {
+                        c.arg()
                     };
                     (f, y)
                 })
                 .collect();
-            Series::line(format!("{:.1} in", p.distance_mm / MM_PER_IN), points)
+            Series::line(format!("{:.1} in", d_mm / MM_PER_IN), points)
                 .with_color(colormap_rgb(0.9 * i as f64 / n as f64))
         })
         .collect();
-    Ok(LineChart {
-        title: format!(
-            "{}: {} through focus (focus {:.1} in)",
-            camera.name(),
-            if phase { "OTF phase" } else { "MTF" },
-            camera.focus_distance_mm() / MM_PER_IN
-        ),
+    LineChart {
+        title,
         x_label: "spatial frequency at the sensor (cycles/mm)".into(),
         y_label: if phase {
             "phase (rad)".into()
@@ -469,14 +490,14 @@ pub fn through_focus_figure(
             "MTF".into()
         },
         series,
+        hlines,
         y_range: Some(if phase {
             (-std::f64::consts::PI, std::f64::consts::PI)
         } else {
-            (0.0, 1.0)
+            (0.0, mtf_max)
         }),
-        x_range: Some((0.0, max_freq_lpmm)),
         ..Default::default()
-    })
+    }
 }
 
 /// The mask surface sag over the pupil, µm (Fig. 15).
@@ -531,54 +552,24 @@ pub fn decoded_figure(
 ) -> CliResult<LineChart> {
     let nyquist = 1e3 / (2.0 * camera.sensor().pitch_um);
     let freqs: Vec<f64> = (0..=120).map(|i| nyquist * i as f64 / 120.0).collect();
-    let n = distances_mm.len().max(2) - 1;
-    let mut series = Vec::new();
-    for (i, &d) in distances_mm.iter().enumerate() {
-        let psf = engine.psf(&camera.pupil_phase(d)?);
-        let otf = wfiris_decode::decoded_otf_x(camera, &psf, Some(bank.select(d)), &freqs);
-        let points = freqs
-            .iter()
-            .zip(&otf)
-            .map(|(&f, c)| {
-                let y = if !phase {
-                    c.norm()
-                } else if c.norm() < 1e-3 {
-                    f64::NAN
-                } else {
-                    c.arg()
-                };
-                (f, y)
-            })
-            .collect();
-        series.push(
-            Series::line(format!("{:.1} in", d / MM_PER_IN), points)
-                .with_color(colormap_rgb(0.9 * i as f64 / n as f64)),
-        );
-    }
+    let curves = distances_mm
+        .iter()
+        .map(|&d| {
+            let psf = engine.psf(&camera.pupil_phase(d)?);
+            let otf = wfiris_decode::decoded_otf_x(camera, &psf, Some(bank.select(d)), &freqs);
+            Ok((d, otf))
+        })
+        .collect::<CliResult<Vec<_>>>()?;
+    let title = format!(
+        "{}: {} after decoding (three filters)",
+        camera.name(),
+        if phase { "OTF phase" } else { "MTF" }
+    );
     let third = std::f64::consts::FRAC_PI_3;
-    Ok(LineChart {
-        title: format!(
-            "{}: {} after decoding (three filters)",
-            camera.name(),
-            if phase { "OTF phase" } else { "MTF" }
-        ),
-        x_label: "spatial frequency at the sensor (cycles/mm)".into(),
-        y_label: if phase {
-            "phase (rad)".into()
-        } else {
-            "MTF".into()
-        },
-        series,
-        hlines: if phase {
-            vec![(third, "+π/3".into()), (-third, "−π/3".into())]
-        } else {
-            Vec::new()
-        },
-        y_range: Some(if phase {
-            (-std::f64::consts::PI, std::f64::consts::PI)
-        } else {
-            (0.0, 1.1)
-        }),
-        ..Default::default()
-    })
+    let hlines = if phase {
+        vec![(third, "+π/3".into()), (-third, "−π/3".into())]
+    } else {
+        Vec::new()
+    };
+    Ok(transfer_chart(title, &freqs, curves, phase, 1.1, hlines))
 }
