@@ -12,7 +12,7 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Normal, Poisson, StandardNormal};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
-use wfiris_iris::GreyImage;
+use wfiris_image::GreyImage;
 use wfiris_optics::{Camera, Psf, PsfEngine};
 
 pub use convolve::{Convolver, KernelSpectrum};

@@ -4,7 +4,7 @@
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use wfiris_capture::{blur, capture_engine, shot_noise, Detector, Scene};
-use wfiris_iris::GreyImage;
+use wfiris_image::GreyImage;
 use wfiris_optics::otf::pixel_mtf;
 use wfiris_optics::units::MM_PER_IN;
 use wfiris_optics::Camera;

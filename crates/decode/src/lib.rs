@@ -12,7 +12,7 @@ use num_complex::{Complex32, Complex64};
 use rustfft::FftPlanner;
 use serde::{Deserialize, Serialize};
 use wfiris_capture::{Convolver, Detector};
-use wfiris_iris::GreyImage;
+use wfiris_image::GreyImage;
 use wfiris_optics::units::MM_PER_IN;
 use wfiris_optics::{Camera, Psf, PsfEngine};
 

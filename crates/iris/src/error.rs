@@ -3,9 +3,9 @@ use thiserror::Error;
 /// Why an image could not be turned into an iris code, or a template could not be read.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum IrisError {
-    /// The file could not be read or decoded.
-    #[error("{path}: {reason}")]
-    Image { path: String, reason: String },
+    /// An image could not be read or decoded.
+    #[error(transparent)]
+    Image(#[from] wfiris_image::ImageError),
     /// The image was read but holds no usable eye; `reason` says why.
     #[error("{origin}: not usable as an eye image: {reason}")]
     Refused { origin: String, reason: String },

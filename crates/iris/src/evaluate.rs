@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 use serde::Serialize;
+use wfiris_image::ImageError;
 
 use crate::code::{IrisCode, Probe};
 use crate::error::{IrisError, Result};
@@ -12,9 +13,11 @@ use crate::pipeline::Pipeline;
 
 /// The image files of a dataset: (eye folder name, path), sorted.
 pub fn list_dataset(dir: &Path) -> Result<Vec<(String, PathBuf)>> {
-    let io = |e: std::io::Error| IrisError::Image {
-        path: dir.display().to_string(),
-        reason: e.to_string(),
+    let io = |e: std::io::Error| {
+        IrisError::Image(ImageError::File {
+            path: dir.display().to_string(),
+            reason: e.to_string(),
+        })
     };
     let mut out = Vec::new();
     let mut eyes: Vec<_> = std::fs::read_dir(dir)
@@ -34,10 +37,10 @@ pub fn list_dataset(dir: &Path) -> Result<Vec<(String, PathBuf)>> {
         out.extend(files.into_iter().map(|p| (name.clone(), p)));
     }
     if out.is_empty() {
-        return Err(IrisError::Image {
+        return Err(IrisError::Image(ImageError::File {
             path: dir.display().to_string(),
             reason: "no images found (expected one sub-folder of images per eye)".into(),
-        });
+        }));
     }
     Ok(out)
 }

@@ -2,8 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::image::GreyImage;
-use crate::segment::{Circle, Segmentation};
+use wfiris_image::{rubber_sheet_point, GreyImage};
+
+use crate::segment::Segmentation;
 
 /// Rubber-sheet settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -53,20 +54,6 @@ impl Texture {
             .collect();
         GreyImage::new(self.angular, self.radial, data).expect("sizes match")
     }
-}
-
-/// Daugman's rubber-sheet point: x(r, θ) = (1 − r)·x_p(θ) + r·x_l(θ), for the direction (cos θ, sin θ).
-#[inline]
-pub fn rubber_sheet_point(
-    pupil: Circle,
-    limbus: Circle,
-    cos_t: f32,
-    sin_t: f32,
-    r: f32,
-) -> (f32, f32) {
-    let (xp, yp) = (pupil.x + pupil.r * cos_t, pupil.y + pupil.r * sin_t);
-    let (xl, yl) = (limbus.x + limbus.r * cos_t, limbus.y + limbus.r * sin_t);
-    ((1.0 - r) * xp + r * xl, (1.0 - r) * yp + r * yl)
 }
 
 /// Unwraps the iris of `img` as segmented by `seg`.

@@ -7,9 +7,9 @@ use serde::{Deserialize, Serialize};
 use crate::code::{IrisCode, MatchConfig};
 use crate::encoder::{Encoder, EncoderConfig};
 use crate::error::Result;
-use crate::image::GreyImage;
 use crate::normalize::{normalize, NormalizeConfig, Texture};
 use crate::segment::{segment, SegmentConfig, Segmentation};
+use wfiris_image::GreyImage;
 
 /// Every recognition setting, as a TOML/JSON-friendly tree with documented defaults.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]

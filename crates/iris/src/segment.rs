@@ -5,38 +5,8 @@
 use serde::Serialize;
 
 use crate::error::{IrisError, Result};
-use crate::image::GreyImage;
-
-/// A circle in pixel coordinates (x right, y down).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
-pub struct Circle {
-    pub x: f32,
-    pub y: f32,
-    pub r: f32,
-}
-
-impl Circle {
-    /// The point at angle `theta` (radians, from +x towards +y).
-    #[inline]
-    pub fn point(&self, theta: f32) -> (f32, f32) {
-        (self.x + self.r * theta.cos(), self.y + self.r * theta.sin())
-    }
-}
-
-/// An eyelid margin: the parabola y = apex_y + curvature·(x − apex_x)², in pixels.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
-pub struct Eyelid {
-    pub apex_x: f32,
-    pub apex_y: f32,
-    pub curvature: f32,
-}
-
-impl Eyelid {
-    #[inline]
-    pub fn y_at(&self, x: f32) -> f32 {
-        self.apex_y + self.curvature * (x - self.apex_x) * (x - self.apex_x)
-    }
-}
+use wfiris_image::{rubber_sheet_point, GreyImage};
+pub use wfiris_image::{Circle, Eyelid};
 
 /// Image quality of one segmentation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -695,13 +665,7 @@ pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
         let t = (k as f32 * 0.5).to_radians();
         let (c, si) = (t.cos(), t.sin());
         for j in 0..12 {
-            let (x, y) = crate::normalize::rubber_sheet_point(
-                pupil,
-                limbus,
-                c,
-                si,
-                0.15 + 0.7 * j as f32 / 11.0,
-            );
+            let (x, y) = rubber_sheet_point(pupil, limbus, c, si, 0.15 + 0.7 * j as f32 / 11.0);
             if let (Some(v), Some(v2)) = (full_blur.sample(x, y), full_blur.sample(x, y + 3.0)) {
                 iris_vals.push(v);
                 steps.push((v - v2).abs());

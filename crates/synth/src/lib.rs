@@ -10,7 +10,7 @@ use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64;
 use serde::Serialize;
-use wfiris_iris::{Circle, Eyelid, GreyImage};
+use wfiris_image::{Circle, Eyelid, GreyImage};
 
 /// Which eye.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -1,0 +1,176 @@
+//! The grey image: samples in [0, 1], row-major, and the sampling and filtering operations segmentation,
+//! normalisation and capture need.
+
+use crate::error::{ImageError, Result};
+
+/// A grey image with values in [0, 1], row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GreyImage {
+    width: usize,
+    height: usize,
+    data: Vec<f32>,
+}
+
+impl GreyImage {
+    /// An image from row-major samples in [0, 1].
+    pub fn new(width: usize, height: usize, data: Vec<f32>) -> Result<Self> {
+        if width == 0 || height == 0 || data.len() != width * height {
+            return Err(ImageError::Invalid {
+                field: "image",
+                reason: format!(
+                    "{} samples do not make a {width}×{height} image",
+                    data.len()
+                ),
+            });
+        }
+        Ok(Self {
+            width,
+            height,
+            data,
+        })
+    }
+
+    /// A constant image.
+    pub fn filled(width: usize, height: usize, value: f32) -> Self {
+        Self {
+            width: width.max(1),
+            height: height.max(1),
+            data: vec![value; width.max(1) * height.max(1)],
+        }
+    }
+
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    pub fn data(&self) -> &[f32] {
+        &self.data
+    }
+
+    pub fn data_mut(&mut self) -> &mut [f32] {
+        &mut self.data
+    }
+
+    #[inline]
+    pub fn at(&self, x: usize, y: usize) -> f32 {
+        self.data[y * self.width + x]
+    }
+
+    /// Bilinear sample at (x, y) in pixel coordinates (pixel centres at integers); `None` outside the image.
+    #[inline]
+    pub fn sample(&self, x: f32, y: f32) -> Option<f32> {
+        if !(x >= 0.0 && y >= 0.0) {
+            return None;
+        }
+        let (x0, y0) = (x as usize, y as usize);
+        if x0 + 1 >= self.width || y0 + 1 >= self.height {
+            if x0 + 1 == self.width && y0 < self.height && x == x0 as f32 {
+                return Some(self.at(x0, y0));
+            }
+            return None;
+        }
+        let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+        let i = y0 * self.width + x0;
+        let top = self.data[i] + (self.data[i + 1] - self.data[i]) * fx;
+        let bottom = self.data[i + self.width]
+            + (self.data[i + self.width + 1] - self.data[i + self.width]) * fx;
+        Some(top + (bottom - top) * fy)
+    }
+
+    /// Gaussian blur with standard deviation `sigma_px` (separable, edges clamped).
+    pub fn blurred(&self, sigma_px: f32) -> GreyImage {
+        if sigma_px <= 0.0 {
+            return self.clone();
+        }
+        let radius = (3.0 * sigma_px).ceil() as isize;
+        let kernel: Vec<f32> = (-radius..=radius)
+            .map(|i| (-(i * i) as f32 / (2.0 * sigma_px * sigma_px)).exp())
+            .collect();
+        let norm: f32 = kernel.iter().sum();
+        let kernel: Vec<f32> = kernel.iter().map(|k| k / norm).collect();
+        let (w, h) = (self.width, self.height);
+        let r = radius as usize;
+        // Rows: copy each into a buffer padded with its edge values, then a plain (vectorisable) convolution.
+        let mut tmp = vec![0.0f32; self.data.len()];
+        let mut padded = vec![0.0f32; w + 2 * r];
+        for y in 0..h {
+            let row = &self.data[y * w..(y + 1) * w];
+            padded[..r].fill(row[0]);
+            padded[r..r + w].copy_from_slice(row);
+            padded[r + w..].fill(row[w - 1]);
+            let out = &mut tmp[y * w..(y + 1) * w];
+            for (k, &kv) in kernel.iter().enumerate() {
+                for (o, &p) in out.iter_mut().zip(&padded[k..k + w]) {
+                    *o += kv * p;
+                }
+            }
+        }
+        // Columns: whole rows at a time, edge rows repeated.
+        let mut out = vec![0.0f32; self.data.len()];
+        for y in 0..h {
+            let dst = &mut out[y * w..(y + 1) * w];
+            for (k, &kv) in kernel.iter().enumerate() {
+                let yy = (y as isize + k as isize - radius).clamp(0, h as isize - 1) as usize;
+                for (d, &s) in dst.iter_mut().zip(&tmp[yy * w..(yy + 1) * w]) {
+                    *d += kv * s;
+                }
+            }
+        }
+        GreyImage {
+            width: self.width,
+            height: self.height,
+            data: out,
+        }
+    }
+
+    /// Downscaled by an integer `factor` (box average).
+    pub fn downscaled(&self, factor: usize) -> GreyImage {
+        if factor <= 1 {
+            return self.clone();
+        }
+        let (w, h) = (self.width / factor, self.height / factor);
+        let mut data = vec![0.0f32; w.max(1) * h.max(1)];
+        let inv = 1.0 / (factor * factor) as f32;
+        for y in 0..h {
+            for x in 0..w {
+                let mut acc = 0.0;
+                for dy in 0..factor {
+                    let row = &self.data[(y * factor + dy) * self.width + x * factor..][..factor];
+                    acc += row.iter().sum::<f32>();
+                }
+                data[y * w + x] = acc * inv;
+            }
+        }
+        GreyImage {
+            width: w.max(1),
+            height: h.max(1),
+            data,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bilinear_sampling_interpolates_and_refuses_outside() {
+        let img = GreyImage::new(2, 2, vec![0.0, 1.0, 0.0, 1.0]).unwrap();
+        assert_eq!(img.sample(0.5, 0.5), Some(0.5));
+        assert_eq!(img.sample(-0.1, 0.0), None);
+        assert_eq!(img.sample(0.0, 1.5), None);
+    }
+
+    #[test]
+    fn blur_preserves_mean() {
+        let data: Vec<f32> = (0..100).map(|i| (i % 7) as f32 / 7.0).collect();
+        let img = GreyImage::new(10, 10, data).unwrap();
+        let b = img.blurred(1.5);
+        let mean = |d: &[f32]| d.iter().sum::<f32>() / d.len() as f32;
+        assert!((mean(b.data()) - mean(img.data())).abs() < 0.02);
+    }
+}

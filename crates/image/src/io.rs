@@ -1,0 +1,147 @@
+//! Image files: eye images read from disk (PNG, JPEG, BMP, TIFF, PGM; 8 or 16 bit; colour turned to grey), with
+//! limits on size, and written as 8-bit grey PNG.
+
+use std::path::Path;
+
+use crate::error::{ImageError, Result};
+use crate::grey::GreyImage;
+
+/// Largest side accepted when reading a file, pixels.
+pub const MAX_SIDE_PX: u32 = 16_384;
+/// Largest decoded size accepted, bytes.
+pub const MAX_DECODED_BYTES: u64 = 512 << 20;
+
+impl GreyImage {
+    /// Reads an eye image. 16-bit files whose largest value fits in 10 (or 12) bits are scaled as 10- (or 12-) bit
+    /// sensor data; colour is turned to grey (Rec. 601 luma).
+    pub fn open(path: &Path) -> Result<Self> {
+        let bytes = std::fs::read(path).map_err(|e| ImageError::File {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        Self::decode(&bytes).map_err(|e| e.in_file(path))
+    }
+
+    /// Decodes an image file held in memory; the error is a reason, without the file name.
+    pub fn decode(bytes: &[u8]) -> Result<Self> {
+        decode_image(bytes).map_err(ImageError::Decode)
+    }
+
+    /// Writes the image as an 8-bit grey PNG.
+    pub fn save_png(&self, path: &Path) -> Result<()> {
+        let bytes: Vec<u8> = self
+            .data()
+            .iter()
+            .map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
+            .collect();
+        image::GrayImage::from_raw(self.width() as u32, self.height() as u32, bytes)
+            .expect("sizes match")
+            .save(path)
+            .map_err(|e| ImageError::File {
+                path: path.display().to_string(),
+                reason: e.to_string(),
+            })
+    }
+}
+
+/// Decodes an image file held in memory, within [`MAX_SIDE_PX`] and [`MAX_DECODED_BYTES`].
+fn decode_image(bytes: &[u8]) -> std::result::Result<GreyImage, String> {
+    if bytes.is_empty() {
+        return Err("empty file".into());
+    }
+    let format =
+        image::guess_format(bytes).map_err(|_| "not an image file (unknown format)".to_string())?;
+    if format == image::ImageFormat::Jpeg && !bytes.ends_with(&[0xFF, 0xD9]) {
+        // Decoders fill a cut-off JPEG with grey without complaint; an eye half missing is not an eye.
+        return Err("truncated JPEG (no end-of-image marker)".into());
+    }
+    let mut reader = image::ImageReader::with_format(std::io::Cursor::new(bytes), format);
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_SIDE_PX);
+    limits.max_image_height = Some(MAX_SIDE_PX);
+    limits.max_alloc = Some(MAX_DECODED_BYTES);
+    reader.limits(limits);
+    let img = reader.decode().map_err(|e| match e {
+        image::ImageError::Limits(_) => format!(
+            "image too large (limit {MAX_SIDE_PX} px a side, {} MiB decoded)",
+            MAX_DECODED_BYTES >> 20
+        ),
+        other => format!("cannot decode {format:?}: {other}"),
+    })?;
+    let (width, height) = (img.width() as usize, img.height() as usize);
+    if width == 0 || height == 0 {
+        return Err("image has no pixels".into());
+    }
+    let data: Vec<f32> = match img {
+        image::DynamicImage::ImageLuma8(g) => {
+            g.into_raw().into_iter().map(|v| v as f32 / 255.0).collect()
+        }
+        image::DynamicImage::ImageLuma16(g) => {
+            let raw = g.into_raw();
+            let max = raw.iter().copied().max().unwrap_or(0);
+            let full = if max <= 1023 {
+                1023.0
+            } else if max <= 4095 {
+                4095.0
+            } else {
+                65535.0
+            };
+            raw.into_iter().map(|v| v as f32 / full).collect()
+        }
+        other => other.to_luma32f().into_raw(),
+    };
+    GreyImage::new(width, height, data).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn png_bytes(img: image::DynamicImage) -> Vec<u8> {
+        let mut out = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut out, image::ImageFormat::Png).unwrap();
+        out.into_inner()
+    }
+
+    #[test]
+    fn decodes_8_and_16_bit_and_colour() {
+        let g8 = image::GrayImage::from_fn(4, 3, |x, _| image::Luma([(x * 85) as u8]));
+        let img = GreyImage::decode(&png_bytes(g8.into())).unwrap();
+        assert_eq!((img.width(), img.height()), (4, 3));
+        assert_eq!(img.at(3, 0), 1.0);
+        // 10-bit data in a 16-bit container: 1023 is white.
+        let g16 = image::ImageBuffer::<image::Luma<u16>, _>::from_fn(2, 2, |x, _| {
+            image::Luma([x as u16 * 1023])
+        });
+        let img = GreyImage::decode(&png_bytes(image::DynamicImage::ImageLuma16(g16))).unwrap();
+        assert_eq!(img.at(1, 0), 1.0);
+        let rgb = image::RgbImage::from_pixel(2, 2, image::Rgb([255, 255, 255]));
+        let img = GreyImage::decode(&png_bytes(rgb.into())).unwrap();
+        assert!((img.at(0, 0) - 1.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn bad_files_are_errors() {
+        assert!(GreyImage::decode(&[])
+            .unwrap_err()
+            .to_string()
+            .contains("empty"));
+        assert!(GreyImage::decode(b"hello world, not an image")
+            .unwrap_err()
+            .to_string()
+            .contains("not an image"));
+        let g8 = image::GrayImage::from_pixel(64, 64, image::Luma([100]));
+        let mut jpeg = std::io::Cursor::new(Vec::new());
+        image::DynamicImage::from(g8)
+            .write_to(&mut jpeg, image::ImageFormat::Jpeg)
+            .unwrap();
+        let jpeg = jpeg.into_inner();
+        assert!(GreyImage::decode(&jpeg).is_ok());
+        assert!(GreyImage::decode(&jpeg[..jpeg.len() / 2])
+            .unwrap_err()
+            .to_string()
+            .contains("truncated"));
+        let png = png_bytes(image::GrayImage::from_pixel(64, 64, image::Luma([100])).into());
+        assert!(GreyImage::decode(&png[..png.len() / 2]).is_err());
+    }
+}
