@@ -29,6 +29,13 @@ pub struct KernelSpectrum {
     data: Vec<Complex32>,
 }
 
+impl KernelSpectrum {
+    /// Memory held, bytes.
+    pub fn bytes(&self) -> usize {
+        self.data.len() * std::mem::size_of::<Complex32>()
+    }
+}
+
 /// Smallest 2^a·3^b ≥ n: fast sizes for rustfft.
 pub fn good_size(n: usize) -> usize {
     let mut best = n.next_power_of_two();

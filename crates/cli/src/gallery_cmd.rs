@@ -1,32 +1,16 @@
 //! `wfiris enroll | verify | identify | gallery`: the enrolment database.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
 use rayon::prelude::*;
-use serde::Serialize;
-use wfiris_gallery::{Eye, Gallery, GalleryError, StoredTemplate};
+use wfiris_gallery::{matching, Eye, Gallery};
 use wfiris_iris::template::Template;
-use wfiris_iris::{MatchScore, Pipeline, Probe};
+use wfiris_iris::{Pipeline, Probe};
 
 use crate::error::{CliError, CliResult};
 use crate::iris_cmd::RecognitionArgs;
 use crate::output::{print, to_json};
-
-fn gallery_error(e: GalleryError) -> CliError {
-    match e {
-        GalleryError::Database { .. } => CliError::failure(e.to_string()),
-        _ => CliError::input(e.to_string()),
-    }
-}
-
-fn open(db: &std::path::Path) -> CliResult<Gallery> {
-    Gallery::open(db).map_err(gallery_error)
-}
-
-fn parse_eye(text: &str) -> CliResult<Eye> {
-    Eye::parse(text).map_err(gallery_error)
-}
 
 #[derive(Args)]
 pub struct EnrollArgs {
@@ -44,27 +28,19 @@ pub struct EnrollArgs {
 }
 
 pub fn enroll(args: EnrollArgs) -> CliResult {
-    let eye = parse_eye(&args.eye)?;
+    let eye = Eye::parse(&args.eye)?;
     let pipeline = args.recognition.pipeline()?;
     // Encode everything first: one bad image refuses the whole enrolment, before the database is touched.
     let templates = args
         .images
         .par_iter()
         .map(|p| {
-            let enc = pipeline
-                .encode_file(p)
-                .map_err(|e| CliError::input(e.to_string()))?;
-            Ok((
-                p.display().to_string(),
-                Template {
-                    encoder: pipeline.encoder().descriptor(),
-                    code: enc.code,
-                },
-            ))
+            let code = pipeline.encode_file(p)?.code;
+            let encoder = pipeline.encoder().descriptor();
+            Ok((p.display().to_string(), Template { encoder, code }))
         })
         .collect::<CliResult<Vec<_>>>()?;
-    let mut g = open(&args.db)?;
-    let ids = g.enroll(&args.id, eye, &templates).map_err(gallery_error)?;
+    let ids = Gallery::open(&args.db)?.enroll(&args.id, eye, &templates)?;
     eprintln!(
         "enrolled {} template(s) of {} ({})",
         ids.len(),
@@ -88,43 +64,15 @@ pub struct VerifyArgs {
     recognition: RecognitionArgs,
 }
 
-#[derive(Serialize)]
-struct Verdict<'a> {
-    id: &'a str,
-    eye: Eye,
-    score: f64,
-    hamming_distance: f64,
-    threshold: f64,
-    decision: &'static str,
-    templates_compared: usize,
-}
-
-fn probe_for(pipeline: &Pipeline, image: &std::path::Path) -> CliResult<Probe> {
-    let enc = pipeline
-        .encode_file(image)
-        .map_err(|e| CliError::input(e.to_string()))?;
-    Ok(Probe::new(&enc.code, pipeline.config().matching.max_shift))
-}
-
-fn score(pipeline: &Pipeline, probe: &Probe, t: &StoredTemplate) -> CliResult<MatchScore> {
-    if t.template.encoder != pipeline.encoder().descriptor() {
-        return Err(CliError::input(format!(
-            "template {} was made by another encoder ({}); this run uses {}",
-            t.row,
-            t.template.encoder,
-            pipeline.encoder().descriptor()
-        )));
-    }
-    probe
-        .compare(&t.template.code, &pipeline.config().matching)
-        .map_err(|e| CliError::input(format!("template {}: {e}", t.row)))
+fn probe_for(pipeline: &Pipeline, image: &Path) -> CliResult<Probe> {
+    let code = pipeline.encode_file(image)?.code;
+    Ok(Probe::new(&code, pipeline.config().matching.max_shift))
 }
 
 pub fn verify(args: VerifyArgs) -> CliResult {
     let pipeline = args.recognition.pipeline()?;
-    let eye = args.eye.as_deref().map(parse_eye).transpose()?;
-    let g = open(&args.db)?;
-    let templates = g.templates(Some(&args.id), eye).map_err(gallery_error)?;
+    let eye = args.eye.as_deref().map(Eye::parse).transpose()?;
+    let templates = Gallery::open(&args.db)?.templates(Some(&args.id), eye)?;
     if templates.is_empty() {
         return Err(CliError::input(format!(
             "no enrolment for '{}' in {}",
@@ -133,23 +81,24 @@ pub fn verify(args: VerifyArgs) -> CliResult {
         )));
     }
     let probe = probe_for(&pipeline, &args.image)?;
-    let mut best: Option<(MatchScore, Eye)> = None;
-    for t in &templates {
-        let s = score(&pipeline, &probe, t)?;
-        if best.is_none_or(|(b, _)| s.score > b.score) {
-            best = Some((s, t.eye));
-        }
+    let encoder = pipeline.encoder().descriptor();
+    let v = matching::verify(
+        &args.id,
+        &templates,
+        &probe,
+        &encoder,
+        &pipeline.config().matching,
+    )?;
+    #[derive(serde::Serialize)]
+    struct Out<'a> {
+        #[serde(flatten)]
+        verdict: &'a matching::Verdict,
+        decision: &'static str,
     }
-    let (s, eye) = best.expect("at least one template");
-    let cfg = &pipeline.config().matching;
-    print(&to_json(&Verdict {
-        id: &args.id,
-        eye,
-        score: s.score,
-        hamming_distance: s.hamming_distance,
-        threshold: cfg.threshold,
-        decision: if s.accepted(cfg) { "accept" } else { "reject" },
-        templates_compared: templates.len(),
+    let decision = if v.accepted { "accept" } else { "reject" };
+    print(&to_json(&Out {
+        verdict: &v,
+        decision,
     }))
 }
 
@@ -165,18 +114,9 @@ pub struct IdentifyArgs {
     recognition: RecognitionArgs,
 }
 
-#[derive(Serialize)]
-struct Candidate {
-    id: String,
-    eye: Eye,
-    score: f64,
-    accepted: bool,
-}
-
 pub fn identify(args: IdentifyArgs) -> CliResult {
     let pipeline = args.recognition.pipeline()?;
-    let g = open(&args.db)?;
-    let templates = g.templates(None, None).map_err(gallery_error)?;
+    let templates = Gallery::open(&args.db)?.templates(None, None)?;
     if templates.is_empty() {
         return Err(CliError::input(format!(
             "{} has no enrolments",
@@ -184,31 +124,11 @@ pub fn identify(args: IdentifyArgs) -> CliResult {
         )));
     }
     let probe = probe_for(&pipeline, &args.image)?;
-    let scores = templates
-        .par_iter()
-        .map(|t| score(&pipeline, &probe, t).map(|s| (t, s)))
-        .collect::<CliResult<Vec<_>>>()?;
-    // Best score per enrolled eye, best first.
-    let mut best: std::collections::BTreeMap<(String, &'static str), (Eye, f64)> =
-        Default::default();
-    for (t, s) in scores {
-        let e = best
-            .entry((t.subject.clone(), t.eye.as_str()))
-            .or_insert((t.eye, f64::NEG_INFINITY));
-        e.1 = e.1.max(s.score);
-    }
-    let mut list: Vec<Candidate> = best
-        .into_iter()
-        .map(|((id, _), (eye, score))| Candidate {
-            id,
-            eye,
-            score,
-            accepted: score >= pipeline.config().matching.threshold,
-        })
-        .collect();
-    list.sort_by(|a, b| b.score.total_cmp(&a.score));
-    list.truncate(args.top.max(1));
-    print(&to_json(&list))
+    let encoder = pipeline.encoder().descriptor();
+    let cfg = &pipeline.config().matching;
+    print(&to_json(&matching::identify(
+        &templates, &probe, &encoder, cfg, args.top,
+    )?))
 }
 
 #[derive(Subcommand)]
@@ -238,11 +158,11 @@ pub fn gallery(cmd: GalleryCommand) -> CliResult {
                     db.display()
                 )));
             }
-            print(&to_json(&open(&db)?.list().map_err(gallery_error)?))
+            print(&to_json(&Gallery::open(&db)?.list()?))
         }
         GalleryCommand::Remove { db, id, eye } => {
-            let eye = eye.as_deref().map(parse_eye).transpose()?;
-            let n = open(&db)?.remove(&id, eye).map_err(gallery_error)?;
+            let eye = eye.as_deref().map(Eye::parse).transpose()?;
+            let n = Gallery::open(&db)?.remove(&id, eye)?;
             eprintln!("removed {n} template(s) of {id}");
             Ok(())
         }

@@ -8,7 +8,6 @@ mod gallery_cmd;
 mod iris_cmd;
 mod optics_cmd;
 mod output;
-mod overlay;
 mod simulate_cmd;
 mod synth_cmd;
 

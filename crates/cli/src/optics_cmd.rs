@@ -1,15 +1,15 @@
 //! `wfiris optics ...`: camera presets and files, PSF, MTF and PTF through focus, and their figures.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::{Args, Subcommand, ValueEnum};
 use serde::Serialize;
-use wfiris_figures::{colormap_rgb, HeatMap, LineChart, Series};
 use wfiris_optics::range::{parse_distances_mm, parse_number_list};
 use wfiris_optics::spec::PRESETS;
 use wfiris_optics::units::{LengthUnit, MM_PER_IN};
-use wfiris_optics::{through_focus, Camera, CameraSpec, Psf};
+use wfiris_optics::{mtf_table, Camera, CameraSpec};
+use wfiris_report::charts::{mask_map, through_focus_chart, write_psf_png};
 
 use crate::error::{CliError, CliResult};
 use crate::output::{ensure_parent, print, to_json, Format};
@@ -90,7 +90,7 @@ pub struct PsfArgs {
 pub enum PlotKind {
     /// MTF along fx through focus (the paper's Figs. 14 and 16).
     Mtf,
-    /// Phase of the OTF along fx through focus (Fig. 19).
+    /// Phase of the OTF along fx through focus (Fig. 19), where the MTF is above 1 %.
     Ptf,
     /// Mask surface sag in µm (Fig. 15).
     Mask,
@@ -134,34 +134,30 @@ pub fn run(command: OpticsCommand) -> CliResult {
 fn list() -> CliResult {
     let mut out = String::new();
     for name in PRESETS {
-        let spec = CameraSpec::preset(name)?;
-        writeln!(out, "{name:<15} {}", spec.description).unwrap();
+        writeln!(out, "{name:<15} {}", CameraSpec::preset(name)?.description).unwrap();
     }
     print(&out)
 }
 
 fn show(optics: &str) -> CliResult {
     let camera = Camera::resolve(optics)?;
-    let mut out = String::new();
-    writeln!(out, "# wfiris camera file: {}", camera.name()).unwrap();
-    writeln!(
-        out,
-        "# derived: EPD {:.4} mm, diffraction cutoff {:.1} lp/mm, pixel Nyquist {:.1} lp/mm, \
-         magnification {:.4} at focus",
+    let mut out = format!(
+        "# wfiris camera file: {}\n# derived: EPD {:.4} mm, diffraction cutoff {:.1} lp/mm, pixel Nyquist {:.1} lp/mm, \
+         magnification {:.4} at focus\n",
+        camera.name(),
         camera.epd_mm(),
         camera.cutoff_lpmm(),
         camera.sensor().nyquist_lpmm(),
         camera.magnification(camera.focus_distance_mm())?
-    )
-    .unwrap();
-    if let Some(s) = camera.mask_stats() {
-        let material = camera.mask().map_or("", |m| m.material.name());
+    );
+    if let (Some(s), Some(m)) = (camera.mask_stats(), camera.mask()) {
         writeln!(
             out,
-            "# mask: {:.2} waves peak-to-valley at {} nm = {:.2} um of {material}; max slope {:.2} mrad",
+            "# mask: {:.2} waves peak-to-valley at {} nm = {:.2} um of {}; max slope {:.2} mrad",
             s.pv_waves,
             camera.wavelength_nm(),
             s.pv_sag_um,
+            m.material.name(),
             s.max_slope_mrad
         )
         .unwrap();
@@ -175,22 +171,9 @@ pub fn distances_mm(option: &str, text: &str) -> CliResult<Vec<f64>> {
     Ok(parse_distances_mm(option, text, LengthUnit::Inch)?)
 }
 
-fn frequencies(option: &str, text: &str) -> CliResult<Vec<f64>> {
-    let freqs = parse_number_list(option, text)?;
-    if let Some(f) = freqs.iter().find(|f| **f < 0.0) {
-        return Err(CliError::input(format!(
-            "{option}: frequencies must be ≥ 0, got {f}"
-        )));
-    }
-    Ok(freqs)
-}
-
-#[derive(Serialize)]
-struct MtfReport<'a> {
-    optics: &'a str,
-    pixel: bool,
-    freqs_lpmm: &'a [f64],
-    rows: Vec<MtfRow>,
+fn round_to(v: f64, digits: i32) -> f64 {
+    let k = 10f64.powi(digits);
+    (v * k).round() / k
 }
 
 #[derive(Serialize)]
@@ -202,93 +185,88 @@ struct MtfRow {
     mtf: Vec<f64>,
 }
 
-fn round_to(v: f64, digits: i32) -> f64 {
-    let k = 10f64.powi(digits);
-    (v * k).round() / k
-}
-
 fn mtf(args: MtfArgs) -> CliResult {
     let camera = Camera::resolve(&args.optics)?;
     let distances = distances_mm("--distances-in", &args.distances)?;
-    let freqs = frequencies("--freqs-lpmm", &args.freqs)?;
+    let freqs = parse_number_list("--freqs-lpmm", &args.freqs)?;
+    if let Some(f) = freqs.iter().find(|f| **f < 0.0) {
+        return Err(CliError::input(format!(
+            "--freqs-lpmm: frequencies must be ≥ 0, got {f}"
+        )));
+    }
     for &d in &distances {
         camera.check_distance(d)?;
     }
-    let planes = through_focus(&camera, &distances, false)?;
-    let rows: Vec<MtfRow> = planes
-        .iter()
-        .map(|p| -> CliResult<MtfRow> {
-            let mut mtf = p.psf.mtf_x(&freqs);
-            if args.pixel {
-                for (m, &f) in mtf.iter_mut().zip(&freqs) {
-                    *m *= camera.pixel_mtf(f);
-                }
-            }
-            Ok(MtfRow {
-                distance_in: round_to(p.distance_mm / MM_PER_IN, 9),
-                distance_mm: round_to(p.distance_mm, 9),
-                w020_waves: p.w020_waves,
-                w040_waves: camera.w040_waves(p.distance_mm)?,
-                mtf,
-            })
+    let rows: Vec<MtfRow> = mtf_table(&camera, &distances, &freqs, args.pixel)?
+        .into_iter()
+        .map(|r| MtfRow {
+            distance_in: round_to(r.distance_mm / MM_PER_IN, 9),
+            distance_mm: round_to(r.distance_mm, 9),
+            w020_waves: r.w020_waves,
+            w040_waves: r.w040_waves,
+            mtf: r.mtf,
         })
-        .collect::<CliResult<_>>()?;
-    let text = match args.format {
-        Format::Json => to_json(&MtfReport {
-            optics: camera.name(),
-            pixel: args.pixel,
-            freqs_lpmm: &freqs,
-            rows,
-        }),
-        Format::Csv => {
-            let mut s = String::from("distance_in,distance_mm,w020_waves,w040_waves");
-            for f in &freqs {
-                write!(s, ",mtf_{f}lpmm").unwrap();
+        .collect();
+    let mut s = String::new();
+    match args.format {
+        Format::Json => {
+            #[derive(Serialize)]
+            struct Report<'a> {
+                optics: &'a str,
+                pixel: bool,
+                freqs_lpmm: &'a [f64],
+                rows: Vec<MtfRow>,
             }
-            s.push('\n');
+            s = to_json(&Report {
+                optics: camera.name(),
+                pixel: args.pixel,
+                freqs_lpmm: &freqs,
+                rows,
+            });
+        }
+        Format::Csv => {
+            s.push_str("distance_in,distance_mm,w020_waves,w040_waves");
+            freqs
+                .iter()
+                .for_each(|f| write!(s, ",mtf_{f}lpmm").unwrap());
             for r in &rows {
                 write!(
                     s,
-                    "{},{},{:.6},{:.6}",
+                    "\n{},{},{:.6},{:.6}",
                     r.distance_in, r.distance_mm, r.w020_waves, r.w040_waves
                 )
                 .unwrap();
-                for m in &r.mtf {
-                    write!(s, ",{m:.6}").unwrap();
-                }
-                s.push('\n');
+                r.mtf.iter().for_each(|m| write!(s, ",{m:.6}").unwrap());
             }
-            s
+            s.push('\n');
         }
         Format::Table => {
-            let mut s = format!(
-                "# {}: MTF along fx{}, cycles/mm at the sensor\n{:>8} {:>9} {:>8}",
+            let pixel = if args.pixel { " × pixel MTF" } else { "" };
+            write!(
+                s,
+                "# {}: MTF along fx{pixel}, cycles/mm at the sensor\n{:>8} {:>9} {:>8}",
                 camera.name(),
-                if args.pixel { " × pixel MTF" } else { "" },
                 "dist_in",
                 "W020_wv",
                 "W040_wv"
-            );
-            for f in &freqs {
-                write!(s, " {:>8}", format!("{f}")).unwrap();
-            }
-            s.push('\n');
+            )
+            .unwrap();
+            freqs
+                .iter()
+                .for_each(|f| write!(s, " {:>8}", format!("{f}")).unwrap());
             for r in &rows {
                 write!(
                     s,
-                    "{:>8.2} {:>9.3} {:>8.3}",
+                    "\n{:>8.2} {:>9.3} {:>8.3}",
                     r.distance_in, r.w020_waves, r.w040_waves
                 )
                 .unwrap();
-                for m in &r.mtf {
-                    write!(s, " {m:>8.4}").unwrap();
-                }
-                s.push('\n');
+                r.mtf.iter().for_each(|m| write!(s, " {m:>8.4}").unwrap());
             }
-            s
+            s.push('\n');
         }
-    };
-    print(&text)
+    }
+    print(&s)
 }
 
 #[derive(Serialize)]
@@ -306,7 +284,15 @@ struct PsfReport<'a> {
 
 fn psf(args: PsfArgs) -> CliResult {
     let camera = Camera::resolve(&args.optics)?;
-    let d = single_distance("--distance-in", &args.distance)?;
+    let d = match distances_mm("--distance-in", &args.distance)?.as_slice() {
+        [one] => *one,
+        many => {
+            return Err(CliError::input(format!(
+                "--distance-in: give one distance, got {}",
+                many.len()
+            )))
+        }
+    };
     camera.check_distance(d)?;
     if let Some(w) = args.window_um.filter(|w| !(w.is_finite() && *w > 0.0)) {
         return Err(CliError::input(format!(
@@ -325,8 +311,10 @@ fn psf(args: PsfArgs) -> CliResult {
     };
     let psf = full.crop(side);
     if let Some(path) = &args.out {
+        ensure_parent(path)?;
         write_psf_png(&psf, path, args.log)?;
     }
+    let rows = || psf.data().chunks(psf.size());
     match args.format {
         None => Ok(()),
         Some(Format::Json) | Some(Format::Table) => print(&to_json(&PsfReport {
@@ -337,11 +325,11 @@ fn psf(args: PsfArgs) -> CliResult {
             size: psf.size(),
             rms_radius_um: full.rms_radius_um(),
             centroid_um: full.centroid_um(),
-            psf: psf.data().chunks(psf.size()).map(|r| r.to_vec()).collect(),
+            psf: rows().map(|r| r.to_vec()).collect(),
         })),
         Some(Format::Csv) => {
             let mut s = String::from("x_um,y_um,intensity\n");
-            for (iy, row) in psf.data().chunks(psf.size()).enumerate() {
+            for (iy, row) in rows().enumerate() {
                 for (ix, v) in row.iter().enumerate() {
                     writeln!(s, "{:.4},{:.4},{v:e}", psf.coord_um(ix), psf.coord_um(iy)).unwrap();
                 }
@@ -351,225 +339,19 @@ fn psf(args: PsfArgs) -> CliResult {
     }
 }
 
-fn single_distance(option: &str, text: &str) -> CliResult<f64> {
-    let d = distances_mm(option, text)?;
-    match d.as_slice() {
-        [one] => Ok(*one),
-        _ => Err(CliError::input(format!(
-            "{option}: give one distance, got {}",
-            d.len()
-        ))),
-    }
-}
-
-/// Writes a PSF as a grey PNG, peak white, y up, enlarged to at least 400 px.
-pub fn write_psf_png(psf: &Psf, path: &Path, log: bool) -> CliResult {
-    ensure_parent(path)?;
-    let n = psf.size();
-    let peak = psf
-        .data()
-        .iter()
-        .cloned()
-        .fold(0.0f32, f32::max)
-        .max(f32::MIN_POSITIVE);
-    let scale = 400usize.div_ceil(n).max(1);
-    let side = n * scale;
-    let mut values = vec![0.0f32; side * side];
-    for (y, row) in values.chunks_mut(side).enumerate() {
-        let iy = n - 1 - y / scale;
-        for (x, v) in row.iter_mut().enumerate() {
-            let s = psf.data()[iy * n + x / scale] / peak;
-            *v = if log {
-                (1.0 + s.max(1e-4).log10() / 4.0).max(0.0)
-            } else {
-                s
-            };
-        }
-    }
-    wfiris_figures::write_grey_png(path, side as u32, side as u32, &values, 0.0, 1.0)?;
-    Ok(())
-}
-
 fn plot(args: PlotArgs) -> CliResult {
     let camera = Camera::resolve(&args.optics)?;
     ensure_parent(&args.out)?;
-    match args.kind {
-        PlotKind::Mask => mask_figure(&camera)?.render(&args.out)?,
-        PlotKind::Mtf | PlotKind::Ptf => {
-            let distances = distances_mm("--distances-in", &args.distances)?;
-            let max = args.max_freq_lpmm.unwrap_or(camera.cutoff_lpmm() / 2.0);
-            if !(max.is_finite() && max > 0.0) {
-                return Err(CliError::input(format!(
-                    "--max-freq-lpmm: must be > 0, got {max}"
-                )));
-            }
-            let phase = args.kind == PlotKind::Ptf;
-            through_focus_figure(&camera, &distances, max, phase, args.pixel)?.render(&args.out)?
-        }
+    if args.kind == PlotKind::Mask {
+        return Ok(mask_map(&camera)?.render(&args.out)?);
     }
-    Ok(())
-}
-
-/// MTF (or PTF) along fx through focus: one curve per distance, coloured from near (dark) to far (bright).
-pub fn through_focus_figure(
-    camera: &Camera,
-    distances_mm: &[f64],
-    max_freq_lpmm: f64,
-    phase: bool,
-    pixel: bool,
-) -> CliResult<LineChart> {
-    let planes = through_focus(camera, distances_mm, false)?;
-    let freqs: Vec<f64> = (0..=240)
-        .map(|i| max_freq_lpmm * i as f64 / 240.0)
-        .collect();
-    let curves = planes
-        .iter()
-        .map(|p| {
-            let mut otf = p.psf.otf_x(&freqs);
-            if pixel && !phase {
-                for (c, &f) in otf.iter_mut().zip(&freqs) {
-                    *c *= camera.pixel_mtf(f);
-                }
-            }
-            (p.distance_mm, otf)
-        })
-        .collect();
-    let title = format!(
-        "{}: {} through focus (focus {:.1} in)",
-        camera.name(),
-        if phase { "OTF phase" } else { "MTF" },
-        camera.focus_distance_mm() / MM_PER_IN
-    );
-    let mut chart = transfer_chart(title, &freqs, curves, phase, 1.0, Vec::new());
-    chart.x_range = Some((0.0, max_freq_lpmm));
-    Ok(chart)
-}
-
-/// MTF (or OTF phase, left out where there is no modulation to carry it) against frequency, one curve per
-/// distance coloured along the range.
-fn transfer_chart(
-    title: String,
-    freqs: &[f64],
-    curves: Vec<(f64, Vec<num_complex::Complex64>)>,
-    phase: bool,
-    mtf_max: f64,
-    hlines: Vec<(f64, String)>,
-) -> LineChart {
-    let n = curves.len().max(2) - 1;
-    let series = curves
-        .iter()
-        .enumerate()
-        .map(|(i, (d_mm, otf))| {
-            let points = freqs
-                .iter()
-                .zip(otf)
-                .map(|(&f, c)| {
-                    let y = if !phase {
-                        c.norm()
-                    } else if c.norm() < 1e-3 {
-                        f64::NAN
-                    } else if c.arg() < -std::f64::consts::PI + 1e-3 {
-                        // A real OTF's sign flips read as ±π by rounding; show them as +π.
-                        std::f64::consts::PI
-                    } else {
-                        c.arg()
-                    };
-                    (f, y)
-                })
-                .collect();
-            Series::line(format!("{:.1} in", d_mm / MM_PER_IN), points)
-                .with_color(colormap_rgb(0.9 * i as f64 / n as f64))
-        })
-        .collect();
-    LineChart {
-        title,
-        x_label: "spatial frequency at the sensor (cycles/mm)".into(),
-        y_label: if phase {
-            "phase (rad)".into()
-        } else {
-            "MTF".into()
-        },
-        series,
-        hlines,
-        y_range: Some(if phase {
-            (-std::f64::consts::PI, std::f64::consts::PI)
-        } else {
-            (0.0, mtf_max)
-        }),
-        ..Default::default()
-    }
-}
-
-/// The mask surface sag over the pupil, µm (Fig. 15).
-pub fn mask_figure(camera: &Camera) -> CliResult<HeatMap> {
-    let Some(stats) = camera.mask_stats() else {
+    let distances = distances_mm("--distances-in", &args.distances)?;
+    let max = args.max_freq_lpmm.unwrap_or(camera.cutoff_lpmm() / 2.0);
+    if !(max.is_finite() && max > 0.0) {
         return Err(CliError::input(format!(
-            "{}: this camera has no phase mask",
-            camera.name()
+            "--max-freq-lpmm: must be > 0, got {max}"
         )));
-    };
-    let n = 161;
-    let r_mm = camera.epd_mm() / 2.0;
-    let mut values = Vec::with_capacity(n * n);
-    for j in 0..n {
-        let y = -1.0 + 2.0 * (j as f64 + 0.5) / n as f64;
-        for i in 0..n {
-            let x = -1.0 + 2.0 * (i as f64 + 0.5) / n as f64;
-            values.push(if x * x + y * y <= 1.0 {
-                camera.mask_sag_um(x, y)
-            } else {
-                f64::NAN
-            });
-        }
     }
-    Ok(HeatMap {
-        title: format!(
-            "{}: mask sag, {:.1} um PV, max slope {:.1} mrad",
-            camera.name(),
-            stats.pv_sag_um,
-            stats.max_slope_mrad
-        ),
-        x_label: "x (mm)".into(),
-        y_label: "y (mm)".into(),
-        values,
-        width: n,
-        height: n,
-        x_range: (-r_mm, r_mm),
-        y_range: (-r_mm, r_mm),
-        value_label: "sag (um)".into(),
-        size_px: None,
-    })
-}
-
-/// MTF (or OTF phase) along x after decoding — optics × pixel × the bank's filter for each distance — through
-/// focus, up to the pixel Nyquist frequency (paper Figs. 18 and 20).
-pub fn decoded_figure(
-    camera: &Camera,
-    engine: &wfiris_optics::PsfEngine,
-    distances_mm: &[f64],
-    bank: &wfiris_decode::FilterBank,
-    phase: bool,
-) -> CliResult<LineChart> {
-    let nyquist = 1e3 / (2.0 * camera.sensor().pitch_um);
-    let freqs: Vec<f64> = (0..=120).map(|i| nyquist * i as f64 / 120.0).collect();
-    let curves = distances_mm
-        .iter()
-        .map(|&d| {
-            let psf = engine.psf(&camera.pupil_phase(d)?);
-            let otf = wfiris_decode::decoded_otf_x(camera, &psf, Some(bank.select(d)), &freqs);
-            Ok((d, otf))
-        })
-        .collect::<CliResult<Vec<_>>>()?;
-    let title = format!(
-        "{}: {} after decoding (three filters)",
-        camera.name(),
-        if phase { "OTF phase" } else { "MTF" }
-    );
-    let third = std::f64::consts::FRAC_PI_3;
-    let hlines = if phase {
-        vec![(third, "+π/3".into()), (-third, "−π/3".into())]
-    } else {
-        Vec::new()
-    };
-    Ok(transfer_chart(title, &freqs, curves, phase, 1.1, hlines))
+    let phase = args.kind == PlotKind::Ptf;
+    Ok(through_focus_chart(&camera, &distances, max, phase, args.pixel)?.render(&args.out)?)
 }

@@ -1,11 +1,12 @@
-//! Output formats shared by the commands.
+//! Output shared by the commands: formats, stdout, progress bars, output folders.
 
 use std::io::Write;
 use std::path::Path;
 
 use clap::ValueEnum;
+use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::error::{write_error, CliError, CliResult};
+use crate::error::{CliError, CliResult};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Format {
@@ -34,7 +35,23 @@ pub fn to_json<T: serde::Serialize>(value: &T) -> String {
 /// Creates the parent folder of `path` if needed.
 pub fn ensure_parent(path: &Path) -> CliResult {
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).map_err(|e| write_error(parent, e))?;
+        std::fs::create_dir_all(parent)
+            .map_err(|e| CliError::failure(format!("{}: {e}", parent.display())))?;
     }
     Ok(())
+}
+
+/// A progress bar on stderr: the stage, the bar, done/total, elapsed.
+pub fn bar() -> ProgressBar {
+    ProgressBar::new(0).with_style(
+        ProgressStyle::with_template("{msg:>32} {bar:30} {pos}/{len} {elapsed}")
+            .expect("static template"),
+    )
+}
+
+/// A library's progress report shown on `bar`.
+pub fn show(bar: &ProgressBar, stage: &str, done: usize, total: usize) {
+    bar.set_length(total as u64);
+    bar.set_position(done as u64);
+    bar.set_message(stage.to_string());
 }

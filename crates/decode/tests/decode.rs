@@ -60,8 +60,8 @@ fn decoding_brings_a_wavefront_coded_capture_closer_to_the_sharp_image() {
         let range: Vec<f64> = (0..=20)
             .map(|i| (18.0 + 0.5 * i as f64) * MM_PER_IN)
             .collect();
-        let single = design(&camera, &engine, &range, &det, &cfg);
-        let oracle = design(&camera, &engine, &[d], &det, &cfg);
+        let single = design(&camera, &engine, &range, &det, &cfg).unwrap();
+        let oracle = design(&camera, &engine, &[d], &det, &cfg).unwrap();
         let margin = cfg.kernel_px / 2;
         let (e_raw, e_single, e_oracle) = (
             rms_central(&raw, &sharp, margin),
@@ -89,7 +89,7 @@ fn distance_from_the_iris_diameter_is_within_a_quarter_inch() {
     let range: Vec<f64> = (0..=20)
         .map(|i| (18.0 + 0.5 * i as f64) * MM_PER_IN)
         .collect();
-    let single = design(&camera, &engine, &range, &det, &FilterDesign::default());
+    let single = design(&camera, &engine, &range, &det, &FilterDesign::default()).unwrap();
     for d_in in [18.0, 20.0, 22.0, 24.0, 26.0, 28.0] {
         let d = d_in * MM_PER_IN;
         let psf = engine.psf(&camera.pupil_phase(d).unwrap());
@@ -137,7 +137,7 @@ fn decoding_restores_the_cubic_cameras_mid_frequency_modulation() {
     let det = Detector::default();
     let engine = capture_engine(&camera, &det).unwrap();
     let d = camera.focus_distance_mm();
-    let filter = design(&camera, &engine, &[d], &det, &FilterDesign::default());
+    let filter = design(&camera, &engine, &[d], &det, &FilterDesign::default()).unwrap();
     let psf = engine.psf(&camera.pupil_phase(d).unwrap());
     // Where the iris texture carries power above the noise; further out (≳ 60 lp/mm) the MMSE filter holds back.
     let freqs = [0.0, 10.0, 20.0, 40.0];
@@ -174,10 +174,10 @@ fn a_bank_over_a_wider_range_extends_its_outer_filters() {
         &BANK3_RANGES_IN,
         &det,
         &FilterDesign::default(),
-    );
+    )
+    .unwrap();
     let served = |i: usize| -> Vec<f64> {
         bank.filters[i]
-            .1
             .distances_mm
             .iter()
             .map(|d| (d / MM_PER_IN * 10.0).round() / 10.0)
@@ -188,10 +188,10 @@ fn a_bank_over_a_wider_range_extends_its_outer_filters() {
     assert_eq!(served(2), vec![16.0, 18.0, 27.0, 32.0]);
     assert_eq!(
         bank.select(32.0 * MM_PER_IN).distances_mm,
-        bank.filters[2].1.distances_mm
+        bank.filters[2].distances_mm
     );
     assert_eq!(
         bank.select(22.0 * MM_PER_IN).distances_mm,
-        bank.filters[0].1.distances_mm
+        bank.filters[0].distances_mm
     );
 }

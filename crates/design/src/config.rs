@@ -3,6 +3,7 @@
 //! a default; [`DEFAULT_CONFIG`] is the shipped file, which the defaults reproduce.
 
 use serde::{Deserialize, Serialize};
+use wfiris_optics::spec::MaskKind;
 
 use crate::DesignError;
 
@@ -29,7 +30,7 @@ pub struct DesignConfig {
 #[serde(default, deny_unknown_fields)]
 pub struct MaskFamily {
     /// `separable-polynomial` (f(x) + f(y), the paper's family) or `zernike` (non-separable, for comparison).
-    pub kind: String,
+    pub kind: MaskKind,
     /// The free terms: polynomial orders k of x^k, or Noll indices j of Z_j.
     pub terms: Vec<usize>,
     /// Starting coefficients, waves at the lens wavelength, one per term.
@@ -134,7 +135,7 @@ impl Default for DesignConfig {
 impl Default for MaskFamily {
     fn default() -> Self {
         Self {
-            kind: "separable-polynomial".into(),
+            kind: MaskKind::SeparablePolynomial,
             terms: vec![2, 3, 4, 5, 7],
             start_waves: vec![0.0, 10.0, 0.0, 0.0, 0.0],
             step_waves: vec![2.0, 3.0, 2.0, 2.0, 2.0],
@@ -210,10 +211,11 @@ impl Default for ToleranceConfig {
 impl DesignConfig {
     /// Parses a design file; `origin` prefixes error messages.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, DesignError> {
-        let cfg: Self = toml::from_str(text).map_err(|e| DesignError::Config {
-            origin: origin.to_string(),
-            reason: e.message().replace('\n', " "),
-        })?;
+        let cfg: Self =
+            wfiris_config::from_toml(text, origin).map_err(|e| DesignError::Config {
+                origin: e.origin,
+                reason: e.reason,
+            })?;
         cfg.validate()?;
         Ok(cfg)
     }
@@ -227,15 +229,6 @@ impl DesignConfig {
             })
         };
         let m = &self.mask;
-        if m.kind != "separable-polynomial" && m.kind != "zernike" {
-            return bad(
-                "mask.kind",
-                format!(
-                    "unknown family '{}' (separable-polynomial, zernike)",
-                    m.kind
-                ),
-            );
-        }
         if m.terms.is_empty() || m.terms.len() > 16 {
             return bad(
                 "mask.terms",

@@ -12,12 +12,12 @@ pub mod quadrature;
 pub mod tolerance;
 
 use serde::Serialize;
-use wfiris_capture::Detector;
-use wfiris_decode::{DecodeMode, FilterDesign};
-use wfiris_experiment::{enroll, run_camera, synthetic_pair, CameraResult, EyeSource, Settings};
+use wfiris_experiment::{
+    enroll, run_camera, synthetic_pair, CameraResult, ExperimentError, EyeSource, Settings,
+};
 use wfiris_iris::{IrisCode, IrisConfig, Pipeline};
 use wfiris_optics::range::parse_distances_mm;
-use wfiris_optics::spec::CameraSpec;
+use wfiris_optics::spec::{CameraSpec, MaskKind};
 use wfiris_optics::units::LengthUnit;
 use wfiris_optics::{Camera, OpticsError};
 
@@ -32,8 +32,11 @@ pub enum DesignError {
     Invalid { field: String, reason: String },
     #[error(transparent)]
     Optics(#[from] OpticsError),
+    /// The task check or the tolerance analysis could not simulate.
     #[error("simulation: {0}")]
-    Simulation(String),
+    Simulation(#[from] ExperimentError),
+    #[error("recognition: {0}")]
+    Recognition(#[from] wfiris_iris::IrisError),
 }
 
 /// Where a design run is, for a progress bar.
@@ -88,13 +91,13 @@ impl TaskSummary {
 #[derive(Debug, Clone, Serialize)]
 pub struct Outcome {
     pub name: String,
-    pub family: String,
+    pub family: MaskKind,
     pub terms: Vec<usize>,
     pub params_waves: Vec<f64>,
     pub start: Evaluation,
     pub evaluation: Evaluation,
     pub evaluations: usize,
-    pub stopped_by: String,
+    pub stopped_by: optimize::StopReason,
     pub seconds: f64,
     pub candidates: Vec<Candidate>,
     #[serde(skip)]
@@ -111,16 +114,14 @@ pub struct Task {
 
 impl Task {
     pub fn new(seed: u64) -> Result<Self, DesignError> {
-        let pipeline = Pipeline::new(IrisConfig::default())
-            .map_err(|e| DesignError::Simulation(e.to_string()))?;
+        let pipeline = Pipeline::new(IrisConfig::default())?;
         let (left, right, enrol) = synthetic_pair(3, seed);
         let settings = settings(vec![0.0], 1, seed);
         let source = EyeSource {
             scenes: vec![enrol],
             ..left.clone()
         };
-        let enrolled = enroll(&pipeline, &source, &settings)
-            .map_err(|e| DesignError::Simulation(e.to_string()))?;
+        let enrolled = enroll(&pipeline, &source, &settings)?;
         Ok(Self {
             pipeline,
             eyes: (left, right),
@@ -136,30 +137,22 @@ impl Task {
         distances_mm: &[f64],
         trials: usize,
     ) -> Result<CameraResult, DesignError> {
-        let mut s = settings(distances_mm.to_vec(), trials, self.seed);
-        if camera.mask().is_none() {
-            s.decode = DecodeMode::None;
-        }
-        run_camera(
+        Ok(run_camera(
             &self.pipeline,
             camera,
             &self.enrolled,
             (&self.eyes.0, &self.eyes.1),
-            &s,
+            &settings(distances_mm.to_vec(), trials, self.seed),
             &|| {},
-        )
-        .map_err(|e| DesignError::Simulation(e.to_string()))
+        )?)
     }
 }
 
+/// The paper's protocol at `distances_mm`, `trials` captures, with the design's seed.
 fn settings(distances_mm: Vec<f64>, trials: usize, seed: u64) -> Settings {
     Settings {
-        distances_mm,
-        trials,
-        decode: DecodeMode::Bank3,
-        detector: Detector::default(),
-        filter: FilterDesign::default(),
         seed,
+        ..Settings::paper_with(distances_mm, trials)
     }
 }
 
@@ -265,13 +258,13 @@ pub fn design(
     let spec = problem.camera_spec(&best.params_waves, &cfg.name, &description);
     Ok(Outcome {
         name: cfg.name.clone(),
-        family: cfg.mask.kind.clone(),
+        family: cfg.mask.kind,
         terms: cfg.mask.terms.clone(),
         params_waves: best.params_waves.clone(),
         start,
         evaluation: best.evaluation,
         evaluations: found.evaluations,
-        stopped_by: found.stopped_by.to_string(),
+        stopped_by: found.stopped_by,
         seconds: t0.elapsed().as_secs_f64(),
         candidates,
         spec,

@@ -13,14 +13,12 @@ use num_complex::Complex64;
 use rayon::prelude::*;
 use serde::Serialize;
 use wfiris_capture::Detector;
-use wfiris_decode::{gap_mm, FilterDesign, BANK3_RANGES_IN};
+use wfiris_decode::bank::{ranges_mm, serving};
+use wfiris_decode::{FilterDesign, Wiener, BANK3_RANGES_IN};
 use wfiris_optics::range::parse_distances_mm;
-use wfiris_optics::spec::{CameraSpec, MaskSpec};
-use wfiris_optics::units::{LengthUnit, MM_PER_IN};
-use wfiris_optics::{
-    Camera, MaskPhase, Material, PhaseTerm, PsfEngine, PupilPhase, SeparablePolynomial,
-    ZernikeSeries,
-};
+use wfiris_optics::spec::{CameraSpec, MaskKind, MaskSpec, MaskUnit};
+use wfiris_optics::units::LengthUnit;
+use wfiris_optics::{Camera, Material, PsfEngine};
 
 use crate::config::{DesignConfig, MeritConfig};
 use crate::otf::PupilModel;
@@ -59,7 +57,7 @@ pub struct Evaluation {
 pub struct Problem {
     base: CameraSpec,
     camera: Camera,
-    kind: String,
+    kind: MaskKind,
     terms: Vec<usize>,
     material: Material,
     sag_um_per_wave: f64,
@@ -90,26 +88,8 @@ impl Problem {
         }
         let material = Material::parse("mask.material", &cfg.mask.material)?;
         let sag_um_per_wave = material.waves_to_sag_um(1.0, camera.wavelength_nm());
-        let bank: Vec<Vec<(f64, f64)>> = BANK3_RANGES_IN
-            .iter()
-            .map(|g| {
-                g.iter()
-                    .map(|&(a, b)| (a * MM_PER_IN, b * MM_PER_IN))
-                    .collect()
-            })
-            .collect();
-        let groups = distances_mm
-            .iter()
-            .map(|&d| {
-                let best = bank
-                    .iter()
-                    .map(|g| gap_mm(g, d))
-                    .fold(f64::INFINITY, f64::min);
-                (0..bank.len())
-                    .filter(|&i| gap_mm(&bank[i], d) <= best + 1e-6)
-                    .collect()
-            })
-            .collect();
+        let bank = ranges_mm(&BANK3_RANGES_IN);
+        let groups = distances_mm.iter().map(|&d| serving(&bank, d)).collect();
         let pitch_mm = camera.sensor().pitch_um * 1e-3;
         let nyquist = 0.5 / pitch_mm;
         let freqs_lpmm: Vec<f64> = (0..=GRID)
@@ -134,16 +114,13 @@ impl Problem {
         let filter = FilterDesign::default();
         let texture = freqs_lpmm
             .iter()
-            .map(|f| {
-                let u = f * pitch_mm / filter.texture_corner_cpp;
-                filter.texture_sigma.powi(2) / (1.0 + u * u).powf(filter.texture_exponent)
-            })
+            .map(|f| filter.texture_power((f * pitch_mm).powi(2)))
             .collect();
         let pixel = freqs_lpmm.iter().map(|&f| camera.pixel_mtf(f)).collect();
-        let sigma = Detector::default().noise_sigma(filter.mean_level, camera.f_number());
+        let sigma = filter.noise_sigma(&Detector::default(), camera.f_number());
         // 256 pupil samples keep the phase step below half a wave for the range's defocus and a few waves of
         // Zernike terms; Q = 2 samples the PSF at Nyquist.
-        let engine = if cfg.mask.kind == "zernike" {
+        let engine = if cfg.mask.kind == MaskKind::Zernike {
             Some(PsfEngine::new(
                 256,
                 2.0,
@@ -156,7 +133,7 @@ impl Problem {
         Ok(Self {
             base,
             camera,
-            kind: cfg.mask.kind.clone(),
+            kind: cfg.mask.kind,
             terms: cfg.mask.terms.clone(),
             material,
             sag_um_per_wave,
@@ -185,22 +162,38 @@ impl Problem {
         let mut c = vec![0.0; len];
         for (&t, &p) in self.terms.iter().zip(params) {
             // Zernike: Noll index j lives at position j − 1.
-            let at = if self.kind == "zernike" { t - 1 } else { t };
+            let at = if self.kind == MaskKind::Zernike {
+                t - 1
+            } else {
+                t
+            };
             c[at] = p;
         }
-        if self.kind == "zernike" {
+        if self.kind == MaskKind::Zernike {
             c.truncate(len - 1);
         }
         c
     }
 
-    pub fn mask_phase(&self, params: &[f64]) -> MaskPhase {
-        let c = self.coefficients(params);
-        if self.kind == "zernike" {
-            MaskPhase::Zernike(ZernikeSeries::new(c))
-        } else {
-            MaskPhase::Separable(SeparablePolynomial::new(c))
+    /// The mask of `params` as a camera file gives it: waves at the lens wavelength, the coefficients rounded to
+    /// 1e-6 wave when `rounded` (for the file written out).
+    fn mask_spec(&self, params: &[f64], rounded: bool) -> MaskSpec {
+        let round = |c: f64| if rounded { (c * 1e6).round() / 1e6 } else { c };
+        MaskSpec {
+            kind: self.kind,
+            coefficients: self.coefficients(params).into_iter().map(round).collect(),
+            unit: MaskUnit::Waves,
+            reference_wavelength_nm: Some(self.camera.wavelength_nm()),
+            material: self.material.name().to_string(),
+            decenter: Vec::new(),
         }
+    }
+
+    /// The base camera carrying the mask of `params`.
+    pub fn candidate(&self, params: &[f64]) -> Camera {
+        self.camera
+            .with_mask(Some(self.mask_spec(params, false)))
+            .expect("design coefficients are finite and the material was checked")
     }
 
     /// The designed camera's file.
@@ -208,75 +201,45 @@ impl Problem {
         let mut spec = self.base.clone();
         spec.name = name.to_string();
         spec.description = description.to_string();
-        spec.mask = Some(MaskSpec {
-            kind: self.kind.clone(),
-            coefficients: self
-                .coefficients(params)
-                .iter()
-                .map(|c| (c * 1e6).round() / 1e6)
-                .collect(),
-            unit: "waves".into(),
-            reference_wavelength_nm: Some(self.camera.wavelength_nm()),
-            material: self.material.name().to_string(),
-            decenter: Vec::new(),
-        });
+        spec.mask = Some(self.mask_spec(params, true));
         spec
     }
 
-    /// The system OTF (optics × pixel) along fx at each grid frequency, for each distance.
-    pub fn system_otf(&self, mask: &MaskPhase) -> Vec<Vec<Complex64>> {
+    /// The system OTF (optics × pixel) along fx at each grid frequency, for each distance: integrated directly
+    /// ([`PupilModel::otf_x`]), or through the FFT PSF engine for a non-separable mask.
+    pub fn system_otf(&self, camera: &Camera) -> Vec<Vec<Complex64>> {
         let fc = self.camera.cutoff_lpmm();
-        if let (Some(engine), MaskPhase::Zernike(z)) = (&self.engine, mask) {
-            return self
-                .distances_mm
-                .par_iter()
-                .map(|&d| {
-                    let phase = PupilPhase::new(vec![
-                        PhaseTerm::Defocus {
-                            w020_waves: self.camera.w020_waves(d).expect("distances checked"),
-                        },
-                        PhaseTerm::Spherical {
-                            w040_waves: self.camera.w040_waves(d).expect("distances checked"),
-                        },
-                        PhaseTerm::Zernike(z.clone()),
-                    ]);
-                    engine
+        self.distances_mm
+            .par_iter()
+            .map(|&d| {
+                let phase = camera.pupil_phase(d).expect("distances checked");
+                match &self.engine {
+                    Some(engine) => engine
                         .psf(&phase)
                         .otf_x(&self.freqs_lpmm)
                         .iter()
                         .zip(&self.pixel)
                         .map(|(h, &p)| h * p)
-                        .collect()
-                })
-                .collect();
-        }
-        self.distances_mm
-            .par_iter()
-            .map(|&d| {
-                let pupil = self.pupil(mask, d);
-                self.freqs_lpmm
-                    .iter()
-                    .zip(&self.pixel)
-                    .map(|(&f, &p)| pupil.otf_x(2.0 * f / fc) * p)
-                    .collect()
+                        .collect(),
+                    None => {
+                        let pupil = PupilModel::new(phase);
+                        self.freqs_lpmm
+                            .iter()
+                            .zip(&self.pixel)
+                            .map(|(&f, &p)| pupil.otf_x(2.0 * f / fc) * p)
+                            .collect()
+                    }
+                }
             })
             .collect()
-    }
-
-    fn pupil(&self, mask: &MaskPhase, d: f64) -> PupilModel {
-        PupilModel::new(
-            self.camera.w020_waves(d).expect("distances checked"),
-            self.camera.w040_waves(d).expect("distances checked"),
-            Some(mask.clone()),
-        )
     }
 
     pub fn freqs_lpmm(&self) -> &[f64] {
         &self.freqs_lpmm
     }
 
-    /// The 1-D MMSE decoding filter of each bank group, from the system OTFs `h` (as `wfiris_decode::design`:
-    /// G = ⟨H*⟩S / (⟨|H|²⟩S + N), equal weights over the distances the group serves).
+    /// The 1-D MMSE decoding filter of each bank group, from the system OTFs `h` — decode's [`Wiener`] gain over
+    /// the distances the group serves, equal weights, as bank3's 2-D filters are designed.
     pub fn filters(&self, h: &[Vec<Complex64>]) -> Vec<Vec<Complex64>> {
         (0..BANK3_RANGES_IN.len())
             .map(|g| {
@@ -289,11 +252,11 @@ impl Problem {
                             return Complex64::new(1.0, 0.0);
                         }
                         let w = 1.0 / members.len() as f64;
-                        let s = self.texture[i];
-                        let num: Complex64 =
-                            members.iter().map(|&k| h[k][i].conj() * (w * s)).sum();
-                        let den: f64 = members.iter().map(|&k| w * h[k][i].norm_sqr() * s).sum();
-                        num / (den + self.noise)
+                        let mut sum = Wiener::default();
+                        for &k in &members {
+                            sum.add(h[k][i], w, self.texture[i]);
+                        }
+                        sum.gain(self.noise)
                     })
                     .collect()
             })
@@ -357,9 +320,10 @@ impl Problem {
     }
 
     pub fn evaluate(&self, params: &[f64]) -> Evaluation {
-        let mask = self.mask_phase(params);
+        let camera = self.candidate(params);
+        let mask = &camera.mask().expect("a candidate has a mask").phase;
         let m = &self.cfg;
-        let h = self.system_otf(&mask);
+        let h = self.system_otf(&camera);
         let g = self.filters(&h);
         let dec = self.decoded(&h, &g);
 
@@ -402,7 +366,10 @@ impl Problem {
         let max_rms_spot_um = self
             .distances_mm
             .iter()
-            .map(|&d| self.pupil(&mask, d).rms_spot_radius_um(fno, lambda_um))
+            .map(|&d| {
+                PupilModel::new(camera.pupil_phase(d).expect("distances checked"))
+                    .rms_spot_radius_um(fno, lambda_um)
+            })
             .fold(0.0, f64::max);
         let stats = mask.stats(self.sag_um_per_wave, self.camera.epd_mm() / 2.0, 101);
 

@@ -7,6 +7,29 @@
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
+use serde::Serialize;
+
+/// Why a search stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StopReason {
+    /// Every run's simplex spread fell below the tolerance.
+    Converged,
+    /// The evaluation budget was spent.
+    Evaluations,
+    /// The time budget was spent.
+    Time,
+}
+
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(match self {
+            StopReason::Converged => "converged",
+            StopReason::Evaluations => "evaluations",
+            StopReason::Time => "time",
+        })
+    }
+}
 
 /// How the search ran.
 #[derive(Debug, Clone, PartialEq)]
@@ -16,8 +39,7 @@ pub struct Outcome {
     /// The best point of each run, with its value.
     pub runs: Vec<(Vec<f64>, f64)>,
     pub evaluations: usize,
-    /// Why the search stopped: "converged", "evaluations" or "time".
-    pub stopped_by: &'static str,
+    pub stopped_by: StopReason,
 }
 
 /// The search's limits.
@@ -44,12 +66,12 @@ pub fn minimize(
     let mut evals = 0usize;
     let mut best = (x0.to_vec(), f64::INFINITY);
     let mut runs = Vec::new();
-    let mut stopped_by = "converged";
+    let mut stopped_by = StopReason::Converged;
     let out_of_budget = |evals: usize| {
         if evals >= budget.max_evaluations {
-            Some("evaluations")
+            Some(StopReason::Evaluations)
         } else if start.elapsed().as_secs_f64() >= budget.max_seconds {
-            Some("time")
+            Some(StopReason::Time)
         } else {
             None
         }
@@ -138,7 +160,7 @@ pub fn minimize(
         }
         simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
         runs.push(simplex[0].clone());
-        if stopped_by != "converged" {
+        if stopped_by != StopReason::Converged {
             break;
         }
     }
@@ -203,7 +225,7 @@ mod tests {
             &budget(50, 200),
             &mut |_, _| {},
         );
-        assert_eq!(out.stopped_by, "evaluations");
+        assert_eq!(out.stopped_by, StopReason::Evaluations);
         assert!(out.evaluations <= 210);
         assert_eq!(calls, out.evaluations);
         let mut sphere2 = |x: &[f64]| x.iter().map(|v| v * v).sum::<f64>();

@@ -5,59 +5,66 @@
 //! geometric RMS spot radius from the wavefront slope.
 
 use num_complex::Complex64;
-use wfiris_optics::MaskPhase;
+use wfiris_optics::{PhaseTerm, PupilPhase, SeparablePolynomial};
 
 use crate::quadrature::{composite, gauss_legendre};
 
-/// The pupil phase of a candidate at one object distance, waves over the normalised pupil.
+/// A camera's pupil phase at one object distance ([`wfiris_optics::Camera::pupil_phase`]), prepared for direct
+/// integration: the terms the fast path needs picked out, and a bound on the phase's curvature.
 #[derive(Debug, Clone)]
 pub struct PupilModel {
-    pub w020_waves: f64,
-    pub w040_waves: f64,
-    pub mask: Option<MaskPhase>,
+    phase: PupilPhase,
+    /// W020 and W040, waves, and the separable mask when the phase is defocus + spherical + at most one separable
+    /// mask (the fast path); `None` otherwise.
+    fast: Option<(f64, f64, Option<SeparablePolynomial>)>,
     /// A bound on |∂²W/∂x²| over the disk, waves: it sets how finely the integrand's oscillation is resolved.
     curvature: f64,
 }
 
 impl PupilModel {
-    pub fn new(w020_waves: f64, w040_waves: f64, mask: Option<MaskPhase>) -> Self {
-        let mask_curvature = match &mask {
-            None => 0.0,
-            Some(MaskPhase::Separable(p)) => p
-                .coefficients_waves()
-                .iter()
-                .enumerate()
-                .map(|(k, c)| (k * k.saturating_sub(1)) as f64 * c.abs())
-                .sum(),
-            Some(m) => sampled_curvature(|x, y| m.waves(x, y)),
-        };
+    pub fn new(phase: PupilPhase) -> Self {
+        let (mut w020, mut w040, mut masks, mut other) = (0.0, 0.0, Vec::new(), false);
+        let mut curvature = 0.0;
+        for term in &phase.terms {
+            match term {
+                PhaseTerm::Defocus { w020_waves } => {
+                    w020 += w020_waves;
+                    curvature += 2.0 * w020_waves.abs();
+                }
+                PhaseTerm::Spherical { w040_waves } => {
+                    w040 += w040_waves;
+                    curvature += 12.0 * w040_waves.abs();
+                }
+                PhaseTerm::Separable(p) => {
+                    masks.push(p.clone());
+                    curvature += p
+                        .coefficients_waves()
+                        .iter()
+                        .enumerate()
+                        .map(|(k, c)| (k * k.saturating_sub(1)) as f64 * c.abs())
+                        .sum::<f64>();
+                }
+                t @ PhaseTerm::Zernike(_) => {
+                    other = true;
+                    curvature += sampled_curvature(|x, y| t.waves(x, y));
+                }
+            }
+        }
+        let fast = (!other && masks.len() <= 1).then(|| (w020, w040, masks.pop()));
         Self {
-            w020_waves,
-            w040_waves,
-            mask,
-            curvature: 2.0 * w020_waves.abs() + 12.0 * w040_waves.abs() + mask_curvature,
+            phase,
+            fast,
+            curvature,
         }
     }
 
     /// Phase in waves at (x, y).
     pub fn waves(&self, x: f64, y: f64) -> f64 {
-        let r2 = x * x + y * y;
-        self.w020_waves * r2
-            + self.w040_waves * r2 * r2
-            + self.mask.as_ref().map_or(0.0, |m| m.waves(x, y))
+        self.phase.waves(x, y)
     }
 
     fn separable(&self) -> bool {
-        !matches!(self.mask, Some(MaskPhase::Zernike(_)))
-    }
-
-    /// `Some(mask)` when the phase is separable apart from W040 (the clear pupil: `Some(None)`).
-    fn separable_mask(&self) -> Option<Option<&wfiris_optics::SeparablePolynomial>> {
-        match &self.mask {
-            None => Some(None),
-            Some(MaskPhase::Separable(p)) => Some(Some(p)),
-            Some(MaskPhase::Zernike(_)) => None,
-        }
+        self.fast.is_some()
     }
 
     /// The OTF along fx at shear `s` (normalised frequency f/f_c = s/2), phase referred to the chief ray, with the
@@ -94,17 +101,19 @@ impl PupilModel {
         };
         let tau = std::f64::consts::TAU;
         let mut acc = Complex64::new(0.0, 0.0);
-        if let Some(sep) = self.separable_mask() {
+        if let Some((w2, w4, sep)) = &self.fast {
             // f(x) + g(y): g cancels; W020's and W040's differences are −2xs·W020 and −2xs(2x² + s²/2 + 2y²)·W040,
             // so the y integral is ∫ exp(−iβy²) dy over [−Y, Y], β = 8π·W040·x·s, by its power series.
-            let (w2, w4) = (self.w020_waves, self.w040_waves);
+            let (w2, w4) = (*w2, *w4);
             for &(x, wx) in &xs {
                 let edge = 1.0 - (x.abs() + s / 2.0).powi(2);
                 if edge <= 0.0 {
                     continue;
                 }
                 let half = edge.sqrt();
-                let a = sep.map_or(0.0, |p| p.f(x - s / 2.0) - p.f(x + s / 2.0))
+                let a = sep
+                    .as_ref()
+                    .map_or(0.0, |p| p.f(x - s / 2.0) - p.f(x + s / 2.0))
                     - 2.0 * x * s * w2
                     - 2.0 * x * s * (2.0 * x * x + s * s / 2.0) * w4;
                 let beta = 4.0 * tau * w4 * x * s;
@@ -201,11 +210,16 @@ fn sampled_curvature(w: impl Fn(f64, f64) -> f64) -> f64 {
 mod tests {
     use super::*;
     use wfiris_optics::otf::diffraction_limited_mtf;
-    use wfiris_optics::SeparablePolynomial;
+
+    fn model(w020_waves: f64, mask: Option<SeparablePolynomial>) -> PupilModel {
+        let mut terms = vec![PhaseTerm::Defocus { w020_waves }];
+        terms.extend(mask.map(PhaseTerm::Separable));
+        PupilModel::new(PupilPhase::new(terms))
+    }
 
     #[test]
     fn a_clear_pupil_gives_the_diffraction_limited_mtf() {
-        let p = PupilModel::new(0.0, 0.0, None);
+        let p = model(0.0, None);
         for nu in [0.0, 0.1, 0.3, 0.5, 0.8, 0.95] {
             let got = p.otf_x(2.0 * nu);
             assert!(
@@ -221,12 +235,11 @@ mod tests {
     fn rms_spot_radii_match_the_ray_aberration_integrals() {
         // Defocus: ∂W/∂x = 2·W020·x, ⟨x²⟩ = 1/4 on the disk: RMS radius = 2F#λ·√2·W020.
         let (fno, lambda) = (3.5, 0.78);
-        let p = PupilModel::new(5.0, 0.0, None);
+        let p = model(5.0, None);
         let want = 2.0 * fno * lambda * 2f64.sqrt() * 5.0;
         assert!((p.rms_spot_radius_um(fno, lambda) / want - 1.0).abs() < 1e-6);
         // Cubic a(x³ + y³): var(∂W/∂x) = 9a²(⟨x⁴⟩ − ⟨x²⟩²) = 9a²/16 per axis.
-        let cubic = MaskPhase::Separable(SeparablePolynomial::cubic(19.6));
-        let p = PupilModel::new(0.0, 0.0, Some(cubic));
+        let p = model(0.0, Some(SeparablePolynomial::cubic(19.6)));
         let want = 2.0 * fno * lambda * (2.0 * 9.0 * 19.6f64.powi(2) / 16.0).sqrt();
         assert!((p.rms_spot_radius_um(fno, lambda) / want - 1.0).abs() < 1e-6);
     }

@@ -1,7 +1,7 @@
 //! The integrated OTF against the FFT optics model (two independent computations of the same physics).
 
 use wfiris_design::otf::PupilModel;
-use wfiris_optics::spec::{CameraSpec, MaskSpec};
+use wfiris_optics::spec::{CameraSpec, MaskKind, MaskSpec, MaskUnit};
 use wfiris_optics::units::MM_PER_IN;
 use wfiris_optics::Camera;
 
@@ -11,11 +11,7 @@ fn check(camera: &Camera, distances_in: &[f64]) {
     for &d_in in distances_in {
         let d = d_in * MM_PER_IN;
         let fft = camera.psf(d).unwrap().otf_x(&freqs);
-        let model = PupilModel::new(
-            camera.w020_waves(d).unwrap(),
-            camera.w040_waves(d).unwrap(),
-            camera.mask().map(|m| m.phase.clone()),
-        );
+        let model = PupilModel::new(camera.pupil_phase(d).unwrap());
         for (f, want) in freqs.iter().zip(fft) {
             let got = model.otf_x(2.0 * f / fc);
             assert!(
@@ -59,9 +55,9 @@ fn integrated_otf_matches_the_fft_model_for_a_zernike_mask() {
     coefficients[9] = -2.0;
     coefficients[12] = 1.5;
     spec.mask = Some(MaskSpec {
-        kind: "zernike".into(),
+        kind: MaskKind::Zernike,
         coefficients,
-        unit: "waves".into(),
+        unit: MaskUnit::Waves,
         reference_wavelength_nm: None,
         material: "PMMA".into(),
         decenter: Vec::new(),

@@ -233,31 +233,31 @@ impl Draw for LineChart {
                     let color = s
                         .color
                         .map_or(PALETTE[i % PALETTE.len()], |[r, g, b]| RGBColor(r, g, b));
-                    let pts: Vec<(f64, f64)> = s
-                        .points
-                        .iter()
-                        .cloned()
-                        .filter(|p| {
-                            p.0.is_finite()
-                                && p.1.is_finite()
-                                && (!self.log_x || p.0 > 0.0)
-                                && (!self.log_y || p.1 > 0.0)
-                        })
-                        .collect();
-                    let style = color.stroke_width(2);
-                    let anno = if s.dashed {
-                        chart
-                            .draw_series(DashedLineSeries::new(pts.clone(), 6, 4, style))
-                            .map_err(err)?
-                    } else {
-                        chart
-                            .draw_series(LineSeries::new(pts.clone(), style))
-                            .map_err(err)?
+                    // A non-finite point breaks the line: each finite run is drawn on its own.
+                    let visible = |p: &(f64, f64)| {
+                        p.0.is_finite()
+                            && p.1.is_finite()
+                            && (!self.log_x || p.0 > 0.0)
+                            && (!self.log_y || p.1 > 0.0)
                     };
-                    if !s.label.is_empty() {
-                        anno.label(s.label.clone()).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-                        });
+                    let runs = finite_runs(&s.points, visible);
+                    let pts: Vec<(f64, f64)> = runs.iter().flatten().copied().collect();
+                    let style = color.stroke_width(2);
+                    for (k, run) in runs.into_iter().enumerate() {
+                        let anno = if s.dashed {
+                            chart
+                                .draw_series(DashedLineSeries::new(run, 6, 4, style))
+                                .map_err(err)?
+                        } else {
+                            chart
+                                .draw_series(LineSeries::new(run, style))
+                                .map_err(err)?
+                        };
+                        if k == 0 && !s.label.is_empty() {
+                            anno.label(s.label.clone()).legend(move |(x, y)| {
+                                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                            });
+                        }
                     }
                     if s.markers {
                         chart
@@ -421,6 +421,26 @@ impl Draw for HeatMap {
     }
 }
 
+/// The runs of consecutive points that pass `visible`: a point that does not (NaN, say) ends a run.
+fn finite_runs(
+    points: &[(f64, f64)],
+    visible: impl Fn(&(f64, f64)) -> bool,
+) -> Vec<Vec<(f64, f64)>> {
+    let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut current = Vec::new();
+    for p in points {
+        if visible(p) {
+            current.push(*p);
+        } else if !current.is_empty() {
+            runs.push(std::mem::take(&mut current));
+        }
+    }
+    if !current.is_empty() {
+        runs.push(current);
+    }
+    runs
+}
+
 /// Writes `values` (row-major, `width`×`height`, first row at the top) as an 8-bit grey PNG, mapping `lo..hi` to
 /// 0..255 (clamped).
 pub fn write_grey_png(
@@ -482,6 +502,20 @@ mod tests {
         map.render(&dir.join("m.svg")).unwrap();
         map.render(&dir.join("m.png")).unwrap();
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_nan_point_breaks_the_line() {
+        let pts = [
+            (0.0, 1.0),
+            (1.0, f64::NAN),
+            (2.0, 2.0),
+            (3.0, 3.0),
+            (4.0, f64::INFINITY),
+        ];
+        let runs = finite_runs(&pts, |p| p.1.is_finite());
+        assert_eq!(runs, vec![vec![(0.0, 1.0)], vec![(2.0, 2.0), (3.0, 3.0)]]);
+        assert!(finite_runs(&[(0.0, f64::NAN)], |p| p.1.is_finite()).is_empty());
     }
 
     #[test]

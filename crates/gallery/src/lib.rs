@@ -1,13 +1,31 @@
 //! The enrolment gallery: iris templates in one SQLite file (WAL journal, full sync), one transaction per
 //! enrolment so that an interrupted enrolment stores nothing of itself and loses nothing stored before.
 //!
-//! ```no_run
-//! use wfiris_gallery::{Eye, Gallery};
-//! let mut g = Gallery::open(std::path::Path::new("gallery.db")).unwrap();
-//! for row in g.list().unwrap() {
-//!     println!("{} {:?}: {} templates", row.subject, row.eye, row.templates);
-//! }
+//! A [`Gallery`] stores [`Template`]s per subject and [`Eye`] ([`Gallery::enroll`]) and gives them back as
+//! [`StoredTemplate`]s; [`matching::verify`] (1:1) and [`matching::identify`] (1:N) compare a probe with them.
+//!
 //! ```
+//! use wfiris_gallery::{matching, Eye, Gallery};
+//! use wfiris_iris::template::Template;
+//! use wfiris_iris::{IrisCode, MatchConfig, Probe};
+//!
+//! let path = std::env::temp_dir().join(format!("wfiris-doc-{}.db", std::process::id()));
+//! let mut g = Gallery::open(&path).unwrap();
+//! // A code with every bit valid, alternating ones and zeros.
+//! let mut code = IrisCode::new(8, 128, 2);
+//! for r in 0..8 { for c in 0..128 { for b in 0..2 { code.set(r, c, b, (r + c + b) % 2 == 0, true); } } }
+//! let t = Template { encoder: "doc".into(), code: code.clone() };
+//! g.enroll("alice", Eye::Left, &[("a.png".into(), t)]).unwrap();
+//! let stored = g.templates(Some("alice"), None).unwrap();
+//! let cfg = MatchConfig::default();
+//! let v = matching::verify("alice", &stored, &Probe::new(&code, cfg.max_shift), "doc", &cfg).unwrap();
+//! assert!(v.accepted && v.score == 1.0);
+//! // Codes of another encoder are not compared.
+//! assert!(matching::verify("alice", &stored, &Probe::new(&code, 0), "other", &cfg).is_err());
+//! std::fs::remove_file(&path).ok();
+//! ```
+
+pub mod matching;
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -38,6 +56,9 @@ pub enum GalleryError {
     },
     #[error("{path}: {reason}")]
     Database { path: PathBuf, reason: String },
+    /// A stored template cannot be compared with the probe (another encoder, another size).
+    #[error("template {row}: {reason}")]
+    Incompatible { row: i64, reason: String },
 }
 
 pub type Result<T> = std::result::Result<T, GalleryError>;

@@ -9,6 +9,12 @@ pub enum IrisError {
     /// The image was read but holds no usable eye; `reason` says why.
     #[error("{origin}: not usable as an eye image: {reason}")]
     Refused { origin: String, reason: String },
+    /// A file other than an image could not be read.
+    #[error("{path}: {reason}")]
+    File { path: String, reason: String },
+    /// A recognition settings file could not be read as settings.
+    #[error(transparent)]
+    Config(#[from] wfiris_config::ConfigError),
     /// A parameter is out of range.
     #[error("{field}: {reason}")]
     InvalidParameter { field: String, reason: String },

@@ -9,6 +9,7 @@ use wfiris_image::ImageError;
 
 use crate::code::{IrisCode, Probe};
 use crate::error::{IrisError, Result};
+use crate::metrics::{d_prime, mean_std, Roc};
 use crate::pipeline::Pipeline;
 
 /// The image files of a dataset: (eye folder name, path), sorted.
@@ -163,7 +164,7 @@ pub fn evaluate(pipeline: &Pipeline, images: &[EnrolledImage]) -> Result<Evaluat
         .collect();
     let (gm, gs) = mean_std(&genuine);
     let (im, is) = mean_std(&impostor);
-    let d_prime = (gm - im).abs() / ((gs * gs + is * is) / 2.0).sqrt().max(1e-12);
+    let d_prime = d_prime(&genuine, &impostor);
     let roc = Roc::new(&genuine, genuine_failed, &impostor);
     let (eer, eer_threshold) = roc.eer();
     let mut fnmr_at_fmr = std::collections::BTreeMap::new();
@@ -194,105 +195,4 @@ pub fn evaluate(pipeline: &Pipeline, images: &[EnrolledImage]) -> Result<Evaluat
         genuine_scores: genuine,
         impostor_scores: impostor,
     })
-}
-
-fn mean_std(v: &[f64]) -> (f64, f64) {
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let m = v.iter().sum::<f64>() / v.len() as f64;
-    let var =
-        v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / v.len().max(2).saturating_sub(1) as f64;
-    (m, var.sqrt())
-}
-
-/// Error rates as functions of the threshold t (accept when s ≥ t). Genuine comparisons that could not be made
-/// count as false non-matches at every threshold.
-#[derive(Debug, Clone)]
-pub struct Roc {
-    genuine: Vec<f64>,
-    genuine_failed: usize,
-    impostor: Vec<f64>,
-}
-
-impl Roc {
-    pub fn new(genuine: &[f64], genuine_failed: usize, impostor: &[f64]) -> Self {
-        let mut g = genuine.to_vec();
-        let mut i = impostor.to_vec();
-        g.sort_by(f64::total_cmp);
-        i.sort_by(f64::total_cmp);
-        Self {
-            genuine: g,
-            genuine_failed,
-            impostor: i,
-        }
-    }
-
-    /// Fraction of impostor scores ≥ t.
-    pub fn fmr(&self, t: f64) -> f64 {
-        let below = self.impostor.partition_point(|&s| s < t);
-        (self.impostor.len() - below) as f64 / self.impostor.len().max(1) as f64
-    }
-
-    /// Fraction of genuine comparisons rejected at t (scores < t, plus failed comparisons).
-    pub fn fnmr(&self, t: f64) -> f64 {
-        let below = self.genuine.partition_point(|&s| s < t);
-        (below + self.genuine_failed) as f64
-            / (self.genuine.len() + self.genuine_failed).max(1) as f64
-    }
-
-    fn thresholds(&self) -> Vec<f64> {
-        let mut t: Vec<f64> = self.genuine.iter().chain(&self.impostor).copied().collect();
-        t.push(f64::INFINITY);
-        t.sort_by(f64::total_cmp);
-        t.dedup();
-        t
-    }
-
-    /// Equal error rate and its threshold: where FMR and FNMR cross (the mean of the two at the closest threshold).
-    pub fn eer(&self) -> (f64, f64) {
-        let mut best = (f64::INFINITY, 0.5, 0.0);
-        for t in self.thresholds() {
-            let (a, b) = (self.fmr(t), self.fnmr(t));
-            if (a - b).abs() < best.0 {
-                best = ((a - b).abs(), (a + b) / 2.0, t);
-            }
-        }
-        (best.1, best.2)
-    }
-
-    /// FNMR at the lowest threshold whose FMR is ≤ `fmr`.
-    pub fn fnmr_at_fmr(&self, fmr: f64) -> f64 {
-        self.thresholds()
-            .into_iter()
-            .find(|&t| self.fmr(t) <= fmr)
-            .map_or(1.0, |t| self.fnmr(t))
-    }
-
-    /// The DET curve: (FMR, FNMR) at every distinct threshold.
-    pub fn det(&self) -> Vec<(f64, f64)> {
-        self.thresholds()
-            .into_iter()
-            .map(|t| (self.fmr(t), self.fnmr(t)))
-            .collect()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn separated_scores_have_zero_error_and_overlap_is_measured() {
-        let roc = Roc::new(&[0.6, 0.7, 0.8], 0, &[0.0, 0.1, 0.2]);
-        assert_eq!(roc.eer().0, 0.0);
-        assert_eq!(roc.fnmr_at_fmr(1e-3), 0.0);
-        // One genuine below every impostor: FNMR 1/3 until the threshold passes all impostors.
-        let roc = Roc::new(&[-0.1, 0.7, 0.8], 0, &[0.0, 0.1, 0.2]);
-        assert!((roc.fnmr_at_fmr(1e-3) - 1.0 / 3.0).abs() < 1e-12);
-        assert_eq!(roc.fmr(0.15), 1.0 / 3.0);
-        // Failed genuine comparisons count against FNMR at every threshold.
-        let roc = Roc::new(&[0.9], 1, &[0.0]);
-        assert_eq!(roc.fnmr(-10.0), 0.5);
-    }
 }

@@ -9,13 +9,14 @@ pub mod code;
 pub mod encoder;
 pub mod error;
 pub mod evaluate;
+pub mod metrics;
 pub mod normalize;
 pub mod pipeline;
 pub mod segment;
 pub mod template;
 
 pub use code::{compare, IrisCode, MatchConfig, MatchScore, Probe};
-pub use encoder::{Encoder, EncoderConfig};
+pub use encoder::{Encoder, EncoderConfig, EncoderKind};
 pub use error::{IrisError, Result};
 pub use normalize::{normalize, NormalizeConfig, Texture};
 pub use pipeline::{Encoded, IrisConfig, Pipeline};

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::code::{IrisCode, MatchConfig};
 use crate::encoder::{Encoder, EncoderConfig};
-use crate::error::Result;
+use crate::error::{IrisError, Result};
 use crate::normalize::{normalize, NormalizeConfig, Texture};
 use crate::segment::{segment, SegmentConfig, Segmentation};
 use wfiris_image::GreyImage;
@@ -19,6 +19,22 @@ pub struct IrisConfig {
     pub normalize: NormalizeConfig,
     pub encoder: EncoderConfig,
     pub matching: MatchConfig,
+}
+
+impl IrisConfig {
+    /// Reads a recognition settings file (TOML; docs/recognition.md); `origin` (a path, say) starts error messages.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self> {
+        Ok(wfiris_config::from_toml(text, origin)?)
+    }
+
+    /// Reads a recognition settings file from disk.
+    pub fn from_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| IrisError::File {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        Self::from_toml(&text, &path.display().to_string())
+    }
 }
 
 /// One image, encoded, with what was found on the way.

@@ -9,7 +9,7 @@ use crate::material::Material;
 use crate::otf::{pixel_mtf, OtfEngine};
 use crate::psf::{Psf, PsfEngine};
 use crate::pupil::{PhaseTerm, PupilPhase};
-use crate::spec::{CameraSpec, MaskSpec, SphericalSpec};
+use crate::spec::{CameraSpec, MaskKind, MaskSpec, MaskUnit, SphericalSpec};
 use crate::units::{format_length, parse_length_mm, LengthUnit};
 use crate::zernike::ZernikeSeries;
 
@@ -253,6 +253,19 @@ impl Camera {
         Ok(PupilPhase::new(terms))
     }
 
+    /// The same lens, sensor and sampling with another mask, or none: the camera a mask design evaluates (the PSF
+    /// engines are shared, nothing is re-planned). The mask is checked as a camera file's is, and [`Self::spec`]
+    /// carries it.
+    pub fn with_mask(&self, mask: Option<MaskSpec>) -> Result<Camera> {
+        let mut out = self.clone();
+        out.mask = mask
+            .as_ref()
+            .map(|m| parse_mask(m, self.wavelength_nm, self.efl_mm / self.f_number / 2.0))
+            .transpose()?;
+        out.spec.mask = mask;
+        Ok(out)
+    }
+
     /// The PSF engine for this camera's sampling, planned when the camera was built.
     pub fn psf_engine(&self) -> &PsfEngine {
         &self.psf_engine
@@ -323,15 +336,6 @@ fn parse_spherical(s: &SphericalSpec) -> Result<Spherical> {
 }
 
 fn parse_mask(m: &MaskSpec, wavelength_nm: f64, pupil_radius_mm: f64) -> Result<Mask> {
-    if m.kind != "separable-polynomial" && m.kind != "zernike" {
-        return Err(OpticsError::field(
-            "mask.kind",
-            format!(
-                "unknown mask kind '{}' (known: separable-polynomial, zernike)",
-                m.kind
-            ),
-        ));
-    }
     if m.coefficients.len() > 64 {
         return Err(OpticsError::field(
             "mask.coefficients",
@@ -343,8 +347,8 @@ fn parse_mask(m: &MaskSpec, wavelength_nm: f64, pupil_radius_mm: f64) -> Result<
     }
     let material = Material::parse("mask.material", &m.material)?;
     let sag_um_per_wave = material.waves_to_sag_um(1.0, wavelength_nm);
-    let to_working_waves = match m.unit.as_str() {
-        "waves" => {
+    let to_working_waves = match m.unit {
+        MaskUnit::Waves => {
             let reference_nm = match m.reference_wavelength_nm {
                 Some(l) => positive("mask.reference_wavelength_nm", l)?,
                 None => wavelength_nm,
@@ -352,14 +356,7 @@ fn parse_mask(m: &MaskSpec, wavelength_nm: f64, pupil_radius_mm: f64) -> Result<
             // Same sag, seen at the working wavelength.
             material.waves_to_sag_um(1.0, reference_nm) / sag_um_per_wave
         }
-        "sag-um" => 1.0 / sag_um_per_wave,
-        other => {
-            return Err(OpticsError::UnknownUnit {
-                field: "mask.unit".into(),
-                unit: other.into(),
-                known: "waves, sag-um",
-            })
-        }
+        MaskUnit::SagUm => 1.0 / sag_um_per_wave,
     };
     let working: Vec<f64> = m
         .coefficients
@@ -379,10 +376,11 @@ fn parse_mask(m: &MaskSpec, wavelength_nm: f64, pupil_radius_mm: f64) -> Result<
             ))
         }
     };
-    let phase = if m.kind == "zernike" {
-        MaskPhase::Zernike(ZernikeSeries::new(working).decentered(dx, dy))
-    } else {
-        MaskPhase::Separable(SeparablePolynomial::new(working).decentered(dx, dy))
+    let phase = match m.kind {
+        MaskKind::Zernike => MaskPhase::Zernike(ZernikeSeries::new(working).decentered(dx, dy)),
+        MaskKind::SeparablePolynomial => {
+            MaskPhase::Separable(SeparablePolynomial::new(working).decentered(dx, dy))
+        }
     };
     Ok(Mask {
         phase,
@@ -473,7 +471,7 @@ mod tests {
             .coefficients_waves()[3];
         assert!((a - 19.6).abs() < 0.1, "{a}");
         let m = spec.mask.as_mut().unwrap();
-        m.unit = "sag-um".into();
+        m.unit = MaskUnit::SagUm;
         m.coefficients = vec![0.0, 0.0, 0.0, 31.5];
         let c = Camera::from_spec(&spec).unwrap();
         assert!((c.mask_stats().unwrap().pv_sag_um - 63.0).abs() < 1e-6);
@@ -541,10 +539,6 @@ mod tests {
         spec.mask.as_mut().unwrap().coefficients[3] = f64::NAN;
         let e = Camera::from_spec(&spec).unwrap_err().to_string();
         assert!(e.starts_with("mask.coefficients[3]"), "{e}");
-        spec.mask.as_mut().unwrap().coefficients[3] = 1.0;
-        spec.mask.as_mut().unwrap().unit = "radians".into();
-        let e = Camera::from_spec(&spec).unwrap_err().to_string();
-        assert!(e.starts_with("mask.unit") && e.contains("radians"), "{e}");
     }
 
     #[test]

@@ -42,3 +42,39 @@ pub fn through_focus(
         })
         .collect())
 }
+
+/// The MTF along fx at one object distance, for a table.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MtfRow {
+    pub distance_mm: f64,
+    pub w020_waves: f64,
+    pub w040_waves: f64,
+    /// At each of the table's frequencies.
+    pub mtf: Vec<f64>,
+}
+
+/// The MTF along fx (fy = 0) at `freqs_lpmm` through focus, optics alone or × the pixel aperture's MTF.
+pub fn mtf_table(
+    camera: &Camera,
+    distances_mm: &[f64],
+    freqs_lpmm: &[f64],
+    pixel: bool,
+) -> Result<Vec<MtfRow>> {
+    through_focus(camera, distances_mm, false)?
+        .iter()
+        .map(|p| {
+            let mut mtf = p.psf.mtf_x(freqs_lpmm);
+            if pixel {
+                for (m, &f) in mtf.iter_mut().zip(freqs_lpmm) {
+                    *m *= camera.pixel_mtf(f);
+                }
+            }
+            Ok(MtfRow {
+                distance_mm: p.distance_mm,
+                w020_waves: p.w020_waves,
+                w040_waves: camera.w040_waves(p.distance_mm)?,
+                mtf,
+            })
+        })
+        .collect()
+}

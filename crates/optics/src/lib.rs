@@ -36,11 +36,11 @@ pub mod zernike;
 
 pub use camera::{Camera, Mask, Sensor};
 pub use error::{OpticsError, Result};
-pub use focus::{through_focus, FocusPlane};
+pub use focus::{mtf_table, through_focus, FocusPlane, MtfRow};
 pub use mask::{MaskPhase, MaskStats, SeparablePolynomial};
 pub use material::Material;
 pub use otf::{Otf2d, OtfEngine};
 pub use psf::{Psf, PsfEngine, PsfWorkspace};
 pub use pupil::{PhaseTerm, PupilPhase};
-pub use spec::CameraSpec;
+pub use spec::{CameraSpec, MaskKind, MaskSpec, MaskUnit};
 pub use zernike::ZernikeSeries;

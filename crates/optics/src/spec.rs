@@ -62,17 +62,50 @@ impl SphericalSpec {
     }
 }
 
+/// The family of a phase mask.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MaskKind {
+    /// `"separable-polynomial"`: f(x) + f(y), x, y normalised to the pupil radius (the paper's family, Sec. 5.B).
+    SeparablePolynomial,
+    /// `"zernike"`: Σ c_j Z_j, Noll ordering and normalisation (unit RMS).
+    Zernike,
+}
+
+impl MaskKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MaskKind::SeparablePolynomial => "separable-polynomial",
+            MaskKind::Zernike => "zernike",
+        }
+    }
+}
+
+impl std::fmt::Display for MaskKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.as_str())
+    }
+}
+
+/// What a mask's coefficients measure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MaskUnit {
+    /// `"waves"`: phase, at the reference wavelength.
+    Waves,
+    /// `"sag-um"`: surface sag of the mask's material, µm.
+    SagUm,
+}
+
 /// A phase mask in the pupil.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaskSpec {
-    /// `"separable-polynomial"`: f(x) + f(y), x, y normalised to the pupil radius; or `"zernike"`: Σ c_j Z_j, Noll
-    /// ordering and normalisation (unit RMS), `coefficients[i]` multiplying Z_{i+1}.
-    pub kind: String,
-    /// Separable: ascending, `coefficients[k]` multiplies x^k. Zernike: by Noll index from Z1.
+    pub kind: MaskKind,
+    /// Separable: ascending, `coefficients[k]` multiplies x^k. Zernike: `coefficients[i]` multiplies Z_{i+1} (Noll).
     pub coefficients: Vec<f64>,
-    /// `"waves"` (phase, at `reference_wavelength_nm`) or `"sag-um"` (surface sag of `material`, µm).
-    pub unit: String,
+    /// `waves` (phase, at `reference_wavelength_nm`) or `sag-um` (surface sag of `material`, µm).
+    pub unit: MaskUnit,
     /// Wavelength the phase coefficients are given at (unit = "waves"); defaults to the lens wavelength.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reference_wavelength_nm: Option<f64>,
@@ -213,9 +246,9 @@ impl CameraSpec {
                             57 waves PV at 546 nm (paper Sec. 4)"
             .into();
         spec.mask = Some(MaskSpec {
-            kind: "separable-polynomial".into(),
+            kind: MaskKind::SeparablePolynomial,
             coefficients: vec![0.0, 0.0, 0.0, 19.6],
-            unit: "waves".into(),
+            unit: MaskUnit::Waves,
             reference_wavelength_nm: Some(780.0),
             material: "PMMA".into(),
             decenter: Vec::new(),
@@ -233,11 +266,11 @@ impl CameraSpec {
                             design file): 33 µm PV of PMMA, within the 40 µm fabrication limit"
                 .into();
         spec.mask = Some(MaskSpec {
-            kind: "separable-polynomial".into(),
+            kind: MaskKind::SeparablePolynomial,
             coefficients: vec![
                 0.0, 0.0, 4.027778, 12.01533, -0.415107, -1.947395, 0.0, 0.348811,
             ],
-            unit: "waves".into(),
+            unit: MaskUnit::Waves,
             reference_wavelength_nm: Some(780.0),
             material: "PMMA".into(),
             decenter: Vec::new(),
@@ -261,18 +294,9 @@ impl CameraSpec {
 
     /// Parses a camera file's text; `origin` (a path, say) prefixes error messages.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self> {
-        toml::from_str(text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
-            let reason = e.message().replace('\n', " ");
-            OpticsError::Parse {
-                origin: match line {
-                    Some(l) => format!("{origin}: line {l}"),
-                    None => origin.to_string(),
-                },
-                reason,
-            }
+        wfiris_config::from_toml(text, origin).map_err(|e| OpticsError::Parse {
+            origin: e.origin,
+            reason: e.reason,
         })
     }
 
@@ -307,6 +331,25 @@ impl CameraSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bad_value_names_its_line_and_field() {
+        let text = CameraSpec::wfc_cubic()
+            .to_toml()
+            .replace("unit = \"waves\"", "unit = \"radians\"");
+        let e = CameraSpec::from_toml(&text, "cam.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("cam.toml: line"), "{e}");
+        assert!(e.contains("(mask.unit)") && e.contains("radians"), "{e}");
+        let text = CameraSpec::wfc_cubic()
+            .to_toml()
+            .replace("separable-polynomial", "spline");
+        let e = CameraSpec::from_toml(&text, "cam.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("(mask.kind)") && e.contains("spline"), "{e}");
+    }
 
     #[test]
     fn presets_round_trip_through_toml() {

@@ -345,6 +345,79 @@ pub fn eye_folder(person: u32, side: Side) -> String {
     format!("{person:03}{}", side.letter())
 }
 
+/// Most persons [`write_dataset`] writes.
+pub const MAX_IDENTITIES: u32 = 100_000;
+/// Most images per eye [`write_dataset`] writes.
+pub const MAX_IMAGES_PER_EYE: u32 = 1000;
+
+/// Why a synthetic dataset could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum SynthError {
+    #[error("{field}: {reason}")]
+    Invalid { field: &'static str, reason: String },
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: std::path::PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Image(#[from] wfiris_image::ImageError),
+}
+
+/// Writes `identities` persons × both eyes × `images_per_eye` images into `out` in the evaluation layout (one folder
+/// per eye, [`eye_folder`]): `<eye>_<k>.png` and its ground truth `<eye>_<k>.json`, k = 1..=images_per_eye, on all
+/// cores; `progress` is called after each image. Returns the number of eyes written.
+pub fn write_dataset(
+    out: &std::path::Path,
+    identities: u32,
+    images_per_eye: u32,
+    seed: u64,
+    progress: &(dyn Fn() + Sync),
+) -> Result<usize, SynthError> {
+    use rayon::prelude::*;
+    for (field, v, max) in [
+        ("identities", identities, MAX_IDENTITIES),
+        ("images_per_eye", images_per_eye, MAX_IMAGES_PER_EYE),
+    ] {
+        if v == 0 || v > max {
+            return Err(SynthError::Invalid {
+                field,
+                reason: format!("must be in 1..={max}, got {v}"),
+            });
+        }
+    }
+    let scene = SceneConfig {
+        seed,
+        ..SceneConfig::default()
+    };
+    let jobs: Vec<(u32, Side)> = (1..=identities)
+        .flat_map(|p| [(p, Side::Left), (p, Side::Right)])
+        .collect();
+    jobs.par_iter()
+        .try_for_each(|&(person, side)| -> Result<(), SynthError> {
+            let eye = EyeIdentity::new(seed, person, side);
+            let dir = out.join(eye_folder(person, side));
+            std::fs::create_dir_all(&dir).map_err(|source| SynthError::Io {
+                path: dir.clone(),
+                source,
+            })?;
+            for k in 1..=images_per_eye {
+                let (img, truth) = render(&eye, k, &scene);
+                let stem = format!("{}_{k}", eye_folder(person, side));
+                img.save_png(&dir.join(format!("{stem}.png")))?;
+                let json = dir.join(format!("{stem}.json"));
+                let text =
+                    serde_json::to_string_pretty(&truth).expect("plain data serialises") + "\n";
+                std::fs::write(&json, text)
+                    .map_err(|source| SynthError::Io { path: json, source })?;
+                progress();
+            }
+            Ok(())
+        })?;
+    Ok(jobs.len())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -35,12 +35,52 @@ pub trait Encoder: Send + Sync {
     fn encode(&self, texture: &Texture) -> IrisCode;
 }
 
+/// The encoders: spelled `log-gabor`, `gabor`, `hilbert` in files and on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EncoderKind {
+    /// Masek's 1-D log-Gabor ([`LogGabor`]).
+    LogGabor,
+    /// Daugman's 2-D Gabor ([`Gabor`]).
+    Gabor,
+    /// The paper's Hilbert-transform code ([`Hilbert`]).
+    Hilbert,
+}
+
+impl EncoderKind {
+    pub const ALL: [EncoderKind; 3] = [Self::LogGabor, Self::Gabor, Self::Hilbert];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::LogGabor => "log-gabor",
+            Self::Gabor => "gabor",
+            Self::Hilbert => "hilbert",
+        }
+    }
+}
+
+impl std::fmt::Display for EncoderKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.as_str())
+    }
+}
+
+impl std::str::FromStr for EncoderKind {
+    type Err = String;
+
+    fn from_str(text: &str) -> std::result::Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.as_str() == text)
+            .ok_or_else(|| format!("unknown encoder '{text}' (known: {ENCODERS})"))
+    }
+}
+
 /// Which encoder, and its settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct EncoderConfig {
-    /// `log-gabor`, `gabor` or `hilbert`.
-    pub kind: String,
+    pub kind: EncoderKind,
     /// Code length in bits: 2048, 4096, 8192 or 16384.
     pub code_bits: usize,
     /// Centre frequency of the (finest) band, cycles per revolution of the iris.
@@ -54,7 +94,7 @@ pub struct EncoderConfig {
 impl Default for EncoderConfig {
     fn default() -> Self {
         Self {
-            kind: "log-gabor".into(),
+            kind: EncoderKind::LogGabor,
             code_bits: 2048,
             cycles_per_revolution: 16.0,
             fragile_fraction: 0.2,
@@ -117,16 +157,10 @@ impl EncoderConfig {
             min_valid_fraction: self.min_valid_fraction,
         };
         let f0 = self.cycles_per_revolution;
-        Ok(match self.kind.as_str() {
-            "log-gabor" => Box::new(LogGabor::new(grid, f0, 0.5)),
-            "gabor" => Box::new(Gabor::new(grid, f0, 0.45)),
-            "hilbert" => Box::new(Hilbert::new(grid, f0)),
-            other => {
-                return Err(IrisError::param(
-                    "encoder.kind",
-                    format!("unknown encoder '{other}' (known: {ENCODERS})"),
-                ))
-            }
+        Ok(match self.kind {
+            EncoderKind::LogGabor => Box::new(LogGabor::new(grid, f0, 0.5)),
+            EncoderKind::Gabor => Box::new(Gabor::new(grid, f0, 0.45)),
+            EncoderKind::Hilbert => Box::new(Hilbert::new(grid, f0)),
         })
     }
 }

@@ -2,14 +2,16 @@
 
 use std::path::Path;
 
+use wfiris_image::GreyImage;
 use wfiris_iris::segment::{MASK_LASH, MASK_SPECULAR};
-use wfiris_iris::{Encoded, GreyImage};
+use wfiris_iris::Encoded;
 
-use crate::error::{write_error, CliResult};
+use crate::error::{ReportError, Result};
 
-/// Writes `<stem>-overlay.png` and `<stem>-texture.png` into `dir`.
-pub fn write_debug(dir: &Path, stem: &str, img: &GreyImage, enc: &Encoded) -> CliResult {
-    std::fs::create_dir_all(dir).map_err(|e| write_error(dir, e))?;
+/// Writes `<stem>-overlay.png` (pupil green, limbus red, eyelids blue, lashes yellow, reflections magenta) and
+/// `<stem>-texture.png` into `dir`.
+pub fn write_debug(dir: &Path, stem: &str, img: &GreyImage, enc: &Encoded) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| ReportError::io(dir, e))?;
     let (w, h) = (img.width(), img.height());
     let mut rgb = image::RgbImage::new(w as u32, h as u32);
     let seg = &enc.segmentation;
@@ -45,11 +47,14 @@ pub fn write_debug(dir: &Path, stem: &str, img: &GreyImage, enc: &Encoded) -> Cl
         }
     }
     let overlay = dir.join(format!("{stem}-overlay.png"));
-    rgb.save(&overlay).map_err(|e| write_error(&overlay, e))?;
-    let texture = dir.join(format!("{stem}-texture.png"));
+    rgb.save(&overlay).map_err(|e| {
+        ReportError::Image(wfiris_image::ImageError::File {
+            path: overlay.display().to_string(),
+            reason: e.to_string(),
+        })
+    })?;
     enc.texture
         .to_image()
-        .save_png(&texture)
-        .map_err(|e| write_error(&texture, e))?;
+        .save_png(&dir.join(format!("{stem}-texture.png")))?;
     Ok(())
 }

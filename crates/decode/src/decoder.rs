@@ -1,0 +1,315 @@
+//! The [`Decoder`]: a camera's decoding, built once per camera and mode, applied to raw frames — simulated or real.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use wfiris_capture::Detector;
+use wfiris_image::GreyImage;
+use wfiris_optics::{Camera, PsfEngine};
+
+use crate::bank::{group_distances, nearest_group, ranges_mm, FilterBank, BANK3_RANGES_IN};
+use crate::distance::DistanceEstimator;
+use crate::error::DecodeError;
+use crate::filter::{design, DecodingFilter, FilterDesign, PlannedFilter};
+
+/// How captures are decoded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DecodeMode {
+    /// The raw frame.
+    None,
+    /// One filter designed over every distance.
+    Single,
+    /// The paper's three filters (Sec. 5.C), chosen by an estimate of the distance.
+    Bank3,
+    /// One filter per design distance, chosen by a distance the decoder is told (in a simulation, the truth).
+    Oracle,
+}
+
+impl DecodeMode {
+    /// Every mode, as spelled on the command line and in files.
+    pub const ALL: [DecodeMode; 4] = [Self::None, Self::Single, Self::Bank3, Self::Oracle];
+
+    pub fn parse(text: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.as_str() == text)
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Single => "single",
+            Self::Bank3 => "bank3",
+            Self::Oracle => "oracle",
+        }
+    }
+
+    /// The mode `camera` gets: a plain lens is not decoded (its in-focus image is already sharp; a filter for
+    /// defocus would only add noise) — the one place this rule is written.
+    pub fn for_camera(self, camera: &Camera) -> DecodeMode {
+        if camera.mask().is_none() {
+            DecodeMode::None
+        } else {
+            self
+        }
+    }
+}
+
+impl std::fmt::Display for DecodeMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.as_str())
+    }
+}
+
+/// Which filter of a decoder a frame went through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FilterChoice {
+    /// The frame was not filtered.
+    Raw,
+    /// Filter `i` of the decoder's [`Decoder::filters`].
+    Filter(usize),
+}
+
+/// A decoded frame and how it was decoded.
+#[derive(Debug, Clone)]
+pub struct Decoded {
+    pub image: GreyImage,
+    pub filter: FilterChoice,
+    /// The object distance the filter was chosen for, mm: the estimate, or `None` when the mode needs none or the
+    /// estimator could not tell (the filter for the focus distance is used then).
+    pub distance_mm: Option<f64>,
+}
+
+/// How a distance picks a filter.
+#[derive(Debug)]
+enum Selection {
+    None,
+    Single,
+    /// A bank: filter i serves `ranges_mm[i]`.
+    Bank(Vec<Vec<(f64, f64)>>),
+    /// One filter per distance, mm.
+    PerDistance(Vec<f64>),
+}
+
+#[derive(Debug)]
+struct Filters {
+    list: Vec<DecodingFilter>,
+    selection: Selection,
+    /// A wide filter that decodes a first look, for estimators that read the frame.
+    scout: Option<DecodingFilter>,
+}
+
+/// Most memory the plans of filters for image sizes seen may hold, bytes (then they are dropped and re-planned).
+pub const PLAN_CACHE_BYTES: usize = 256 << 20;
+
+/// Filters planned for image sizes, keyed by (filter, width, height); the scout is filter `usize::MAX`.
+#[derive(Default)]
+struct PlanCache {
+    plans: Mutex<(HashMap<(usize, usize, usize), Arc<PlannedFilter>>, usize)>,
+}
+
+impl PlanCache {
+    fn get(&self, id: usize, filter: &DecodingFilter, w: usize, h: usize) -> Arc<PlannedFilter> {
+        let key = (id, w, h);
+        if let Some(p) = self.plans.lock().expect("not poisoned").0.get(&key) {
+            return Arc::clone(p);
+        }
+        // Planned outside the lock: two threads may plan the same size once each, never wait on each other.
+        let plan = Arc::new(filter.plan(w, h));
+        let mut guard = self.plans.lock().expect("not poisoned");
+        let (map, bytes) = &mut *guard;
+        if *bytes + plan.spectrum_bytes() > PLAN_CACHE_BYTES {
+            map.clear();
+            *bytes = 0;
+        }
+        if map.insert(key, Arc::clone(&plan)).is_none() {
+            *bytes += plan.spectrum_bytes();
+        }
+        plan
+    }
+}
+
+const SCOUT: usize = usize::MAX;
+
+/// A camera's decoding: its filters (none, one, the paper's bank of three, or one per distance), the scout filter
+/// and a [`DistanceEstimator`] where the mode chooses by distance, and the plans of the filters for each image
+/// size met. Built once per camera and mode; cheap to clone (the filters are shared), so that
+/// [`Decoder::with_estimator`] can give each eye or distance its own estimate.
+#[derive(Clone)]
+pub struct Decoder {
+    mode: DecodeMode,
+    focus_distance_mm: f64,
+    filters: Arc<Filters>,
+    estimator: Option<Arc<dyn DistanceEstimator>>,
+    plans: Arc<PlanCache>,
+}
+
+impl std::fmt::Debug for Decoder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Decoder")
+            .field("mode", &self.mode)
+            .field("filters", &self.filters.list.len())
+            .field("estimator", &self.estimator.as_ref().map(|e| e.describe()))
+            .finish()
+    }
+}
+
+impl Decoder {
+    /// The decoder of `camera` in `mode` ([`DecodeMode::for_camera`]: none for a plain lens), its filters designed
+    /// from `engine`'s PSFs (sampled at the pitch over the detector's sub-pixels, as
+    /// [`wfiris_capture::capture_engine`] plans) over `distances_mm`, the detector's noise and `design`.
+    pub fn new(
+        camera: &Camera,
+        engine: &PsfEngine,
+        mode: DecodeMode,
+        distances_mm: &[f64],
+        detector: &Detector,
+        design_cfg: &FilterDesign,
+    ) -> Result<Self, DecodeError> {
+        let mode = mode.for_camera(camera);
+        if mode != DecodeMode::None && distances_mm.is_empty() {
+            return Err(DecodeError::NoDistances(mode));
+        }
+        for &d in distances_mm {
+            camera.check_distance(d)?;
+        }
+        // Every filter's distances, designed in parallel: [bank or per-distance filters…, scout].
+        let (groups, selection): (Vec<Vec<f64>>, Selection) = match mode {
+            DecodeMode::None => (Vec::new(), Selection::None),
+            DecodeMode::Single => (vec![distances_mm.to_vec()], Selection::Single),
+            DecodeMode::Bank3 => {
+                let ranges = ranges_mm(&BANK3_RANGES_IN);
+                (
+                    group_distances(&ranges, distances_mm),
+                    Selection::Bank(ranges),
+                )
+            }
+            DecodeMode::Oracle => (
+                distances_mm.iter().map(|&d| vec![d]).collect(),
+                Selection::PerDistance(distances_mm.to_vec()),
+            ),
+        };
+        let with_scout = mode == DecodeMode::Bank3;
+        let jobs: Vec<&[f64]> = groups
+            .iter()
+            .map(|g| g.as_slice())
+            .chain(with_scout.then_some(distances_mm))
+            .collect();
+        let mut list = jobs
+            .par_iter()
+            .map(|ds| design(camera, engine, ds, detector, design_cfg))
+            .collect::<wfiris_optics::Result<Vec<_>>>()?;
+        let scout = if with_scout { list.pop() } else { None };
+        Ok(Self {
+            mode,
+            focus_distance_mm: camera.focus_distance_mm(),
+            filters: Arc::new(Filters {
+                list,
+                selection,
+                scout,
+            }),
+            estimator: None,
+            plans: Arc::default(),
+        })
+    }
+
+    /// The same decoder estimating distances with `estimator` (the filters and plans are shared).
+    pub fn with_estimator(&self, estimator: Arc<dyn DistanceEstimator>) -> Self {
+        Self {
+            estimator: Some(estimator),
+            ..self.clone()
+        }
+    }
+
+    /// The mode in force (a plain lens' decoder is [`DecodeMode::None`] whatever was asked).
+    pub fn mode(&self) -> DecodeMode {
+        self.mode
+    }
+
+    /// The filters a frame may go through ([`FilterChoice::Filter`] indexes them).
+    pub fn filters(&self) -> &[DecodingFilter] {
+        &self.filters.list
+    }
+
+    /// The wide filter that decodes a first look for the distance estimate (bank3 only).
+    pub fn scout(&self) -> Option<&DecodingFilter> {
+        self.filters.scout.as_ref()
+    }
+
+    /// The filter the decoder uses at `distance_mm` (none for [`DecodeMode::None`]).
+    pub fn filter_for(&self, distance_mm: f64) -> Option<&DecodingFilter> {
+        self.index_for(distance_mm).map(|i| &self.filters.list[i])
+    }
+
+    /// The bank3 filters with their ranges, mm, for figures of the decoded transfer function.
+    pub fn bank(&self) -> Option<FilterBank> {
+        match &self.filters.selection {
+            Selection::Bank(ranges) => Some(FilterBank {
+                ranges_mm: ranges.clone(),
+                filters: self.filters.list.clone(),
+            }),
+            _ => None,
+        }
+    }
+
+    fn index_for(&self, distance_mm: f64) -> Option<usize> {
+        match &self.filters.selection {
+            Selection::None => None,
+            Selection::Single => Some(0),
+            Selection::Bank(ranges) => Some(nearest_group(ranges, distance_mm)),
+            Selection::PerDistance(ds) => (0..ds.len()).min_by(|&a, &b| {
+                (ds[a] - distance_mm)
+                    .abs()
+                    .total_cmp(&(ds[b] - distance_mm).abs())
+            }),
+        }
+    }
+
+    fn apply(&self, id: usize, filter: &DecodingFilter, img: &GreyImage) -> GreyImage {
+        self.plans
+            .get(id, filter, img.width(), img.height())
+            .apply(img)
+    }
+
+    /// Decodes a raw frame: [`DecodeMode::None`] returns it as it is; `single` applies its filter; `bank3` and
+    /// `oracle` ask the estimator for the distance (bank3's estimators read a first look through the scout filter)
+    /// and apply the filter for it — the focus distance's when the estimator cannot tell.
+    pub fn decode(&self, raw: GreyImage) -> Result<Decoded, DecodeError> {
+        let (index, distance_mm) = match self.mode {
+            DecodeMode::None => {
+                return Ok(Decoded {
+                    image: raw,
+                    filter: FilterChoice::Raw,
+                    distance_mm: None,
+                })
+            }
+            DecodeMode::Single => (0, None),
+            DecodeMode::Bank3 | DecodeMode::Oracle => {
+                let estimator = self
+                    .estimator
+                    .as_ref()
+                    .ok_or(DecodeError::NoEstimator(self.mode))?;
+                let estimate = if estimator.reads_frame() {
+                    let scout = self
+                        .filters
+                        .scout
+                        .as_ref()
+                        .ok_or(DecodeError::NeedsKnownDistance(self.mode))?;
+                    estimator.estimate_mm(&self.apply(SCOUT, scout, &raw))
+                } else {
+                    estimator.estimate_mm(&raw)
+                };
+                let d = estimate.unwrap_or(self.focus_distance_mm);
+                (self.index_for(d).expect("filters by distance"), estimate)
+            }
+        };
+        let image = self.apply(index, &self.filters.list[index], &raw);
+        Ok(Decoded {
+            image,
+            filter: FilterChoice::Filter(index),
+            distance_mm,
+        })
+    }
+}

@@ -1,0 +1,262 @@
+//! One decoding filter: its design from a camera's pixel-level PSFs over a set of distances, the texture and
+//! noise model it assumes, its frequency response and its application to an image.
+
+use std::sync::Arc;
+
+use num_complex::{Complex32, Complex64};
+use rustfft::{Fft, FftPlanner};
+use serde::{Deserialize, Serialize};
+use wfiris_capture::{Convolver, Detector, KernelSpectrum};
+use wfiris_image::GreyImage;
+use wfiris_optics::{Camera, PsfEngine};
+
+use crate::wiener::Wiener;
+
+/// Filter design settings: the kernel, the design grid, and the signal and noise model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FilterDesign {
+    /// Side of the spatial kernel applied to images, pixels (odd).
+    pub kernel_px: usize,
+    /// Side of the frequency grid the filter is designed on, pixels.
+    pub design_px: usize,
+    /// Standard deviation of the iris texture (white = 1).
+    pub texture_sigma: f64,
+    /// Corner of the texture's spectrum, cycles/pixel.
+    pub texture_corner_cpp: f64,
+    /// Exponent p of the texture spectrum S(u) = σ²/(1 + (u/u_c)²)^p (1: a Lorentzian).
+    pub texture_exponent: f64,
+    /// Mean level the noise is evaluated at (white = 1).
+    pub mean_level: f64,
+}
+
+impl Default for FilterDesign {
+    fn default() -> Self {
+        Self {
+            kernel_px: 127,
+            design_px: 256,
+            texture_sigma: 0.08,
+            texture_corner_cpp: 0.05,
+            texture_exponent: 1.0,
+            mean_level: 0.45,
+        }
+    }
+}
+
+impl FilterDesign {
+    /// The iris texture's power spectrum S = σ²/(1 + u²/u_c²)^p at squared spatial frequency `freq_sq_cpp2`
+    /// (cycles/pixel, squared; u² = f_x² + f_y² in 2-D).
+    #[inline]
+    pub fn texture_power(&self, freq_sq_cpp2: f64) -> f64 {
+        let u2 = freq_sq_cpp2 / self.texture_corner_cpp.powi(2);
+        self.texture_sigma.powi(2) / (1.0 + u2).powf(self.texture_exponent)
+    }
+
+    /// Standard deviation of the detector's white noise at the design's mean level, through a lens of `f_number`
+    /// (units of full scale); its square is the noise power N.
+    pub fn noise_sigma(&self, detector: &Detector, f_number: f64) -> f64 {
+        detector.noise_sigma(self.mean_level, f_number)
+    }
+}
+
+/// A spatial decoding kernel, centred, `size`² taps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DecodingFilter {
+    pub size: usize,
+    pub kernel: Vec<f32>,
+    /// The object distances it was designed for, mm.
+    pub distances_mm: Vec<f64>,
+}
+
+/// The PSF at `distance_mm` integrated over the pixels and sampled at the pitch, centred in a `side`² array
+/// (energy beyond it wrapped, as a DFT of the sampled system sees it). `engine` samples at pitch/`subpixels`.
+pub fn pixel_psf(
+    camera: &Camera,
+    engine: &PsfEngine,
+    distance_mm: f64,
+    subpixels: usize,
+    side: usize,
+) -> wfiris_optics::Result<Vec<f32>> {
+    let psf = engine.psf(&camera.pupil_phase(distance_mm)?);
+    let (m, k) = (psf.size(), subpixels.max(1));
+    let c = (m / 2) as isize;
+    let mut out = vec![0.0f32; side * side];
+    let half = (side / 2) as isize;
+    for iy in 0..m {
+        // Sub-pixel offset from the chief ray → pixel index (pixels centred on the chief ray's sub-pixel block).
+        let py = ((iy as isize - c) + (k as isize / 2)).div_euclid(k as isize);
+        for ix in 0..m {
+            let v = psf.data()[iy * m + ix];
+            if v == 0.0 {
+                continue;
+            }
+            let px = ((ix as isize - c) + (k as isize / 2)).div_euclid(k as isize);
+            let (x, y) = (
+                (px + half).rem_euclid(side as isize),
+                (py + half).rem_euclid(side as isize),
+            );
+            out[y as usize * side + x as usize] += v;
+        }
+    }
+    Ok(out)
+}
+
+/// A square 2-D FFT planned once: rows, a cache-blocked transpose, rows again, transposed back.
+struct Fft2 {
+    n: usize,
+    forward: Arc<dyn Fft<f32>>,
+    inverse: Arc<dyn Fft<f32>>,
+}
+
+impl Fft2 {
+    fn new(n: usize) -> Self {
+        let mut planner = FftPlanner::new();
+        Self {
+            n,
+            forward: planner.plan_fft_forward(n),
+            inverse: planner.plan_fft_inverse(n),
+        }
+    }
+
+    /// Transforms `data` (n × n, row-major) in place; `scratch` holds n² samples.
+    fn process(&self, data: &mut [Complex32], scratch: &mut Vec<Complex32>, inverse: bool) {
+        let f = if inverse {
+            &self.inverse
+        } else {
+            &self.forward
+        };
+        scratch.resize(data.len(), Complex32::default());
+        f.process(data);
+        transpose::transpose(data, scratch, self.n, self.n);
+        f.process(scratch);
+        transpose::transpose(scratch, data, self.n, self.n);
+    }
+}
+
+/// Designs the MMSE filter for `distances_mm` (equal weights): G = Σ H* S / (Σ |H|² S + N) on a `design_px`² grid
+/// ([`Wiener`]), H the pixel-level system transfer function at each distance, S [`FilterDesign::texture_power`], N
+/// the detector's noise; then cut to a `kernel_px`² kernel of unit DC gain.
+pub fn design(
+    camera: &Camera,
+    engine: &PsfEngine,
+    distances_mm: &[f64],
+    detector: &Detector,
+    cfg: &FilterDesign,
+) -> wfiris_optics::Result<DecodingFilter> {
+    let n = cfg.design_px.max(16);
+    let fft = Fft2::new(n);
+    let mut scratch = Vec::new();
+    let mut sums = vec![Wiener::<f32>::default(); n * n];
+    let half = (n / 2) as isize;
+    let s_of = |kx: usize, ky: usize| {
+        let fx = ((kx as isize + half).rem_euclid(n as isize) - half) as f64 / n as f64;
+        let fy = ((ky as isize + half).rem_euclid(n as isize) - half) as f64 / n as f64;
+        cfg.texture_power(fx * fx + fy * fy) as f32
+    };
+    let w = 1.0 / distances_mm.len().max(1) as f32;
+    for &d in distances_mm {
+        let psf = pixel_psf(camera, engine, d, detector.subpixels, n)?;
+        // Put the centre (n/2, n/2) at the origin so that the filter corrects the PSF's shift too.
+        let mut h: Vec<Complex32> = (0..n * n)
+            .map(|i| {
+                let (x, y) = (i % n, i / n);
+                let (sx, sy) = ((x + n / 2) % n, (y + n / 2) % n);
+                Complex32::new(psf[sy * n + sx], 0.0)
+            })
+            .collect();
+        fft.process(&mut h, &mut scratch, false);
+        for ky in 0..n {
+            for kx in 0..n {
+                let i = ky * n + kx;
+                sums[i].add(h[i], w, s_of(kx, ky));
+            }
+        }
+    }
+    let sigma_n = cfg.noise_sigma(detector, camera.f_number()) as f32;
+    let noise = sigma_n * sigma_n;
+    let mut g: Vec<Complex32> = sums.iter().map(|s| s.gain(noise)).collect();
+    fft.process(&mut g, &mut scratch, true);
+    let k = cfg.kernel_px.max(1) | 1;
+    let kh = k / 2;
+    let mut kernel = vec![0.0f32; k * k];
+    let scale = 1.0 / (n * n) as f32;
+    for y in 0..k {
+        for x in 0..k {
+            let (sx, sy) = ((x + n - kh) % n, (y + n - kh) % n);
+            kernel[y * k + x] = g[sy * n + sx].re * scale;
+        }
+    }
+    // Unit DC gain: a flat field stays flat.
+    let sum: f32 = kernel.iter().sum();
+    if sum.abs() > 1e-6 {
+        kernel.iter_mut().for_each(|v| *v /= sum);
+    }
+    Ok(DecodingFilter {
+        size: k,
+        kernel,
+        distances_mm: distances_mm.to_vec(),
+    })
+}
+
+/// A filter planned for one image size: the convolver's FFT plans and the kernel's spectrum, computed once.
+pub struct PlannedFilter {
+    convolver: Convolver,
+    spectrum: KernelSpectrum,
+}
+
+impl PlannedFilter {
+    /// The filtered image (edges replicated beyond the image); `img` must have the planned size.
+    pub fn apply(&self, img: &GreyImage) -> GreyImage {
+        let out = self.convolver.convolve_with(img.data(), &self.spectrum);
+        GreyImage::new(img.width(), img.height(), out).expect("same size")
+    }
+
+    /// Bytes held by the plan's spectrum (for cache budgets).
+    pub fn spectrum_bytes(&self) -> usize {
+        self.spectrum.bytes()
+    }
+}
+
+impl DecodingFilter {
+    /// The kernel's frequency response along x at `freqs_cpp` cycles per pixel: its DTFT, phase referred to the
+    /// centre tap.
+    pub fn response_x(&self, freqs_cpp: &[f64]) -> Vec<Complex64> {
+        let k = self.size;
+        let half = (k / 2) as f64;
+        // Summing the rows first: along x the response is that of the kernel's projection.
+        let mut column_sums = vec![0.0f64; k];
+        for row in self.kernel.chunks_exact(k) {
+            for (acc, &v) in column_sums.iter_mut().zip(row) {
+                *acc += v as f64;
+            }
+        }
+        freqs_cpp
+            .iter()
+            .map(|&f| {
+                column_sums
+                    .iter()
+                    .enumerate()
+                    .map(|(x, &v)| {
+                        Complex64::from_polar(v, -std::f64::consts::TAU * f * (x as f64 - half))
+                    })
+                    .sum()
+            })
+            .collect()
+    }
+
+    /// Plans the filter for `width`×`height` images.
+    pub fn plan(&self, width: usize, height: usize) -> PlannedFilter {
+        let convolver = Convolver::new(width, height, self.size);
+        let spectrum = convolver.spectrum(&self.kernel);
+        PlannedFilter {
+            convolver,
+            spectrum,
+        }
+    }
+
+    /// The filtered image (edges replicated beyond the image), planning it afresh; a [`crate::Decoder`] keeps the
+    /// plans of the sizes it has seen.
+    pub fn apply(&self, img: &GreyImage) -> GreyImage {
+        self.plan(img.width(), img.height()).apply(img)
+    }
+}

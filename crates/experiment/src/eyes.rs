@@ -1,0 +1,232 @@
+//! The eyes an experiment images: best-focus reference images of known scale, synthetic ([`synthetic_pair`],
+//! [`Population::synthetic`]) or real, read from a folder in the evaluation layout ([`real_pair`],
+//! [`Population::from_folder`]), their scale from the segmented iris and an assumed iris diameter.
+
+use std::path::{Path, PathBuf};
+
+use wfiris_capture::Scene;
+use wfiris_image::GreyImage;
+use wfiris_iris::{segment, SegmentConfig};
+use wfiris_synth::{EyeIdentity, SceneConfig, Side};
+
+use crate::error::ExperimentError;
+
+/// An eye as the experiment sees it: best-focus reference images of known scale.
+#[derive(Debug, Clone)]
+pub struct EyeSource {
+    pub name: String,
+    pub scenes: Vec<Scene>,
+    /// The iris diameter the distance estimate assumes, mm (≈ 11 in people).
+    pub iris_diameter_mm: f64,
+}
+
+/// The synthetic scenes: 700×620 at 40 px/mm, finer than the sensor's sampling at every distance.
+pub fn synthetic_scene(seed: u64) -> SceneConfig {
+    SceneConfig {
+        width: 700,
+        height: 620,
+        px_per_mm: 40.0,
+        seed,
+        ..SceneConfig::default()
+    }
+}
+
+/// A synthetic eye: probes are its images 1..=sources, the enrolment reference its image 0.
+pub fn synthetic_eye(eye: &EyeIdentity, sources: u32, cfg: &SceneConfig) -> (EyeSource, Scene) {
+    let scene = |k| Scene {
+        image: wfiris_synth::render(eye, k, cfg).0,
+        mm_per_px: 1.0 / cfg.px_per_mm,
+    };
+    (
+        EyeSource {
+            name: format!("{:03}{}", eye.person, eye.side.letter()),
+            scenes: (1..=sources.max(1)).map(scene).collect(),
+            iris_diameter_mm: 2.0 * eye.iris_radius_mm,
+        },
+        scene(0),
+    )
+}
+
+/// The synthetic default (paper Sec. 4): person 1's left eye, enrolled from its image 0, and the same person's
+/// right eye as the impostor; probes cycle through images 1..=sources of each. Returns (enrolled, impostor,
+/// enrolment reference).
+pub fn synthetic_pair(sources: u32, seed: u64) -> (EyeSource, EyeSource, Scene) {
+    let cfg = synthetic_scene(seed);
+    let (left, enrol) = synthetic_eye(&EyeIdentity::new(seed, 1, Side::Left), sources, &cfg);
+    let (right, _) = synthetic_eye(&EyeIdentity::new(seed, 1, Side::Right), sources, &cfg);
+    (left, right, enrol)
+}
+
+/// CASIA-style names NNN_S_K.ext: the session S, if the name has that shape.
+fn session_of(path: &Path) -> Option<String> {
+    let stem = path.file_stem()?.to_str()?;
+    let parts: Vec<&str> = stem.split('_').collect();
+    (parts.len() == 3).then(|| parts[1].to_string())
+}
+
+/// The files (or, with `dirs`, the sub-folders) of `dir`, sorted by name.
+pub fn sorted_entries(dir: &Path, dirs: bool) -> std::io::Result<Vec<PathBuf>> {
+    let mut out: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| if dirs { p.is_dir() } else { p.is_file() })
+        .collect();
+    out.sort();
+    Ok(out)
+}
+
+/// The readable, segmentable images of one eye's folder with their scale (iris diameter taken as `iris_mm`),
+/// sorted by name, and how many images could be read but not segmented.
+pub fn load_eye(
+    segment_cfg: &SegmentConfig,
+    folder: &Path,
+    iris_mm: f64,
+) -> Result<(Vec<(PathBuf, Scene)>, usize), ExperimentError> {
+    let eyes_err = |reason: String| ExperimentError::Eyes {
+        path: folder.to_path_buf(),
+        reason,
+    };
+    let files = sorted_entries(folder, false).map_err(|e| eyes_err(e.to_string()))?;
+    let (mut out, mut skipped) = (Vec::new(), 0);
+    for f in files {
+        let Ok(img) = GreyImage::open(&f) else {
+            continue;
+        };
+        let Ok(seg) = segment(&img, segment_cfg) else {
+            skipped += 1;
+            continue;
+        };
+        out.push((
+            f,
+            Scene::from_iris(img, 2.0 * seg.limbus.r as f64, iris_mm)?,
+        ));
+    }
+    if out.is_empty() {
+        return Err(eyes_err("no readable, segmentable eye images".into()));
+    }
+    Ok((out, skipped))
+}
+
+/// One real eye: its first image is the enrolment reference and the probes cycle through the other images of its
+/// session (the paper's rig took its probes in one sitting), or the first image again if it has no others.
+pub fn real_eye(images: Vec<(PathBuf, Scene)>, name: &str, iris_mm: f64) -> (EyeSource, Scene) {
+    let mut own = images;
+    let (first_path, first) = own.remove(0);
+    let session = session_of(&first_path);
+    let same: Vec<Scene> = own
+        .into_iter()
+        .filter(|(p, _)| session.is_none() || session_of(p) == session)
+        .map(|(_, s)| s)
+        .collect();
+    let probes = if same.is_empty() {
+        vec![first.clone()]
+    } else {
+        same
+    };
+    (
+        EyeSource {
+            name: name.to_string(),
+            scenes: probes,
+            iris_diameter_mm: iris_mm,
+        },
+        first,
+    )
+}
+
+/// Two real eyes of `dir`: `enrolled` as [`real_eye`] (with its enrolment reference), and `impostor`, whose probes
+/// are its first session. Returns (enrolled, impostor, enrolment reference).
+pub fn real_pair(
+    segment_cfg: &SegmentConfig,
+    dir: &Path,
+    enrolled: &str,
+    impostor: &str,
+    iris_mm: f64,
+) -> Result<(EyeSource, EyeSource, Scene), ExperimentError> {
+    let (own, _) = load_eye(segment_cfg, &dir.join(enrolled), iris_mm)?;
+    let (eye, first) = real_eye(own, enrolled, iris_mm);
+    let (other, _) = load_eye(segment_cfg, &dir.join(impostor), iris_mm)?;
+    let other_session = session_of(&other[0].0);
+    let other_scenes: Vec<Scene> = other
+        .into_iter()
+        .filter(|(p, _)| other_session.is_none() || session_of(p) == other_session)
+        .map(|(_, s)| s)
+        .collect();
+    Ok((
+        eye,
+        EyeSource {
+            name: impostor.to_string(),
+            scenes: other_scenes,
+            iris_diameter_mm: iris_mm,
+        },
+        first,
+    ))
+}
+
+/// A population: each eye with its enrolment reference, a description, and the images that could not be used.
+#[derive(Debug, Clone)]
+pub struct Population {
+    pub eyes: Vec<(EyeSource, Scene)>,
+    pub description: String,
+    pub skipped: usize,
+}
+
+impl Population {
+    /// `n` synthetic eyes: persons 1, 2, … both sides.
+    pub fn synthetic(n: usize, sources: u32, seed: u64) -> Result<Self, ExperimentError> {
+        if n < 2 {
+            return Err(ExperimentError::Invalid {
+                field: "population",
+                reason: format!("at least 2 eyes, got {n}"),
+            });
+        }
+        let cfg = synthetic_scene(seed);
+        let eyes = (0..n)
+            .map(|i| {
+                let side = if i % 2 == 0 { Side::Left } else { Side::Right };
+                let id = EyeIdentity::new(seed, (i / 2 + 1) as u32, side);
+                synthetic_eye(&id, sources, &cfg)
+            })
+            .collect();
+        Ok(Self {
+            eyes,
+            description: format!("{n} synthetic eyes"),
+            skipped: 0,
+        })
+    }
+
+    /// Every eye folder of `dir` (the evaluation layout) with at least one segmentable image; folders without one
+    /// count as skipped.
+    pub fn from_folder(
+        segment_cfg: &SegmentConfig,
+        dir: &Path,
+        iris_mm: f64,
+    ) -> Result<Self, ExperimentError> {
+        let folders = sorted_entries(dir, true).map_err(|e| ExperimentError::Eyes {
+            path: dir.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        let (mut eyes, mut skipped) = (Vec::new(), 0);
+        for folder in &folders {
+            let name = folder
+                .file_name()
+                .map_or(String::new(), |n| n.to_string_lossy().to_string());
+            match load_eye(segment_cfg, folder, iris_mm) {
+                Ok((images, s)) => {
+                    skipped += s;
+                    eyes.push(real_eye(images, &name, iris_mm));
+                }
+                Err(_) => skipped += 1,
+            }
+        }
+        if eyes.len() < 2 {
+            return Err(ExperimentError::Eyes {
+                path: dir.to_path_buf(),
+                reason: "needs at least 2 eye folders with segmentable images".into(),
+            });
+        }
+        Ok(Self {
+            description: format!("{} eyes from {}", eyes.len(), dir.display()),
+            eyes,
+            skipped,
+        })
+    }
+}

@@ -1,0 +1,157 @@
+//! A camera set up for the experiment: its capture engine and decoder ([`Rig`]), at one distance
+//! ([`AtDistance`]); the enrolment capture ([`enroll`]) and the score of a probe against it.
+
+use std::sync::Arc;
+
+use wfiris_capture::{blur, blur_all, capture_engine, Scene};
+use wfiris_decode::{DecodeMode, Decoder, IrisDiameter, KnownDistance};
+use wfiris_image::GreyImage;
+use wfiris_iris::{IrisCode, Pipeline, Probe};
+use wfiris_optics::{Camera, Psf, PsfEngine};
+
+use crate::error::ExperimentError;
+use crate::eyes::EyeSource;
+use crate::settings::Settings;
+
+/// The enrolled code: a best-focus, noisy capture of the eye's first source image through `traditional`.
+pub fn enroll(
+    pipeline: &Pipeline,
+    eye: &EyeSource,
+    settings: &Settings,
+) -> Result<IrisCode, ExperimentError> {
+    let camera = Camera::preset("traditional")?;
+    let engine = capture_engine(&camera, &settings.detector)?;
+    let d = camera.focus_distance_mm();
+    let psf = engine.psf(&camera.pupil_phase(d)?);
+    let clean = blur(&camera, &psf, &eye.scenes[0], d, &settings.detector)?;
+    let img = settings
+        .detector
+        .expose(&clean, camera.f_number(), settings.seed);
+    pipeline
+        .encode(&img)
+        .map(|e| e.code)
+        .map_err(|source| ExperimentError::Enrolment {
+            eye: eye.name.clone(),
+            source,
+        })
+}
+
+/// A camera ready to capture: its capture PSF engine and its [`Decoder`] (the settings' mode; none for a plain
+/// lens).
+pub struct Rig<'a> {
+    pub camera: &'a Camera,
+    pub settings: &'a Settings,
+    pipeline: &'a Pipeline,
+    engine: PsfEngine,
+    decoder: Decoder,
+}
+
+impl<'a> Rig<'a> {
+    pub fn new(
+        pipeline: &'a Pipeline,
+        camera: &'a Camera,
+        settings: &'a Settings,
+    ) -> Result<Self, ExperimentError> {
+        let det = &settings.detector;
+        let engine = capture_engine(camera, det)?;
+        let decoder = Decoder::new(
+            camera,
+            &engine,
+            settings.decode,
+            &settings.distances_mm,
+            det,
+            &settings.filter,
+        )?;
+        Ok(Self {
+            camera,
+            settings,
+            pipeline,
+            engine,
+            decoder,
+        })
+    }
+
+    /// The decoder in use (its mode is the one reported).
+    pub fn decoder(&self) -> &Decoder {
+        &self.decoder
+    }
+
+    /// The PSF engine captures are made with (PSFs sampled at the pitch over the detector's sub-pixels).
+    pub fn engine(&self) -> &PsfEngine {
+        &self.engine
+    }
+
+    /// The camera set up at one object distance: its PSF, and for `oracle` decoding the true distance.
+    pub fn at(&self, distance_mm: f64) -> Result<AtDistance<'_>, ExperimentError> {
+        let psf = self.engine.psf(&self.camera.pupil_phase(distance_mm)?);
+        Ok(AtDistance {
+            rig: self,
+            distance_mm,
+            psf,
+            oracle: Arc::new(KnownDistance::oracle(distance_mm)),
+        })
+    }
+
+    /// The score of `probe` against `enrolled` (0 for a failed capture or too few common bits).
+    pub fn score(&self, probe: &Option<IrisCode>, enrolled: &IrisCode) -> f64 {
+        let m = &self.pipeline.config().matching;
+        probe.as_ref().map_or(0.0, |code| {
+            Probe::new(code, m.max_shift)
+                .compare(enrolled, m)
+                .map(|s| s.score)
+                .unwrap_or(0.0)
+        })
+    }
+}
+
+/// A [`Rig`] at one object distance.
+pub struct AtDistance<'r> {
+    rig: &'r Rig<'r>,
+    pub distance_mm: f64,
+    pub psf: Psf,
+    oracle: Arc<KnownDistance>,
+}
+
+impl AtDistance<'_> {
+    /// One raw capture of `scene` at this distance, with the noise of `seed`: magnified, blurred, integrated over
+    /// the pixels, exposed (before decoding).
+    pub fn capture(&self, scene: &Scene, seed: u64) -> Result<GreyImage, ExperimentError> {
+        let (camera, det) = (self.rig.camera, &self.rig.settings.detector);
+        let clean = blur(camera, &self.psf, scene, self.distance_mm, det)?;
+        Ok(det.expose(&clean, camera.f_number(), seed))
+    }
+
+    /// The iris codes of `trials` captures of `eye` (new noise each, cycling through its source images), decoded
+    /// and segmented afresh; `None` where segmentation or encoding failed. `stream` separates the noise of
+    /// different eyes. `bank3` estimates each capture's distance from its iris diameter, assuming the eye's
+    /// `iris_diameter_mm`; `oracle` is told the true distance.
+    pub fn probe_codes(
+        &self,
+        eye: &EyeSource,
+        stream: usize,
+    ) -> Result<Vec<Option<IrisCode>>, ExperimentError> {
+        let rig = self.rig;
+        let (camera, settings, det) = (rig.camera, rig.settings, &rig.settings.detector);
+        let d = self.distance_mm;
+        let decoder = match rig.decoder.mode() {
+            DecodeMode::Oracle => rig.decoder.with_estimator(self.oracle.clone()),
+            DecodeMode::Bank3 => rig.decoder.with_estimator(Arc::new(IrisDiameter::new(
+                camera,
+                rig.pipeline.config().segment.clone(),
+                eye.iris_diameter_mm,
+            ))),
+            DecodeMode::None | DecodeMode::Single => rig.decoder.clone(),
+        };
+        let clean = blur_all(camera, &self.psf, &eye.scenes, d, det)?;
+        let mut codes = Vec::with_capacity(settings.trials);
+        for t in 0..settings.trials {
+            let seed = settings.seed
+                ^ ((d * 1e3) as u64).wrapping_mul(0x9E37_79B9)
+                ^ ((stream * 1000 + t + 1) as u64) << 32;
+            let raw = det.expose(&clean[t % clean.len()], camera.f_number(), seed);
+            let decoded = decoder.decode(raw)?;
+            codes.push(rig.pipeline.encode(&decoded.image).ok().map(|e| e.code));
+        }
+        Ok(codes)
+    }
+}

@@ -1,0 +1,36 @@
+//! The HTML templates of the reports (minijinja), compiled into the binary.
+
+use minijinja::Environment;
+use serde::Serialize;
+
+use crate::error::Result;
+
+/// The shared style sheet, inlined into each report so that a report folder stands alone.
+pub const STYLE: &str = include_str!("../templates/style.css");
+
+fn environment() -> Result<Environment<'static>> {
+    let mut env = Environment::new();
+    env.set_keep_trailing_newline(true);
+    // `x|fixed(n)`: a number with n decimals, as Rust's {:.n} writes it.
+    env.add_filter("fixed", |v: f64, digits: usize| format!("{v:.digits$}"));
+    // `x|num`: a number as Rust's {} writes it (18, 21.5).
+    env.add_filter("num", |v: f64| format!("{v}"));
+    // `x|signed(n)`: with its sign, n decimals.
+    env.add_filter("signed", |v: f64, digits: usize| format!("{v:+.digits$}"));
+    // `s|pad(n)`: left-aligned in n columns.
+    env.add_filter("pad", |s: String, width: usize| format!("{s:<width$}"));
+    // `[a, b]|range_in`: "a–b in", or "—" for none.
+    env.add_filter("range_in", |r: Option<Vec<f64>>| match r.as_deref() {
+        Some([a, b]) => format!("{a}–{b} in"),
+        _ => "—".to_string(),
+    });
+    env.add_template("demo.html", include_str!("../templates/demo.html"))?;
+    env.add_template("design.html", include_str!("../templates/design.html"))?;
+    env.add_template("design.txt", include_str!("../templates/design.txt"))?;
+    Ok(env)
+}
+
+/// Renders template `name` with `context`.
+pub fn render(name: &str, context: impl Serialize) -> Result<String> {
+    Ok(environment()?.get_template(name)?.render(context)?)
+}
