@@ -78,7 +78,12 @@ impl Template {
         let cols = r.u16()? as usize;
         let bpc = r.take(1)?[0] as usize;
         let words = r.u32()? as usize;
-        if rows == 0 || cols == 0 || bpc == 0 || words > 1 << 16 {
+        if rows == 0
+            || cols == 0
+            || bpc == 0
+            || words > 1 << 16
+            || words as u64 != rows as u64 * (cols as u64 * bpc as u64).div_ceil(64)
+        {
             return Err(bad("implausible code dimensions"));
         }
         let mut read_words = |n: usize| -> Result<Vec<u64>> {

@@ -81,7 +81,7 @@ fn parse_range(field: &str, text: &str) -> Result<Vec<f64>> {
             format!("step {step} does not divide {start}..{stop} evenly"),
         ));
     }
-    let count = whole as usize + 1;
+    let count = (whole as usize).saturating_add(1);
     if count > MAX_RANGE_LEN {
         return Err(OpticsError::field(
             field,
