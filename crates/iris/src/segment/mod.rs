@@ -1,0 +1,57 @@
+//! Segmentation: pupil and limbus circles (centres by a gradient-directed circular Hough transform, radii and centres
+//! refined by Daugman's integro-differential operator, the paper's Eq. 1), upper and lower eyelids (parabolas
+//! found by the same operator along curves), and masks of eyelashes and specular reflections.
+//!
+//! [`segment`] runs the stages in order, one module each: `working` (the scaled images and gradients), `pupil`,
+//! `limbus`, `stats` (the iris annulus' levels), `eyelids`, `noise` (lashes and reflections) and `quality` (with the
+//! acceptance check). They share `gradients` (Sobel, percentiles), `hough`, `operator` (the integro-differential
+//! operator) and `blob` (the pupil's first estimate); `geometry`, `config` and `segmentation` hold the types.
+
+mod blob;
+mod config;
+mod eyelids;
+mod geometry;
+mod gradients;
+mod hough;
+mod limbus;
+mod noise;
+mod operator;
+mod pupil;
+mod quality;
+mod segmentation;
+mod stats;
+mod working;
+
+pub use config::SegmentConfig;
+pub use geometry::{Circle, Eyelid};
+pub use segmentation::{Quality, Segmentation, MASK_LASH, MASK_SPECULAR};
+
+use crate::error::Result;
+use crate::image::GreyImage;
+use stats::IrisStats;
+use working::Working;
+
+/// Segments an eye image. Refuses images with no dark round pupil, no limbus edge around it, or too little
+/// visible iris, with the reason.
+pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
+    working::check_input(img)?;
+    let work = Working::new(img, cfg);
+    let pupil = pupil::find(&work, cfg)?;
+    let limbus = limbus::find(&work, cfg, pupil)?;
+    // Iris statistics over the annulus, for lid, lash and reflection thresholds.
+    let stats = IrisStats::measure(img, &work.full, pupil, limbus);
+    let (upper_lid, lower_lid) = eyelids::find(&work, pupil, limbus, stats.texture_step);
+    let noise = noise::mask(img, limbus, &stats, cfg);
+    let mut seg = Segmentation {
+        pupil,
+        limbus,
+        upper_lid,
+        lower_lid,
+        noise,
+        width: img.width(),
+        quality: quality::of_boundaries(pupil, limbus, &stats),
+    };
+    quality::measure_texture(img, &mut seg);
+    quality::accept(&seg.quality, cfg)?;
+    Ok(seg)
+}

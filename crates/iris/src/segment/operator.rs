@@ -1,0 +1,211 @@
+//! Daugman's integro-differential operator (the paper's Eq. 1): max over (r, x₀, y₀) of
+//! |G_σ(r) ∗ ∂/∂r ∮ I(x, y) ds / 2πr|, the circle across which the mean intensity steps most.
+
+use super::geometry::Circle;
+use crate::image::GreyImage;
+
+/// Which arcs a circle search looks at, as (start, end) angles in radians, image coordinates (y down).
+#[derive(Clone, Copy)]
+pub(super) enum Arcs {
+    Full,
+    /// The left and right sides of the iris, avoiding the eyelids.
+    Lateral,
+}
+
+impl Arcs {
+    /// About `n` unit directions (cos θ, sin θ) spread evenly over the arcs, at least 2 per arc.
+    fn angles(self, n: usize) -> Vec<(f32, f32)> {
+        let ranges: &[(f32, f32)] = match self {
+            Arcs::Full => &[(0.0, 360.0)],
+            Arcs::Lateral => &[(-35.0, 45.0), (135.0, 215.0)],
+        };
+        let total: f32 = ranges.iter().map(|r| r.1 - r.0).sum();
+        let mut out = Vec::with_capacity(n);
+        for &(a, b) in ranges {
+            let k = ((b - a) / total * n as f32).round().max(2.0) as usize;
+            for i in 0..k {
+                let t = (a + (b - a) * (i as f32 + 0.5) / k as f32).to_radians();
+                out.push((t.cos(), t.sin()));
+            }
+        }
+        out
+    }
+}
+
+/// Where and how finely [`integro_differential`] searches.
+#[derive(Clone, Copy)]
+pub(super) struct CircleSearch {
+    /// Centres within ± this of the start circle's centre, px.
+    pub centre_reach_px: f32,
+    /// Spacing of the centre grid, px.
+    pub centre_step_px: f32,
+    /// Radii searched, px.
+    pub radii_px: (f32, f32),
+    pub arcs: Arcs,
+    /// A circle the result must enclose with room for an iris around it (the pupil, when searching the limbus).
+    pub enclose: Option<Circle>,
+    /// Directions sampled on each circle.
+    pub directions: usize,
+    /// Spacing of the radius samples, px.
+    pub dr_px: f32,
+    /// Sectors the circle is split into, each differentiated on its own.
+    pub sectors: usize,
+    /// Sectors whose steps are averaged into the score: the strongest ones.
+    pub keep: usize,
+}
+
+/// Daugman's integro-differential operator (the paper's Eq. 1): the centre (within ±`centre_reach_px` of `start`, in
+/// `centre_step_px` steps) and radius (in `radii_px`) maximising the Gaussian-smoothed radial derivative of the mean
+/// intensity on the circle, with the brighter side outside. With `sectors` = n and `keep` the circle is split into n
+/// sectors, each differentiated on its own, and the score is the mean of the `keep` strongest: occluded sectors
+/// (eyelids, lashes) drop out instead of blurring the step. Returns the circle and its score.
+pub(super) fn integro_differential(
+    img: &GreyImage,
+    start: Circle,
+    search: &CircleSearch,
+) -> (Circle, f32) {
+    let mut op = Operator::new(search);
+    let step = search.centre_step_px;
+    let steps = (search.centre_reach_px / step).round() as isize;
+    let mut best = (f32::NEG_INFINITY, start);
+    for sy in -steps..=steps {
+        for sx in -steps..=steps {
+            let (cx, cy) = (start.x + sx as f32 * step, start.y + sy as f32 * step);
+            // A limbus must enclose the pupil with room for an iris: r ≥ offset + 1.3·r_pupil.
+            let r_floor = search.enclose.map_or(f32::NEG_INFINITY, |p| {
+                ((cx - p.x).powi(2) + (cy - p.y).powi(2)).sqrt() + 1.3 * p.r
+            });
+            op.sample_profiles(img, cx, cy);
+            op.differentiate();
+            if let Some((s, r)) = op.best_radius(r_floor) {
+                if s > best.0 {
+                    best = (s, Circle { x: cx, y: cy, r });
+                }
+            }
+        }
+    }
+    (best.1, best.0)
+}
+
+/// The operator's sampling pattern and its buffers, reused over the centres searched.
+struct Operator {
+    radii_px: (f32, f32),
+    dr_px: f32,
+    /// Radius samples.
+    nr: usize,
+    dirs: Vec<(f32, f32)>,
+    sector_of: Vec<usize>,
+    /// Directions per sector (fractional when they do not divide evenly).
+    per_sector: f32,
+    keep: usize,
+    /// Gaussian of σ = 1 px over ±4 radius samples, unnormalised, and its sum.
+    kernel: Vec<f32>,
+    ksum: f32,
+    /// profile[s * nr + k]: mean intensity of sector s at radius k.
+    profile: Vec<f32>,
+    sums: Vec<(f32, u32)>,
+    /// smoothed[s * nr + k]: the smoothed radial derivative of profile s at radius k.
+    smoothed: Vec<f32>,
+    scores: Vec<f32>,
+}
+
+impl Operator {
+    /// The directions, sectors and kernel of `search`.
+    fn new(search: &CircleSearch) -> Self {
+        let (radii, dr) = (search.radii_px, search.dr_px);
+        let dirs = search.arcs.angles(search.directions);
+        let sectors = search.sectors.clamp(1, dirs.len());
+        let keep = search.keep.clamp(1, sectors);
+        let sector_of: Vec<usize> = (0..dirs.len()).map(|i| i * sectors / dirs.len()).collect();
+        let per_sector = dirs.len() as f32 / sectors as f32;
+        let nr = ((radii.1 - radii.0) / dr).ceil().max(3.0) as usize + 1;
+        let sigma = 1.0 / dr; // 1 px, in radius samples
+        let kernel: Vec<f32> = (-4..=4)
+            .map(|i| (-(i * i) as f32 / (2.0 * sigma * sigma)).exp())
+            .collect();
+        let ksum: f32 = kernel.iter().sum();
+        Self {
+            radii_px: radii,
+            dr_px: dr,
+            nr,
+            dirs,
+            sector_of,
+            per_sector,
+            keep,
+            kernel,
+            ksum,
+            profile: vec![0.0f32; sectors * nr],
+            sums: vec![(0.0f32, 0u32); sectors],
+            smoothed: vec![0.0f32; sectors * nr],
+            scores: vec![0.0f32; sectors],
+        }
+    }
+
+    /// The mean intensity of every sector at every radius around (cx, cy); NaN where a sector leaves the image.
+    fn sample_profiles(&mut self, img: &GreyImage, cx: f32, cy: f32) {
+        let nr = self.nr;
+        for k in 0..nr {
+            let r = self.radii_px.0 + k as f32 * self.dr_px;
+            self.sums.iter_mut().for_each(|v| *v = (0.0, 0));
+            for (&(c, si), &sec) in self.dirs.iter().zip(&self.sector_of) {
+                if let Some(v) = img.sample(cx + r * c, cy + r * si) {
+                    self.sums[sec].0 += v;
+                    self.sums[sec].1 += 1;
+                }
+            }
+            // Arcs that leave the image bias the mean: require nearly all of each sector.
+            for (sec, &(sum, n)) in self.sums.iter().enumerate() {
+                self.profile[sec * nr + k] = if n as f32 >= 0.9 * self.per_sector {
+                    sum / n as f32
+                } else {
+                    f32::NAN
+                };
+            }
+        }
+    }
+
+    /// The Gaussian-smoothed radial derivative of every sector's profile, away from the ends of the radius range.
+    fn differentiate(&mut self) {
+        let (nr, dr) = (self.nr, self.dr_px);
+        for sec in 0..self.scores.len() {
+            let p = &self.profile[sec * nr..(sec + 1) * nr];
+            let out = &mut self.smoothed[sec * nr..(sec + 1) * nr];
+            // Gaussian-smoothed central difference: Σ_j g_j·(p[k+j−3] − p[k+j−5]) / 2dr.
+            for (k, o) in out
+                .iter_mut()
+                .enumerate()
+                .take(nr.saturating_sub(5))
+                .skip(5)
+            {
+                let acc: f32 = self
+                    .kernel
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &kv)| kv * (p[k + j - 3] - p[k + j - 5]))
+                    .sum();
+                *o = acc / (2.0 * dr * self.ksum);
+            }
+        }
+    }
+
+    /// The first radius not below `r_floor` with the best mean step of the `keep` strongest sectors, and that step.
+    fn best_radius(&mut self, r_floor: f32) -> Option<(f32, f32)> {
+        let (nr, keep) = (self.nr, self.keep);
+        let mut best: Option<(f32, f32)> = None;
+        for k in 5..nr.saturating_sub(5) {
+            if self.radii_px.0 + (k as f32) * self.dr_px < r_floor {
+                continue;
+            }
+            for (sec, sc) in self.scores.iter_mut().enumerate() {
+                let v = self.smoothed[sec * nr + k];
+                *sc = if v.is_finite() { v } else { f32::NEG_INFINITY };
+            }
+            self.scores.sort_unstable_by(|a, b| b.total_cmp(a));
+            let s = self.scores[..keep].iter().sum::<f32>() / keep as f32;
+            if s.is_finite() && best.is_none_or(|(b, _)| s > b) {
+                best = Some((s, self.radii_px.0 + k as f32 * self.dr_px));
+            }
+        }
+        best
+    }
+}
