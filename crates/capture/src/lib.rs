@@ -5,6 +5,28 @@
 //! that distance ([`Scene`]); convolved by FFT with the camera's PSF at that distance, resampled to the same grid
 //! ([`blur`]); integrated over each pixel's area; then Poisson shot noise from a photon budget, Gaussian read noise
 //! and an ADC ([`Detector::expose`]). Everything is deterministic per seed.
+//!
+//! ```
+//! use wfiris_capture::{blur, capture_engine, Detector, Scene};
+//! use wfiris_image::GreyImage;
+//! use wfiris_optics::{units::MM_PER_IN, Camera};
+//!
+//! let camera = Camera::preset("traditional").unwrap();
+//! let detector = Detector::default();
+//! let engine = capture_engine(&camera, &detector).unwrap();
+//! // A 20 mm square object, 0.1 mm per pixel, mid-grey: at 21.5 in it covers 20·m/4.65 µm ≈ 434 pixels.
+//! let scene = Scene { image: GreyImage::filled(200, 200, 0.5), mm_per_px: 0.1 };
+//! let d = 21.5 * MM_PER_IN;
+//! let m = camera.magnification(d).unwrap();
+//! let psf = engine.psf(&camera.pupil_phase(d).unwrap());
+//! let clean = blur(&camera, &psf, &scene, d, &detector).unwrap();
+//! assert_eq!(clean.width(), (20.0 * m / 4.65e-3).floor() as usize);
+//! // A flat field stays flat; exposure adds shot noise around the same mean.
+//! assert!(clean.data().iter().all(|v| (v - 0.5).abs() < 1e-3));
+//! let raw = detector.expose(&clean, camera.f_number(), 7);
+//! let mean = raw.data().iter().sum::<f32>() / raw.data().len() as f32;
+//! assert!((mean - 0.5).abs() < 2e-3);
+//! ```
 
 mod convolve;
 

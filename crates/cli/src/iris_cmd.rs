@@ -10,6 +10,7 @@ use wfiris_iris::{Circle, Eyelid, IrisConfig, Pipeline, Quality};
 
 use crate::error::{CliError, CliResult};
 use crate::output::{bar, print, to_json, Format};
+use wfiris_report::templates::render;
 
 /// Options shared by every command that encodes irises.
 #[derive(Args, Clone)]
@@ -128,30 +129,8 @@ pub fn run_evaluate(args: EvaluateArgs) -> CliResult {
     if let Some(dir) = &args.plot_dir {
         wfiris_report::charts::write_evaluation_plots(dir, &r)?;
     }
-    if args.format == Format::Json {
-        return print(&to_json(&r));
+    match args.format {
+        Format::Json => print(&to_json(&r)),
+        _ => print(&render("evaluate.txt", serde_json::json!({ "r": r }))?),
     }
-    print(&format!(
-        "images {}  failed to enroll {}\ngenuine pairs {} (mean {:.3} ± {:.3})  impostor pairs {} (mean {:.3} ± {:.3})\n\
-         d' {:.2}  EER {:.3} % (at s = {:.3})  FNMR {:.3} % at FMR 1e-2, {:.3} % at 1e-3, {:.3} % at 1e-4\n\
-         at the threshold s ≥ {}: FMR {:.4} %, FNMR {:.3} %\n{:.2} ms per image\n",
-        r.images,
-        r.failed_to_enroll,
-        r.genuine_pairs,
-        r.genuine_mean,
-        r.genuine_std,
-        r.impostor_pairs,
-        r.impostor_mean,
-        r.impostor_std,
-        r.d_prime,
-        100.0 * r.eer,
-        r.eer_threshold,
-        100.0 * r.fnmr_at_fmr["0.01"],
-        100.0 * r.fnmr_at_fmr["0.001"],
-        100.0 * r.fnmr_at_fmr["0.0001"],
-        r.threshold,
-        100.0 * r.fmr_at_threshold,
-        100.0 * r.fnmr_at_threshold,
-        1e3 * r.seconds_per_image,
-    ))
 }

@@ -10,6 +10,7 @@ use wfiris_optics::spec::PRESETS;
 use wfiris_optics::units::{LengthUnit, MM_PER_IN};
 use wfiris_optics::{mtf_table, Camera, CameraSpec};
 use wfiris_report::charts::{mask_map, through_focus_chart, write_psf_png};
+use wfiris_report::templates::render;
 
 use crate::error::{CliError, CliResult};
 use crate::output::{ensure_parent, print, to_json, Format};
@@ -177,6 +178,14 @@ fn round_to(v: f64, digits: i32) -> f64 {
 }
 
 #[derive(Serialize)]
+struct MtfReport<'a> {
+    optics: &'a str,
+    pixel: bool,
+    freqs_lpmm: &'a [f64],
+    rows: Vec<MtfRow>,
+}
+
+#[derive(Serialize)]
 struct MtfRow {
     distance_in: f64,
     distance_mm: f64,
@@ -207,66 +216,17 @@ fn mtf(args: MtfArgs) -> CliResult {
             mtf: r.mtf,
         })
         .collect();
-    let mut s = String::new();
-    match args.format {
-        Format::Json => {
-            #[derive(Serialize)]
-            struct Report<'a> {
-                optics: &'a str,
-                pixel: bool,
-                freqs_lpmm: &'a [f64],
-                rows: Vec<MtfRow>,
-            }
-            s = to_json(&Report {
-                optics: camera.name(),
-                pixel: args.pixel,
-                freqs_lpmm: &freqs,
-                rows,
-            });
-        }
-        Format::Csv => {
-            s.push_str("distance_in,distance_mm,w020_waves,w040_waves");
-            freqs
-                .iter()
-                .for_each(|f| write!(s, ",mtf_{f}lpmm").unwrap());
-            for r in &rows {
-                write!(
-                    s,
-                    "\n{},{},{:.6},{:.6}",
-                    r.distance_in, r.distance_mm, r.w020_waves, r.w040_waves
-                )
-                .unwrap();
-                r.mtf.iter().for_each(|m| write!(s, ",{m:.6}").unwrap());
-            }
-            s.push('\n');
-        }
-        Format::Table => {
-            let pixel = if args.pixel { " × pixel MTF" } else { "" };
-            write!(
-                s,
-                "# {}: MTF along fx{pixel}, cycles/mm at the sensor\n{:>8} {:>9} {:>8}",
-                camera.name(),
-                "dist_in",
-                "W020_wv",
-                "W040_wv"
-            )
-            .unwrap();
-            freqs
-                .iter()
-                .for_each(|f| write!(s, " {:>8}", format!("{f}")).unwrap());
-            for r in &rows {
-                write!(
-                    s,
-                    "\n{:>8.2} {:>9.3} {:>8.3}",
-                    r.distance_in, r.w020_waves, r.w040_waves
-                )
-                .unwrap();
-                r.mtf.iter().for_each(|m| write!(s, " {m:>8.4}").unwrap());
-            }
-            s.push('\n');
-        }
-    }
-    print(&s)
+    let report = MtfReport {
+        optics: camera.name(),
+        pixel: args.pixel,
+        freqs_lpmm: &freqs,
+        rows,
+    };
+    print(&match args.format {
+        Format::Json => to_json(&report),
+        Format::Csv => render("mtf.csv", &report)?,
+        Format::Table => render("mtf.txt", &report)?,
+    })
 }
 
 #[derive(Serialize)]

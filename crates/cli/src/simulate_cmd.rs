@@ -12,6 +12,7 @@ use wfiris_experiment::{
 };
 use wfiris_optics::Camera;
 use wfiris_report::charts::{population_chart, score_chart};
+use wfiris_report::templates::render;
 
 use crate::error::{CliError, CliResult};
 use crate::iris_cmd::RecognitionArgs;
@@ -83,10 +84,6 @@ struct PopulationReport {
     cameras: Vec<PopulationResult>,
 }
 
-fn range_text(r: Option<(f64, f64)>) -> String {
-    r.map_or("(none)".into(), |(a, b)| format!("({a}–{b} in)"))
-}
-
 pub fn run(args: SimulateArgs) -> CliResult {
     let pipeline = args.recognition.pipeline()?;
     let decode = DecodeMode::parse(&args.decode).ok_or_else(|| {
@@ -148,40 +145,16 @@ pub fn run(args: SimulateArgs) -> CliResult {
             ensure_parent(path)?;
             population_chart(&results).render(path)?;
         }
-        if args.format == Format::Json {
-            return print(&to_json(&PopulationReport {
-                population: population.description,
-                images_skipped: population.skipped,
-                trials: settings.trials,
-                cameras: results,
-            }));
-        }
-        let mut s = format!(
-            "# {}, {} trials per eye and distance; FNMR at FMR {}\n",
-            population.description, settings.trials, args.fmr
-        );
-        for r in &results {
-            s += &format!(
-                "{:<15} decode {:<6} FNMR ≤ {} % over {:.1} in {}\n",
-                r.optics,
-                r.decode,
-                100.0 * r.max_fnmr,
-                r.depth_in,
-                range_text(r.range_in)
-            );
-            s += "  distance_in  fnmr_at_fmr  genuine_mean  impostor_mean  failed\n";
-            for row in &r.rows {
-                s += &format!(
-                    "  {:>11.2}  {:>11.4}  {:>12.3}  {:>13.3}  {:>6}\n",
-                    row.distance_in,
-                    row.fnmr_at_fmr,
-                    row.genuine_mean,
-                    row.impostor_mean,
-                    row.failed
-                );
-            }
-        }
-        return print(&s);
+        let report = PopulationReport {
+            population: population.description,
+            images_skipped: population.skipped,
+            trials: settings.trials,
+            cameras: results,
+        };
+        return match args.format {
+            Format::Json => print(&to_json(&report)),
+            _ => print(&render("population.txt", &report)?),
+        };
     }
     let (enrolled, impostor, enrol) = match &args.eyes {
         None => synthetic_pair(args.sources, args.seed),
@@ -207,19 +180,9 @@ pub fn run(args: SimulateArgs) -> CliResult {
         ensure_parent(path)?;
         score_chart(&results, pipeline.config().matching.threshold).render(path)?;
     }
-    if args.format == Format::Json {
-        return print(&to_json(&Report { cameras: results }));
+    let report = Report { cameras: results };
+    match args.format {
+        Format::Json => print(&to_json(&report)),
+        _ => print(&render("simulate.txt", &report)?),
     }
-    let mut s = String::new();
-    for r in &results {
-        s += &format!(
-            "{:<15} decode {:<6} DOF {:.1} in {}  best-focus ratio {:.1}\n",
-            r.optics,
-            r.decode.as_str(),
-            r.dof_in,
-            range_text(r.dof_range_in),
-            r.best_focus_ratio
-        );
-    }
-    print(&s)
 }

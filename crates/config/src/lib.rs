@@ -43,7 +43,7 @@ pub fn locate(text: &str, origin: &str, e: &toml::de::Error) -> ConfigError {
     };
     let start = span.start.min(text.len());
     let before = &text[..start];
-    let line = before.lines().count().max(1);
+    let line = before.matches('\n').count() + 1;
     // The table the error is in (the last [header] above it) and the key on its line, when it has one.
     let line_start = before.rfind('\n').map_or(0, |i| i + 1);
     let line_text = text[line_start..].lines().next().unwrap_or("");

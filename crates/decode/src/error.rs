@@ -1,4 +1,4 @@
-use crate::decoder::DecodeMode;
+use crate::mode::DecodeMode;
 
 /// Why a decoder could not be built or could not decode a frame.
 #[derive(Debug, thiserror::Error)]

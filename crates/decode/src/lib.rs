@@ -38,13 +38,15 @@ pub mod decoder;
 pub mod distance;
 pub mod error;
 pub mod filter;
+pub mod mode;
 pub mod otf;
 pub mod wiener;
 
 pub use bank::{gap_mm, FilterBank, BANK3_RANGES_IN};
-pub use decoder::{DecodeMode, Decoded, Decoder, FilterChoice};
+pub use decoder::{Decoded, Decoder, FilterChoice};
 pub use distance::{distance_from_iris_mm, DistanceEstimator, IrisDiameter, KnownDistance};
 pub use error::DecodeError;
 pub use filter::{design, pixel_psf, DecodingFilter, FilterDesign, PlannedFilter};
+pub use mode::DecodeMode;
 pub use otf::decoded_otf_x;
 pub use wiener::Wiener;

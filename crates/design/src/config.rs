@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 use wfiris_optics::spec::MaskKind;
 
-use crate::DesignError;
+use crate::error::DesignError;
 
 /// The shipped default design file, with comments.
 pub const DEFAULT_CONFIG: &str = include_str!("../default-design.toml");

@@ -21,8 +21,8 @@ use wfiris_optics::units::LengthUnit;
 use wfiris_optics::{Camera, Material, PsfEngine};
 
 use crate::config::{DesignConfig, MeritConfig};
+use crate::error::DesignError;
 use crate::otf::PupilModel;
-use crate::DesignError;
 
 /// Frequencies of the evaluation grid between 0 and the pixel Nyquist frequency.
 const GRID: usize = 24;

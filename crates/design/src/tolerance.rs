@@ -11,8 +11,10 @@ use wfiris_optics::units::{format_length, parse_length_mm, LengthUnit, MM_PER_IN
 use wfiris_optics::Camera;
 
 use crate::config::ToleranceConfig;
+use crate::error::DesignError;
 use crate::optimize::sample_normal;
-use crate::{DesignError, Progress, Task, TaskSummary};
+use crate::progress::Progress;
+use crate::task::{Task, TaskSummary};
 
 /// One perturbed camera and its result.
 #[derive(Debug, Clone, Serialize)]

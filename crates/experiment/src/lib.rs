@@ -49,4 +49,4 @@ pub use population::{
 pub use progress::Progress;
 pub use rig::{enroll, AtDistance, Rig};
 pub use settings::Settings;
-pub use sweep::{depth_of_field, run_camera, run_cameras, CameraResult, Row};
+pub use sweep::{depth_of_field, run_camera, run_cameras, run_synthetic, CameraResult, Row};

@@ -131,6 +131,26 @@ pub fn run_cameras(
         .collect()
 }
 
+/// The synthetic default (paper Sec. 4, [`crate::synthetic_pair`] with `sources` probe images per eye) through every
+/// camera: enrolled at best focus and swept.
+pub fn run_synthetic(
+    pipeline: &Pipeline,
+    cameras: &[Camera],
+    settings: &Settings,
+    sources: u32,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Vec<CameraResult>, ExperimentError> {
+    let (left, right, enrol) = crate::eyes::synthetic_pair(sources, settings.seed);
+    run_cameras(
+        pipeline,
+        cameras,
+        settings,
+        (&left, &right),
+        vec![enrol],
+        progress,
+    )
+}
+
 /// The contiguous run of distances around `focus_in` where the enrolled mean is ≥ `threshold` and the impostor's
 /// maximum is below it; its length in inches (0 if the distance nearest focus fails).
 pub fn depth_of_field(rows: &[Row], focus_in: f64, threshold: f64) -> (Option<(f64, f64)>, f64) {

@@ -3,6 +3,25 @@
 //! and [`HeatMap::render`]; grey images written with [`write_grey_png`].
 //!
 //! The crate knows nothing of optics or irises: callers hand it numbers and labels.
+//!
+//! ```
+//! use wfiris_figures::{FigureError, LineChart, Series};
+//! let chart = LineChart {
+//!     title: "score".into(),
+//!     x_label: "distance (in)".into(),
+//!     y_label: "s".into(),
+//!     // A NaN breaks the line into two pieces.
+//!     series: vec![Series::line("enrolled", vec![(18.0, 0.1), (20.0, 0.8), (22.0, f64::NAN), (24.0, 0.5)])],
+//!     hlines: vec![(0.3, "threshold".into())],
+//!     ..Default::default()
+//! };
+//! let dir = std::env::temp_dir().join(format!("wfiris-figures-doc-{}", std::process::id()));
+//! std::fs::create_dir_all(&dir).unwrap();
+//! chart.render(&dir.join("score.svg")).unwrap();
+//! assert!(std::fs::read_to_string(dir.join("score.svg")).unwrap().contains("threshold"));
+//! assert!(matches!(chart.render(&dir.join("score.gif")), Err(FigureError::Format { .. })));
+//! std::fs::remove_dir_all(&dir).ok();
+//! ```
 
 use std::path::Path;
 

@@ -4,6 +4,28 @@
 //! unwraps the iris into a [`Texture`] (Daugman's rubber sheet); an [`Encoder`] turns it into an [`IrisCode`] with its
 //! mask; a [`Probe`] compares codes by masked fractional Hamming distance over rotations, scored as s = 1 − 2·HD.
 //! [`Pipeline`] runs the whole chain with one [`IrisConfig`]; [`template`] stores codes in a checked binary format.
+//!
+//! The segmentation stages live in [`segment`]'s modules (pupil, limbus, eyelids, noise, quality), the encoders one
+//! per file in [`encoder`]; [`evaluate`] runs the genuine/impostor protocol over a folder and [`metrics`] gives its
+//! error rates.
+//!
+//! ```
+//! use wfiris_iris::{compare, IrisConfig, Pipeline};
+//! use wfiris_synth::{render, EyeIdentity, SceneConfig, Side};
+//!
+//! let pipeline = Pipeline::new(IrisConfig::default()).unwrap();
+//! let scene = SceneConfig::default();
+//! let eye = EyeIdentity::new(scene.seed, 1, Side::Left);
+//! let (first, truth) = render(&eye, 1, &scene);
+//! let (second, _) = render(&eye, 2, &scene);
+//! let a = pipeline.encode(&first).unwrap();
+//! let b = pipeline.encode(&second).unwrap();
+//! // The pupil is found where it was drawn, and two captures of one eye match.
+//! assert!((a.segmentation.pupil.x - truth.pupil.x).abs() < 3.0);
+//! let cfg = &pipeline.config().matching;
+//! let s = compare(&b.code, &a.code, cfg).unwrap();
+//! assert!(s.accepted(cfg), "{s:?}");
+//! ```
 
 pub mod code;
 pub mod encoder;

@@ -14,7 +14,7 @@
 
 use std::f64::consts::TAU;
 
-use wfiris_iris::{EncoderConfig, IrisCode, MatchConfig, Texture};
+use wfiris_iris::{EncoderConfig, EncoderKind, IrisCode, IrisConfig, MatchConfig, Texture};
 
 const ANGULAR: usize = 512;
 const RADIAL: usize = 64;
@@ -23,7 +23,7 @@ const KINDS: [&str; 3] = ["log-gabor", "gabor", "hilbert"];
 /// The one place that says how an encoder kind is chosen.
 fn encoder_config(kind: &str) -> EncoderConfig {
     EncoderConfig {
-        kind: kind.into(),
+        kind: kind.parse().expect("a known encoder"),
         ..Default::default()
     }
 }
@@ -449,7 +449,6 @@ fn bad_encoder_settings_are_errors_naming_the_field() {
             ANGULAR,
             "encoder.fragile_fraction",
         ),
-        (encoder_config("wavelet"), ANGULAR, "encoder.kind"),
     ];
     for (cfg, angular, field) in cases {
         match cfg.build(angular) {
@@ -457,4 +456,11 @@ fn bad_encoder_settings_are_errors_naming_the_field() {
             Err(e) => assert!(e.to_string().starts_with(field), "{field}: {e}"),
         }
     }
+    // An unknown encoder cannot be built at all: it is refused where it is read.
+    let e = "wavelet".parse::<EncoderKind>().unwrap_err();
+    assert!(e.contains("wavelet") && e.contains("log-gabor"), "{e}");
+    let e = IrisConfig::from_toml("[encoder]\nkind = \"wavelet\"\n", "r.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("r.toml: line 2 (encoder.kind)"), "{e}");
 }

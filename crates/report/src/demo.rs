@@ -4,17 +4,20 @@
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
-use wfiris_experiment::{run_cameras, synthetic_pair, CameraResult, Progress, Rig, Settings};
+use wfiris_experiment::{
+    run_synthetic, synthetic_eye, synthetic_scene, CameraResult, Progress, Rig, Settings,
+};
 use wfiris_iris::{IrisConfig, Pipeline};
 use wfiris_optics::spec::PRESETS;
 use wfiris_optics::units::MM_PER_IN;
 use wfiris_optics::{through_focus, Camera};
+use wfiris_synth::{EyeIdentity, Side};
 
 use crate::charts::{
     decoded_chart, mask_map, score_chart, through_focus_chart, write_psf_png, PHASE_MTF_FLOOR,
 };
 use crate::error::{ReportError, Result};
-use crate::html::{render, STYLE};
+use crate::templates::{render, STYLE};
 
 /// Frequency the optics table quotes, cycles/mm at the sensor.
 pub const TABLE_FREQ_LPMM: f64 = 20.0;
@@ -120,15 +123,7 @@ pub fn run(out: &Path, progress: &(dyn Fn(Progress) + Sync)) -> Result<PathBuf> 
 
     // The experiment on the built-in default: synthetic eyes, every camera, bank3 decoding for the masks.
     let pipeline = Pipeline::new(IrisConfig::default())?;
-    let (left, right, enrol) = synthetic_pair(3, settings.seed);
-    let results = run_cameras(
-        &pipeline,
-        &cameras,
-        &settings,
-        (&left, &right),
-        vec![enrol],
-        progress,
-    )?;
+    let results = run_synthetic(&pipeline, &cameras, &settings, 3, progress)?;
     score_chart(&results, pipeline.config().matching.threshold)
         .render(&out.join("score-vs-distance.png"))?;
 
@@ -136,6 +131,9 @@ pub fn run(out: &Path, progress: &(dyn Fn(Progress) + Sync)) -> Result<PathBuf> 
     // captured eye at three distances — decoded with the wide filter the bank's distance estimate looks through.
     let whole_inches: Vec<f64> = (18..=28).map(|d| d as f64 * MM_PER_IN).collect();
     let (mut decoded, mut captures) = (Vec::new(), Vec::new());
+    // The enrolled eye's first probe image (person 1, left).
+    let eye = EyeIdentity::new(settings.seed, 1, Side::Left);
+    let (left, _) = synthetic_eye(&eye, 1, &synthetic_scene(settings.seed));
     for camera in &cameras {
         let name = camera.name();
         let rig = Rig::new(&pipeline, camera, &settings)?;

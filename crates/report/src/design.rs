@@ -7,14 +7,14 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 use wfiris_design::config::DesignConfig;
 use wfiris_design::{design, tolerance, Outcome, Progress, Task};
-use wfiris_experiment::{run_cameras, synthetic_pair, Rig, Settings};
+use wfiris_experiment::{run_synthetic, Rig, Settings};
 use wfiris_iris::{IrisConfig, Pipeline};
 use wfiris_optics::units::MM_PER_IN;
 use wfiris_optics::Camera;
 
 use crate::charts::{decoded_chart, mask_map, score_chart, through_focus_chart};
 use crate::error::{ReportError, Result};
-use crate::html::{render, STYLE};
+use crate::templates::{render, STYLE};
 
 /// What to design and how to report it.
 #[derive(Debug, Clone)]
@@ -128,22 +128,14 @@ pub fn run(req: &DesignRequest, progress: &(dyn Fn(Progress) + Sync)) -> Result<
         }
     }
     let settings = Settings::paper_with(req.compare_distances_mm.clone(), req.trials);
-    let (left, right, enrol) = synthetic_pair(3, settings.seed);
-    let results = run_cameras(
-        &pipeline,
-        &cameras,
-        &settings,
-        (&left, &right),
-        vec![enrol],
-        &|p| {
-            progress(Progress {
-                stage: p.stage,
-                done: p.done,
-                total: p.total,
-                best_merit: f64::NAN,
-            })
-        },
-    )?;
+    let results = run_synthetic(&pipeline, &cameras, &settings, 3, &|p| {
+        progress(Progress {
+            stage: p.stage,
+            done: p.done,
+            total: p.total,
+            best_merit: f64::NAN,
+        })
+    })?;
     score_chart(&results, pipeline.config().matching.threshold).render(&dir.join("score.png"))?;
     let comparison = results
         .iter()

@@ -3,7 +3,7 @@
 //! [`charts`] turns cameras and results into [`wfiris_figures`] charts: transfer functions through focus before and
 //! after decoding (the OTF phase drawn only where there is modulation, [`charts::phase_points`]), mask surfaces,
 //! PSFs, score and FNMR against distance, DET curves. [`overlay`] draws a segmentation over its eye. [`demo`] and
-//! [`design`] run the demo and the mask design and write their HTML reports from the templates of [`html`]
+//! [`design`] run the demo and the mask design and write their HTML reports from the templates of [`templates`]
 //! (minijinja, compiled in).
 //!
 //! ```
@@ -21,7 +21,7 @@ pub mod charts;
 pub mod demo;
 pub mod design;
 pub mod error;
-pub mod html;
 pub mod overlay;
+pub mod templates;
 
 pub use error::{ReportError, Result};

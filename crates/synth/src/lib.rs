@@ -5,6 +5,21 @@
 //! left and right eyes of one person are independent. [`render`] draws one capture of an eye — pupil dilation,
 //! rotation, position, eyelids, lashes, a specular spot, sensor noise — and returns it with its [`GroundTruth`].
 //! Everything is deterministic in (seed, identity, side, image index).
+//!
+//! ```
+//! use wfiris_synth::{render, EyeIdentity, SceneConfig, Side};
+//! let scene = SceneConfig::default();
+//! let eye = EyeIdentity::new(scene.seed, 7, Side::Right);
+//! let (img, truth) = render(&eye, 1, &scene);
+//! assert_eq!((img.width(), img.height()), (scene.width, scene.height));
+//! // The pupil is dark and the iris around it brighter, where the ground truth says.
+//! let at = |x: f32, y: f32| img.sample(x, y).unwrap();
+//! let (p, l) = (truth.pupil, truth.limbus);
+//! assert!(at(p.x, p.y) < 0.2);
+//! assert!(at(p.x + 0.5 * (p.r + l.r), p.y) > at(p.x, p.y) + 0.15);
+//! // Deterministic: the same seed, eye and image index give the same pixels.
+//! assert_eq!(render(&EyeIdentity::new(scene.seed, 7, Side::Right), 1, &scene).0, img);
+//! ```
 
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};

@@ -1,6 +1,6 @@
 //! Daugman's 2-D Gabor phase-quadrant encoder (J. Daugman, "How iris recognition works", IEEE TCSVT 14(1), 2004).
 
-use super::{single_band_code, AngularFilter, CodeGrid, Encoder};
+use super::common::{single_band_code, AngularFilter, CodeGrid, Encoder};
 use crate::code::IrisCode;
 use crate::normalize::Texture;
 

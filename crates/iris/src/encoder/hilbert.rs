@@ -5,7 +5,7 @@
 
 use num_complex::Complex32;
 
-use super::{
+use super::common::{
     filled, quantile_abs, radial_ring, valid_fraction_map, AngularFilter, CodeGrid, Encoder,
 };
 use crate::code::IrisCode;

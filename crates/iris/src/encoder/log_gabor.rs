@@ -1,6 +1,6 @@
 //! Masek's 1-D log-Gabor encoder (L. Masek, *Recognition of Human Iris Patterns for Biometric Identification*, 2003).
 
-use super::{single_band_code, AngularFilter, CodeGrid, Encoder};
+use super::common::{single_band_code, AngularFilter, CodeGrid, Encoder};
 use crate::code::IrisCode;
 use crate::normalize::Texture;
 

@@ -1,4 +1,5 @@
-//! The HTML templates of the reports (minijinja), compiled into the binary.
+//! The templates of the reports and of the command line's text output (minijinja), compiled into the binary: HTML
+//! pages (escaped) and text tables, with filters that write numbers as Rust does (`fixed`, `num`, `rfixed`, …).
 
 use minijinja::Environment;
 use serde::Serialize;
@@ -17,6 +18,14 @@ fn environment() -> Result<Environment<'static>> {
     env.add_filter("num", |v: f64| format!("{v}"));
     // `x|signed(n)`: with its sign, n decimals.
     env.add_filter("signed", |v: f64, digits: usize| format!("{v:+.digits$}"));
+    // `x|rfixed(w, n)`: n decimals, right-aligned in w columns.
+    env.add_filter("rfixed", |v: f64, width: usize, digits: usize| {
+        format!("{v:>width$.digits$}")
+    });
+    // `x|rpad(w)`: right-aligned in w columns.
+    env.add_filter("rpad", |v: minijinja::Value, width: usize| {
+        format!("{:>width$}", v.to_string())
+    });
     // `s|pad(n)`: left-aligned in n columns.
     env.add_filter("pad", |s: String, width: usize| format!("{s:<width$}"));
     // `[a, b]|range_in`: "a–b in", or "—" for none.
@@ -27,6 +36,14 @@ fn environment() -> Result<Environment<'static>> {
     env.add_template("demo.html", include_str!("../templates/demo.html"))?;
     env.add_template("design.html", include_str!("../templates/design.html"))?;
     env.add_template("design.txt", include_str!("../templates/design.txt"))?;
+    env.add_template("evaluate.txt", include_str!("../templates/evaluate.txt"))?;
+    env.add_template("simulate.txt", include_str!("../templates/simulate.txt"))?;
+    env.add_template(
+        "population.txt",
+        include_str!("../templates/population.txt"),
+    )?;
+    env.add_template("mtf.txt", include_str!("../templates/mtf.txt"))?;
+    env.add_template("mtf.csv", include_str!("../templates/mtf.csv"))?;
     Ok(env)
 }
 
