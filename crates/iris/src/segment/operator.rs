@@ -143,19 +143,31 @@ impl Operator {
 
     /// The mean intensity of every sector at every radius around (cx, cy); NaN where a sector leaves the image.
     fn sample_profiles(&mut self, img: &GreyImage, cx: f32, cy: f32) {
-        let nr = self.nr;
+        // Fields as locals: the hot loop then keeps them in registers.
+        let Self {
+            radii_px,
+            dr_px,
+            nr,
+            dirs,
+            sector_of,
+            per_sector,
+            profile,
+            sums,
+            ..
+        } = self;
+        let nr = *nr;
         for k in 0..nr {
-            let r = self.radii_px.0 + k as f32 * self.dr_px;
-            self.sums.iter_mut().for_each(|v| *v = (0.0, 0));
-            for (&(c, si), &sec) in self.dirs.iter().zip(&self.sector_of) {
+            let r = radii_px.0 + k as f32 * *dr_px;
+            sums.iter_mut().for_each(|v| *v = (0.0, 0));
+            for (&(c, si), &sec) in dirs.iter().zip(sector_of.iter()) {
                 if let Some(v) = img.sample(cx + r * c, cy + r * si) {
-                    self.sums[sec].0 += v;
-                    self.sums[sec].1 += 1;
+                    sums[sec].0 += v;
+                    sums[sec].1 += 1;
                 }
             }
             // Arcs that leave the image bias the mean: require nearly all of each sector.
-            for (sec, &(sum, n)) in self.sums.iter().enumerate() {
-                self.profile[sec * nr + k] = if n as f32 >= 0.9 * self.per_sector {
+            for (sec, &(sum, n)) in sums.iter().enumerate() {
+                profile[sec * nr + k] = if n as f32 >= 0.9 * *per_sector {
                     sum / n as f32
                 } else {
                     f32::NAN
@@ -166,10 +178,20 @@ impl Operator {
 
     /// The Gaussian-smoothed radial derivative of every sector's profile, away from the ends of the radius range.
     fn differentiate(&mut self) {
-        let (nr, dr) = (self.nr, self.dr_px);
-        for sec in 0..self.scores.len() {
-            let p = &self.profile[sec * nr..(sec + 1) * nr];
-            let out = &mut self.smoothed[sec * nr..(sec + 1) * nr];
+        let Self {
+            nr,
+            dr_px,
+            kernel,
+            ksum,
+            profile,
+            smoothed,
+            scores,
+            ..
+        } = self;
+        let (nr, scale) = (*nr, 2.0 * *dr_px * *ksum);
+        for sec in 0..scores.len() {
+            let p = &profile[sec * nr..(sec + 1) * nr];
+            let out = &mut smoothed[sec * nr..(sec + 1) * nr];
             // Gaussian-smoothed central difference: Σ_j g_j·(p[k+j−3] − p[k+j−5]) / 2dr.
             for (k, o) in out
                 .iter_mut()
@@ -177,13 +199,12 @@ impl Operator {
                 .take(nr.saturating_sub(5))
                 .skip(5)
             {
-                let acc: f32 = self
-                    .kernel
+                let acc: f32 = kernel
                     .iter()
                     .enumerate()
                     .map(|(j, &kv)| kv * (p[k + j - 3] - p[k + j - 5]))
                     .sum();
-                *o = acc / (2.0 * dr * self.ksum);
+                *o = acc / scale;
             }
         }
     }
