@@ -3,9 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
-use rayon::prelude::*;
 use wfiris_gallery::{matching, Eye, Gallery};
-use wfiris_iris::template::Template;
 use wfiris_iris::{Pipeline, Probe};
 
 use crate::error::{CliError, CliResult};
@@ -30,17 +28,7 @@ pub struct EnrollArgs {
 pub fn enroll(args: EnrollArgs) -> CliResult {
     let eye = Eye::parse(&args.eye)?;
     let pipeline = args.recognition.pipeline()?;
-    // Encode everything first: one bad image refuses the whole enrolment, before the database is touched.
-    let templates = args
-        .images
-        .par_iter()
-        .map(|p| {
-            let code = pipeline.encode_file(p)?.code;
-            let encoder = pipeline.encoder().descriptor();
-            Ok((p.display().to_string(), Template { encoder, code }))
-        })
-        .collect::<CliResult<Vec<_>>>()?;
-    let ids = Gallery::open(&args.db)?.enroll(&args.id, eye, &templates)?;
+    let ids = Gallery::open(&args.db)?.enroll_images(&args.id, eye, &pipeline, &args.images)?;
     eprintln!(
         "enrolled {} template(s) of {} ({})",
         ids.len(),

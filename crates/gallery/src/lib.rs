@@ -33,6 +33,7 @@ use std::time::Duration;
 use rusqlite::{params, Connection, ErrorCode, OptionalExtension};
 use serde::Serialize;
 use wfiris_iris::template::Template;
+use wfiris_iris::Pipeline;
 
 /// 'WFIR', stored as the database's application id so that other SQLite files are recognised as foreign.
 const APPLICATION_ID: i32 = 0x5746_4952;
@@ -56,6 +57,9 @@ pub enum GalleryError {
     },
     #[error("{path}: {reason}")]
     Database { path: PathBuf, reason: String },
+    /// An image to enrol could not be read or encoded.
+    #[error(transparent)]
+    Recognition(#[from] wfiris_iris::IrisError),
     /// A stored template cannot be compared with the probe (another encoder, another size).
     #[error("template {row}: {reason}")]
     Incompatible { row: i64, reason: String },
@@ -209,6 +213,28 @@ impl Gallery {
         }
         tx.commit().map_err(|e| classify(&path, e))?;
         Ok(ids)
+    }
+
+    /// Encodes the image files `images` with `pipeline` (on all cores) and enrols them as templates of one eye —
+    /// all or none: one image that cannot be read or encoded refuses the enrolment before the database is touched.
+    pub fn enroll_images(
+        &mut self,
+        subject: &str,
+        eye: Eye,
+        pipeline: &Pipeline,
+        images: &[PathBuf],
+    ) -> Result<Vec<i64>> {
+        use rayon::prelude::*;
+        let encoder = pipeline.encoder().descriptor();
+        let templates = images
+            .par_iter()
+            .map(|p| {
+                let code = pipeline.encode_file(p)?.code;
+                let encoder = encoder.clone();
+                Ok((p.display().to_string(), Template { encoder, code }))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        self.enroll(subject, eye, &templates)
     }
 
     /// Every template, or those of one subject (and eye).
