@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::error::CliResult;
-use crate::output::{bar, show};
+use crate::output::{bar, check_writable_dir, show};
 
 #[derive(Args)]
 pub struct DemoArgs {
@@ -16,6 +16,7 @@ pub struct DemoArgs {
 }
 
 pub fn run(args: DemoArgs) -> CliResult {
+    check_writable_dir(&args.out)?;
     let bar = bar();
     let index = wfiris_report::demo::run(&args.out, &|p| show(&bar, p.stage, p.done, p.total))?;
     bar.finish_and_clear();

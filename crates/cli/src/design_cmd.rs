@@ -9,7 +9,7 @@ use wfiris_design::DesignConfig;
 use wfiris_report::design::{run as run_design, summary, DesignRequest};
 
 use crate::error::{CliError, CliResult};
-use crate::output::{bar, ensure_parent, print, to_json, Format};
+use crate::output::{bar, check_writable, check_writable_dir, print, to_json, Format};
 
 #[derive(Args)]
 pub struct DesignArgs {
@@ -65,7 +65,8 @@ pub fn run(args: DesignArgs) -> CliResult {
             .map_or("design".into(), |s| s.to_string_lossy().to_string());
         args.out.with_file_name(format!("{stem}-report"))
     });
-    ensure_parent(&args.out)?;
+    check_writable(&args.out)?;
+    check_writable_dir(&report_dir)?;
     let req = DesignRequest {
         config,
         camera_file: args.out.clone(),

@@ -1,4 +1,12 @@
-//! How the CLI reports failure: one line on stderr and an exit code (2 for bad input, 1 for anything else).
+//! How the CLI reports failure: one line on stderr and an exit code a script can branch on (docs/formats.md):
+//!
+//! | code | meaning |
+//! |---|---|
+//! | 0 | success; for `verify`, a match; for `identify`, an accepted candidate |
+//! | 1 | a valid comparison that did not match (`verify` reject, `identify` with no accepted candidate) |
+//! | 2 | bad input: an option, a value, a file the user gave |
+//! | 3 | I/O or storage: an output that cannot be written, a gallery that is locked or cannot be written |
+//! | 4 | any other failure of the work itself |
 
 use wfiris_design::DesignError;
 use wfiris_experiment::ExperimentError;
@@ -7,77 +15,121 @@ use wfiris_gallery::GalleryError;
 use wfiris_optics::OpticsError;
 use wfiris_report::ReportError;
 
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// Exit code 2.
+    Input,
+    /// Exit code 3.
+    Storage,
+    /// Exit code 4.
+    Failure,
+}
+
 #[derive(Debug)]
-pub enum CliError {
-    /// The user's input is wrong: a value, a file, an option. Exit code 2.
-    Input(String),
-    /// The input was fine but the work failed (an output could not be written, say). Exit code 1.
-    Failure(String),
+pub struct CliError {
+    pub kind: Kind,
+    message: String,
 }
 
 impl CliError {
     pub fn exit_code(&self) -> i32 {
-        match self {
-            CliError::Input(_) => 2,
-            CliError::Failure(_) => 1,
+        match self.kind {
+            Kind::Input => 2,
+            Kind::Storage => 3,
+            Kind::Failure => 4,
         }
     }
 
-    pub fn message(&self) -> &str {
-        match self {
-            CliError::Input(m) | CliError::Failure(m) => m,
-        }
+    /// The message, on one line.
+    pub fn message(&self) -> String {
+        self.message.replace(['\n', '\r'], " ")
     }
 
     pub fn input(message: impl Into<String>) -> Self {
-        CliError::Input(message.into())
+        Self::new(Kind::Input, message)
+    }
+
+    pub fn storage(message: impl Into<String>) -> Self {
+        Self::new(Kind::Storage, message)
     }
 
     pub fn failure(message: impl Into<String>) -> Self {
-        CliError::Failure(message.into())
+        Self::new(Kind::Failure, message)
+    }
+
+    fn new(kind: Kind, message: impl Into<String>) -> Self {
+        Self {
+            kind,
+            message: message.into(),
+        }
     }
 
     /// The same error with `prefix` (an option's name, say) before its message.
     pub fn prefixed(self, prefix: &str) -> Self {
-        match self {
-            CliError::Input(m) => CliError::Input(format!("{prefix}{m}")),
-            CliError::Failure(m) => CliError::Failure(format!("{prefix}{m}")),
-        }
+        Self::new(self.kind, format!("{prefix}{}", self.message))
     }
 }
 
-/// Input errors (2) for what the user gave, failures (1) for the rest.
+/// The kind of each library error: what the user gave (input), what could not be stored or written (storage),
+/// the rest (failure).
 macro_rules! classify {
-    ($($ty:ty => |$e:ident| $input:expr;)*) => {$(
+    ($($ty:ty => |$e:ident| $kind:expr;)*) => {$(
         impl From<$ty> for CliError {
             fn from($e: $ty) -> Self {
-                if $input {
-                    CliError::Input($e.to_string())
-                } else {
-                    CliError::Failure($e.to_string())
-                }
+                let kind = $kind;
+                CliError::new(kind, $e.to_string())
             }
         }
     )*};
 }
 
+fn figure_kind(e: &FigureError) -> Kind {
+    match e {
+        FigureError::Format { .. } => Kind::Input,
+        FigureError::Draw { .. } => Kind::Storage,
+        FigureError::Empty(_) => Kind::Failure,
+    }
+}
+
+fn design_kind(e: &DesignError) -> Kind {
+    match e {
+        DesignError::Simulation(x) => experiment_kind(x),
+        DesignError::Recognition(_) => Kind::Failure,
+        _ => Kind::Input,
+    }
+}
+
+fn experiment_kind(e: &ExperimentError) -> Kind {
+    match e {
+        ExperimentError::Eyes { .. }
+        | ExperimentError::Invalid { .. }
+        | ExperimentError::Optics(_) => Kind::Input,
+        _ => Kind::Failure,
+    }
+}
+
 classify! {
     // Every optics error comes from what the user gave: a camera, a distance, a sampling.
-    OpticsError => |e| true;
-    wfiris_iris::IrisError => |e| true;
-    FigureError => |e| matches!(e, FigureError::Format { .. });
-    GalleryError => |e| !matches!(e, GalleryError::Database { .. });
-    DesignError => |e| !matches!(e, DesignError::Simulation(_) | DesignError::Recognition(_));
-    ExperimentError => |e| matches!(
-        e,
-        ExperimentError::Eyes { .. } | ExperimentError::Invalid { .. } | ExperimentError::Optics(_)
-    );
-    wfiris_synth::SynthError => |e| matches!(e, wfiris_synth::SynthError::Invalid { .. });
+    OpticsError => |e| Kind::Input;
+    wfiris_iris::IrisError => |e| Kind::Input;
+    FigureError => |e| figure_kind(&e);
+    GalleryError => |e| match e {
+        GalleryError::Locked(_) | GalleryError::Database { .. } => Kind::Storage,
+        _ => Kind::Input,
+    };
+    DesignError => |e| design_kind(&e);
+    ExperimentError => |e| experiment_kind(&e);
+    wfiris_synth::SynthError => |e| match e {
+        wfiris_synth::SynthError::Invalid { .. } => Kind::Input,
+        _ => Kind::Storage,
+    };
     ReportError => |e| match &e {
-        ReportError::Figure(f) => matches!(f, FigureError::Format { .. }),
-        ReportError::Optics(_) | ReportError::NoMask(_) => true,
-        ReportError::Design(d) => !matches!(d, DesignError::Simulation(_) | DesignError::Recognition(_)),
-        _ => false,
+        ReportError::Figure(f) => figure_kind(f),
+        ReportError::Optics(_) | ReportError::NoMask(_) => Kind::Input,
+        ReportError::Design(d) => design_kind(d),
+        ReportError::Experiment(x) => experiment_kind(x),
+        ReportError::Io { .. } | ReportError::Image(_) => Kind::Storage,
+        _ => Kind::Failure,
     };
 }
 

@@ -9,6 +9,7 @@ use wfiris_iris::{Pipeline, Probe};
 use crate::error::{CliError, CliResult};
 use crate::iris_cmd::RecognitionArgs;
 use crate::output::{print, to_json};
+use crate::Decision;
 
 #[derive(Args)]
 pub struct EnrollArgs {
@@ -57,7 +58,7 @@ fn probe_for(pipeline: &Pipeline, image: &Path) -> CliResult<Probe> {
     Ok(Probe::new(&code, pipeline.config().matching.max_shift))
 }
 
-pub fn verify(args: VerifyArgs) -> CliResult {
+pub fn verify(args: VerifyArgs) -> CliResult<Decision> {
     let pipeline = args.recognition.pipeline()?;
     let eye = args.eye.as_deref().map(Eye::parse).transpose()?;
     let templates = Gallery::open(&args.db)?.templates(Some(&args.id), eye)?;
@@ -87,7 +88,12 @@ pub fn verify(args: VerifyArgs) -> CliResult {
     print(&to_json(&Out {
         verdict: &v,
         decision,
-    }))
+    }))?;
+    Ok(if v.accepted {
+        Decision::Accept
+    } else {
+        Decision::Reject
+    })
 }
 
 #[derive(Args)]
@@ -102,7 +108,7 @@ pub struct IdentifyArgs {
     recognition: RecognitionArgs,
 }
 
-pub fn identify(args: IdentifyArgs) -> CliResult {
+pub fn identify(args: IdentifyArgs) -> CliResult<Decision> {
     let pipeline = args.recognition.pipeline()?;
     let templates = Gallery::open(&args.db)?.templates(None, None)?;
     if templates.is_empty() {
@@ -114,9 +120,13 @@ pub fn identify(args: IdentifyArgs) -> CliResult {
     let probe = probe_for(&pipeline, &args.image)?;
     let encoder = pipeline.encoder().descriptor();
     let cfg = &pipeline.config().matching;
-    print(&to_json(&matching::identify(
-        &templates, &probe, &encoder, cfg, args.top,
-    )?))
+    let list = matching::identify(&templates, &probe, &encoder, cfg, args.top)?;
+    print(&to_json(&list))?;
+    Ok(if list.iter().any(|c| c.accepted) {
+        Decision::Accept
+    } else {
+        Decision::Reject
+    })
 }
 
 #[derive(Subcommand)]

@@ -9,7 +9,7 @@ use wfiris_iris::evaluate::{enroll_all, evaluate, list_dataset};
 use wfiris_iris::{Circle, Eyelid, IrisConfig, Pipeline, Quality};
 
 use crate::error::{CliError, CliResult};
-use crate::output::{bar, print, to_json, Format};
+use crate::output::{bar, check_writable_dir, print, to_json, Format};
 use wfiris_report::templates::render;
 
 /// Options shared by every command that encodes irises.
@@ -24,6 +24,9 @@ pub struct RecognitionArgs {
     /// Code length in bits: 2048, 4096, 8192 or 16384 (overrides the config file).
     #[arg(long)]
     pub code_bits: Option<usize>,
+    /// Prints the settings in force (defaults, file and options merged, checked) as TOML and exits.
+    #[arg(long)]
+    pub print_config: bool,
 }
 
 impl RecognitionArgs {
@@ -40,7 +43,12 @@ impl RecognitionArgs {
         if let Some(b) = self.code_bits {
             cfg.encoder.code_bits = b;
         }
-        Ok(Pipeline::new(cfg)?)
+        let pipeline = Pipeline::new(cfg)?;
+        if self.print_config {
+            print(&pipeline.config().to_toml())?;
+            std::process::exit(0);
+        }
+        Ok(pipeline)
     }
 }
 
@@ -69,6 +77,9 @@ struct SegmentRow {
 
 pub fn segment(args: SegmentArgs) -> CliResult {
     let pipeline = args.recognition.pipeline()?;
+    if let Some(dir) = &args.debug_dir {
+        check_writable_dir(dir)?;
+    }
     let mut rows = Vec::new();
     let mut first_error = None;
     for path in &args.images {
@@ -119,6 +130,9 @@ pub struct EvaluateArgs {
 
 pub fn run_evaluate(args: EvaluateArgs) -> CliResult {
     let pipeline = args.recognition.pipeline()?;
+    if let Some(dir) = &args.plot_dir {
+        check_writable_dir(dir)?;
+    }
     let files = list_dataset(&args.dir)?;
     let bar = bar();
     bar.set_length(files.len() as u64);

@@ -1,5 +1,5 @@
 //! `wfiris`: the command-line front end. It parses arguments, calls the libraries and prints their results; every
-//! error becomes one line on stderr and a non-zero exit code (2 for bad input).
+//! error becomes one line on stderr and an exit code a script can branch on (`error.rs`, docs/formats.md).
 
 mod demo;
 mod design_cmd;
@@ -58,26 +58,37 @@ enum Command {
     },
 }
 
-fn run(cli: Cli) -> CliResult {
+/// What a command that compares found: a match (exit 0) or a valid non-match (exit 1).
+pub enum Decision {
+    Accept,
+    Reject,
+}
+
+fn run(cli: Cli) -> CliResult<Decision> {
+    let done = |r: CliResult| r.map(|()| Decision::Accept);
     match cli.command {
-        Command::Optics { command } => optics_cmd::run(command),
-        Command::Demo(args) => demo::run(args),
-        Command::Segment(args) => iris_cmd::segment(args),
-        Command::Evaluate(args) => iris_cmd::run_evaluate(args),
-        Command::Synth(args) => synth_cmd::run(args),
-        Command::Enroll(args) => gallery_cmd::enroll(args),
+        Command::Optics { command } => done(optics_cmd::run(command)),
+        Command::Demo(args) => done(demo::run(args)),
+        Command::Segment(args) => done(iris_cmd::segment(args)),
+        Command::Evaluate(args) => done(iris_cmd::run_evaluate(args)),
+        Command::Synth(args) => done(synth_cmd::run(args)),
+        Command::Enroll(args) => done(gallery_cmd::enroll(args)),
         Command::Verify(args) => gallery_cmd::verify(args),
         Command::Identify(args) => gallery_cmd::identify(args),
-        Command::Gallery { command } => gallery_cmd::gallery(command),
-        Command::Simulate(args) => simulate_cmd::run(args),
-        Command::Design(args) => design_cmd::run(args),
+        Command::Gallery { command } => done(gallery_cmd::gallery(command)),
+        Command::Simulate(args) => done(simulate_cmd::run(args)),
+        Command::Design(args) => done(design_cmd::run(args)),
     }
 }
 
 fn main() {
     let cli = Cli::parse();
-    if let Err(e) = run(cli) {
-        eprintln!("wfiris: error: {}", e.message());
-        std::process::exit(e.exit_code());
+    match run(cli) {
+        Ok(Decision::Accept) => {}
+        Ok(Decision::Reject) => std::process::exit(1),
+        Err(e) => {
+            eprintln!("wfiris: error: {}", e.message());
+            std::process::exit(e.exit_code());
+        }
     }
 }

@@ -13,7 +13,7 @@ use wfiris_report::charts::{mask_map, through_focus_chart, write_psf_png};
 use wfiris_report::templates::render;
 
 use crate::error::{CliError, CliResult};
-use crate::output::{ensure_parent, print, to_json, Format};
+use crate::output::{check_writable, print, to_json, Format};
 
 #[derive(Subcommand)]
 pub enum OpticsCommand {
@@ -264,6 +264,9 @@ fn psf(args: PsfArgs) -> CliResult {
             "nothing to do: give --out FILE.png and/or --format json|csv",
         ));
     }
+    if let Some(path) = &args.out {
+        check_writable(path)?;
+    }
     let full = camera.psf(d)?;
     let side = match args.window_um {
         Some(w) => ((w / full.dx_um()).round() as usize).max(1),
@@ -271,7 +274,6 @@ fn psf(args: PsfArgs) -> CliResult {
     };
     let psf = full.crop(side);
     if let Some(path) = &args.out {
-        ensure_parent(path)?;
         write_psf_png(&psf, path, args.log)?;
     }
     let rows = || psf.data().chunks(psf.size());
@@ -301,7 +303,7 @@ fn psf(args: PsfArgs) -> CliResult {
 
 fn plot(args: PlotArgs) -> CliResult {
     let camera = Camera::resolve(&args.optics)?;
-    ensure_parent(&args.out)?;
+    check_writable(&args.out)?;
     if args.kind == PlotKind::Mask {
         return Ok(mask_map(&camera)?.render(&args.out)?);
     }

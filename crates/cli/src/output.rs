@@ -22,7 +22,7 @@ pub fn print(text: &str) -> CliResult {
     match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        Err(e) => Err(CliError::failure(format!("stdout: {e}"))),
+        Err(e) => Err(CliError::storage(format!("stdout: {e}"))),
     }
 }
 
@@ -36,9 +36,42 @@ pub fn to_json<T: serde::Serialize>(value: &T) -> String {
 pub fn ensure_parent(path: &Path) -> CliResult {
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent)
-            .map_err(|e| CliError::failure(format!("{}: {e}", parent.display())))?;
+            .map_err(|e| CliError::storage(format!("{}: {e}", parent.display())))?;
     }
     Ok(())
+}
+
+/// Checks, before any work, that a file can be written at `path`: its folder exists or can be made, and a file
+/// can be created in it; `path` itself must not be a folder. Nothing is left behind.
+pub fn check_writable(path: &Path) -> CliResult {
+    if path.is_dir() {
+        return Err(CliError::input(format!(
+            "{}: is a folder, not a file",
+            path.display()
+        )));
+    }
+    ensure_parent(path)?;
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let probe = dir.join(format!(".wfiris-write-check-{}", std::process::id()));
+    std::fs::File::create(&probe)
+        .and_then(|_| std::fs::remove_file(&probe))
+        .map_err(|e| CliError::storage(format!("{}: cannot write here: {e}", path.display())))
+}
+
+/// Checks that `dir` is a folder that can be written (made if needed).
+pub fn check_writable_dir(dir: &Path) -> CliResult {
+    if dir.exists() && !dir.is_dir() {
+        return Err(CliError::input(format!(
+            "{}: is a file, not a folder",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| CliError::storage(format!("{}: {e}", dir.display())))?;
+    check_writable(&dir.join("probe"))
 }
 
 /// A progress bar on stderr: the stage, the bar, done/total, elapsed.

@@ -7,8 +7,9 @@ use clap::Args;
 use serde::Serialize;
 use wfiris_decode::DecodeMode;
 use wfiris_experiment::{
-    real_pair, run_cameras, run_population_cameras, synthetic_pair, CameraResult, Criteria,
-    Population, PopulationResult, Settings,
+    check_iris_diameter_mm, check_sources, real_pair, run_cameras, run_population_cameras,
+    synthetic_pair, CameraResult, Criteria, ExperimentError, Population, PopulationResult,
+    Settings,
 };
 use wfiris_optics::Camera;
 use wfiris_report::charts::{population_chart, score_chart};
@@ -17,7 +18,7 @@ use wfiris_report::templates::render;
 use crate::error::{CliError, CliResult};
 use crate::iris_cmd::RecognitionArgs;
 use crate::optics_cmd::distances_mm;
-use crate::output::{bar, ensure_parent, print, show, to_json, Format};
+use crate::output::{bar, check_writable, print, show, to_json, Format};
 
 #[derive(Args)]
 pub struct SimulateArgs {
@@ -84,6 +85,16 @@ struct PopulationReport {
     cameras: Vec<PopulationResult>,
 }
 
+/// A setting's error in the words of its option: `trials: …` becomes `--trials: …`.
+fn as_option(e: ExperimentError) -> CliError {
+    match e {
+        ExperimentError::Invalid { field, reason } => {
+            CliError::input(format!("--{}: {reason}", field.replace('_', "-")))
+        }
+        other => other.into(),
+    }
+}
+
 pub fn run(args: SimulateArgs) -> CliResult {
     let pipeline = args.recognition.pipeline()?;
     let decode = DecodeMode::parse(&args.decode).ok_or_else(|| {
@@ -92,8 +103,10 @@ pub fn run(args: SimulateArgs) -> CliResult {
             args.decode
         ))
     })?;
-    if args.trials == 0 {
-        return Err(CliError::input("--trials must be at least 1"));
+    check_sources(args.sources).map_err(as_option)?;
+    check_iris_diameter_mm(args.iris_diameter_mm).map_err(as_option)?;
+    if let Some(path) = &args.plot {
+        check_writable(path)?;
     }
     let settings = Settings {
         decode,
@@ -120,9 +133,7 @@ pub fn run(args: SimulateArgs) -> CliResult {
             fmr: args.fmr,
             max_fnmr: args.max_fnmr,
         };
-        criteria
-            .validate()
-            .map_err(|e| CliError::input(format!("--{}", e.to_string().replace('_', "-"))))?;
+        criteria.validate().map_err(as_option)?;
         let population = match spec.parse::<usize>() {
             Ok(n) => Population::synthetic(n, args.sources, args.seed),
             Err(_) => Population::from_folder(
@@ -139,10 +150,10 @@ pub fn run(args: SimulateArgs) -> CliResult {
             &settings,
             criteria,
             &progress,
-        )?;
+        )
+        .map_err(as_option)?;
         bar.finish_and_clear();
         if let Some(path) = &args.plot {
-            ensure_parent(path)?;
             population_chart(&results).render(path)?;
         }
         let report = PopulationReport {
@@ -164,7 +175,8 @@ pub fn run(args: SimulateArgs) -> CliResult {
                     "--eyes needs --enrolled ID and --impostor ID",
                 ));
             };
-            real_pair(&pipeline.config().segment, dir, e, i, args.iris_diameter_mm)?
+            real_pair(&pipeline.config().segment, dir, e, i, args.iris_diameter_mm)
+                .map_err(as_option)?
         }
     };
     let results = run_cameras(
@@ -174,10 +186,10 @@ pub fn run(args: SimulateArgs) -> CliResult {
         (&enrolled, &impostor),
         vec![enrol],
         &progress,
-    )?;
+    )
+    .map_err(as_option)?;
     bar.finish_and_clear();
     if let Some(path) = &args.plot {
-        ensure_parent(path)?;
         score_chart(&results, pipeline.config().matching.threshold).render(path)?;
     }
     let report = Report { cameras: results };

@@ -1,5 +1,6 @@
 //! wfiris' configuration files — camera files, recognition settings, design files — are TOML read into typed
-//! settings with [`from_toml`]. A file that does not parse gives one [`ConfigError`] line: where (the origin, the
+//! settings with [`from_toml`]; and the [`budget`] of memory one request may use, checked before large
+//! allocations ([`check_memory`]). A file that does not parse gives one [`ConfigError`] line: where (the origin, the
 //! line and, when the error points at a key, `table.key`) and why.
 //!
 //! ```
@@ -15,6 +16,10 @@
 //! let e = wfiris_config::from_toml::<Settings>("[matching]\nthreshold = \"high\"\n", "a.toml").unwrap_err();
 //! assert!(e.to_string().starts_with("a.toml: line 2 (matching.threshold): "), "{e}");
 //! ```
+
+pub mod budget;
+
+pub use budget::{check_memory, BudgetError};
 
 use serde::de::DeserializeOwned;
 

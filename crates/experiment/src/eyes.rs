@@ -11,6 +11,54 @@ use wfiris_synth::{EyeIdentity, SceneConfig, Side};
 
 use crate::error::ExperimentError;
 
+/// Most source images per synthetic eye.
+pub const MAX_SOURCES: u32 = 100;
+/// Most eyes of a synthetic population.
+pub const MAX_POPULATION: usize = 10_000;
+/// Iris diameters an estimate may assume, mm: well beyond the human range (11.71 ± 0.42 mm; Rüfer, Schröder &
+/// Erb, Cornea 24:259, 2005).
+pub const IRIS_DIAMETER_RANGE_MM: (f64, f64) = (8.0, 16.0);
+
+/// Checks a number of source images per synthetic eye.
+pub fn check_sources(sources: u32) -> Result<(), ExperimentError> {
+    if (1..=MAX_SOURCES).contains(&sources) {
+        Ok(())
+    } else {
+        Err(ExperimentError::Invalid {
+            field: "sources",
+            reason: format!("must be in 1..={MAX_SOURCES}, got {sources}"),
+        })
+    }
+}
+
+/// Checks an assumed iris diameter, mm.
+pub fn check_iris_diameter_mm(d: f64) -> Result<(), ExperimentError> {
+    let (lo, hi) = IRIS_DIAMETER_RANGE_MM;
+    if d.is_finite() && (lo..=hi).contains(&d) {
+        Ok(())
+    } else {
+        Err(ExperimentError::Invalid {
+            field: "iris_diameter_mm",
+            reason: format!("must be in {lo}..={hi} mm, got {d}"),
+        })
+    }
+}
+
+/// An eye folder's name inside `dir`: one plain path component (no separators, not `.` or `..`), so that a name
+/// cannot reach outside the folder of eyes.
+fn eye_folder(dir: &Path, name: &str) -> Result<PathBuf, ExperimentError> {
+    let mut parts = Path::new(name).components();
+    match (parts.next(), parts.next()) {
+        (Some(std::path::Component::Normal(_)), None) if !name.contains(['/', '\\']) => {
+            Ok(dir.join(name))
+        }
+        _ => Err(ExperimentError::Eyes {
+            path: dir.to_path_buf(),
+            reason: format!("'{name}' is not the name of an eye folder in it"),
+        }),
+    }
+}
+
 /// An eye as the experiment sees it: best-focus reference images of known scale.
 #[derive(Debug, Clone)]
 pub struct EyeSource {
@@ -141,9 +189,16 @@ pub fn real_pair(
     impostor: &str,
     iris_mm: f64,
 ) -> Result<(EyeSource, EyeSource, Scene), ExperimentError> {
-    let (own, _) = load_eye(segment_cfg, &dir.join(enrolled), iris_mm)?;
+    check_iris_diameter_mm(iris_mm)?;
+    if enrolled == impostor {
+        return Err(ExperimentError::Invalid {
+            field: "impostor",
+            reason: format!("'{impostor}' is the enrolled eye: an eye cannot be its own impostor"),
+        });
+    }
+    let (own, _) = load_eye(segment_cfg, &eye_folder(dir, enrolled)?, iris_mm)?;
     let (eye, first) = real_eye(own, enrolled, iris_mm);
-    let (other, _) = load_eye(segment_cfg, &dir.join(impostor), iris_mm)?;
+    let (other, _) = load_eye(segment_cfg, &eye_folder(dir, impostor)?, iris_mm)?;
     let other_session = session_of(&other[0].0);
     let other_scenes: Vec<Scene> = other
         .into_iter()
@@ -172,12 +227,13 @@ pub struct Population {
 impl Population {
     /// `n` synthetic eyes: persons 1, 2, … both sides.
     pub fn synthetic(n: usize, sources: u32, seed: u64) -> Result<Self, ExperimentError> {
-        if n < 2 {
+        if !(2..=MAX_POPULATION).contains(&n) {
             return Err(ExperimentError::Invalid {
                 field: "population",
-                reason: format!("at least 2 eyes, got {n}"),
+                reason: format!("at least 2 eyes and at most {MAX_POPULATION}, got {n}"),
             });
         }
+        check_sources(sources)?;
         let cfg = synthetic_scene(seed);
         let eyes = (0..n)
             .map(|i| {
@@ -200,6 +256,7 @@ impl Population {
         dir: &Path,
         iris_mm: f64,
     ) -> Result<Self, ExperimentError> {
+        check_iris_diameter_mm(iris_mm)?;
         let folders = sorted_entries(dir, true).map_err(|e| ExperimentError::Eyes {
             path: dir.to_path_buf(),
             reason: e.to_string(),

@@ -39,8 +39,8 @@ pub mod sweep;
 
 pub use error::ExperimentError;
 pub use eyes::{
-    load_eye, real_eye, real_pair, synthetic_eye, synthetic_pair, synthetic_scene, EyeSource,
-    Population,
+    check_iris_diameter_mm, check_sources, load_eye, real_eye, real_pair, synthetic_eye,
+    synthetic_pair, synthetic_scene, EyeSource, Population,
 };
 pub use metrics::contiguous_range;
 pub use population::{

@@ -166,6 +166,7 @@ pub fn run_population_cameras(
 ) -> Result<Vec<PopulationResult>, ExperimentError> {
     criteria.validate()?;
     let eyes = &population.eyes;
+    settings.validate(cameras.len(), eyes.len(), eyes.len())?;
     let total = eyes.len() + cameras.len() * settings.distances_mm.len();
     let done = std::sync::atomic::AtomicUsize::new(0);
     let tick = |stage: &str| {

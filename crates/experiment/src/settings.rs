@@ -4,12 +4,21 @@ use wfiris_capture::Detector;
 use wfiris_decode::{DecodeMode, FilterDesign};
 use wfiris_optics::units::MM_PER_IN;
 
+use crate::error::ExperimentError;
+
 /// The paper's object distances (Sec. 5.D): 18 to 28 in, every 0.5 in, inches.
 pub const PAPER_DISTANCES_IN: (f64, f64, f64) = (18.0, 28.0, 0.5);
 /// Captures per eye and distance in the paper's rig: ten.
 pub const PAPER_TRIALS: usize = 10;
 /// The seed of the built-in runs (the paper's year).
 pub const PAPER_SEED: u64 = 2005;
+
+/// Most captures per eye and distance.
+pub const MAX_TRIALS: usize = 1000;
+/// Most captures one run makes (cameras × distances × eyes × trials): ≈ 20 ms each, a day's work on two cores.
+pub const MAX_CAPTURES: f64 = 5e6;
+/// Most comparisons one population run scores (captures × enrolled eyes).
+pub const MAX_COMPARISONS: f64 = 1e10;
 
 /// Experiment settings: where, how often, how decoded, with what detector.
 #[derive(Debug, Clone)]
@@ -38,6 +47,47 @@ impl Settings {
             filter: FilterDesign::default(),
             seed: PAPER_SEED,
         }
+    }
+
+    /// Checks the settings for a run of `cameras` cameras over `eyes` eyes, each scored against `enrolled`
+    /// enrolments: trials in 1..=[`MAX_TRIALS`], at least one distance, and the work within [`MAX_CAPTURES`] and
+    /// [`MAX_COMPARISONS`].
+    pub fn validate(
+        &self,
+        cameras: usize,
+        eyes: usize,
+        enrolled: usize,
+    ) -> Result<(), ExperimentError> {
+        let invalid = |field, reason| Err(ExperimentError::Invalid { field, reason });
+        if !(1..=MAX_TRIALS).contains(&self.trials) {
+            return invalid(
+                "trials",
+                format!("must be in 1..={MAX_TRIALS}, got {}", self.trials),
+            );
+        }
+        if self.distances_mm.is_empty() {
+            return invalid("distances", "no distances".into());
+        }
+        let captures =
+            cameras as f64 * self.distances_mm.len() as f64 * eyes as f64 * self.trials as f64;
+        if captures > MAX_CAPTURES {
+            return invalid(
+                "trials",
+                format!(
+                    "{captures:.3e} captures (cameras × distances × eyes × trials), more than {MAX_CAPTURES:e}"
+                ),
+            );
+        }
+        if captures * enrolled as f64 > MAX_COMPARISONS {
+            return invalid(
+                "population",
+                format!(
+                    "{:.3e} comparisons (captures × enrolled eyes), more than {MAX_COMPARISONS:e}",
+                    captures * enrolled as f64
+                ),
+            );
+        }
+        Ok(())
     }
 
     /// The paper's protocol at other distances and with another number of captures.

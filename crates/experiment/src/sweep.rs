@@ -107,6 +107,7 @@ pub fn run_cameras(
     enrol_scenes: Vec<Scene>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Vec<CameraResult>, ExperimentError> {
+    settings.validate(cameras.len(), 2, 1)?;
     let enrol_source = EyeSource {
         scenes: enrol_scenes,
         ..eyes.0.clone()
@@ -140,6 +141,7 @@ pub fn run_synthetic(
     sources: u32,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Vec<CameraResult>, ExperimentError> {
+    crate::eyes::check_sources(sources)?;
     let (left, right, enrol) = crate::eyes::synthetic_pair(sources, settings.seed);
     run_cameras(
         pipeline,

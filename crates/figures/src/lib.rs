@@ -137,17 +137,36 @@ trait Draw {
 /// Draws `figure` into a PNG or SVG file, chosen by the extension of `path`.
 fn render_to<F: Draw>(figure: &F, path: &Path, size: (u32, u32)) -> Result<()> {
     match kind_of(path)? {
+        // Drawn in memory, then written whole (`wfiris_image::write_atomic`): a figure that cannot be written
+        // leaves nothing behind, and the error is the file system's, in words.
         Kind::Png => {
-            let root = BitMapBackend::new(path, size).into_drawing_area();
-            figure.draw(&root, path)?;
-            root.present().map_err(|e| draw_err(path, e))
+            let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+                figure.draw(&root, path)?;
+                root.present().map_err(|e| draw_err(path, e))?;
+            }
+            let mut png = std::io::Cursor::new(Vec::new());
+            image::RgbImage::from_raw(size.0, size.1, rgb)
+                .expect("the buffer has the figure's size")
+                .write_to(&mut png, image::ImageFormat::Png)
+                .map_err(|e| draw_err(path, e))?;
+            write_file(path, png.get_ref())
         }
         Kind::Svg => {
-            let root = SVGBackend::new(path, size).into_drawing_area();
-            figure.draw(&root, path)?;
-            root.present().map_err(|e| draw_err(path, e))
+            let mut svg = String::new();
+            {
+                let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+                figure.draw(&root, path)?;
+                root.present().map_err(|e| draw_err(path, e))?;
+            }
+            write_file(path, svg.as_bytes())
         }
     }
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    wfiris_image::write_atomic(path, bytes).map_err(|e| draw_err(path, e))
 }
 
 fn kind_of(path: &Path) -> Result<Kind> {
@@ -478,8 +497,12 @@ pub fn write_grey_png(
         .iter()
         .map(|&v| (((v - lo) / span).clamp(0.0, 1.0) * 255.0).round() as u8)
         .collect();
-    let img = image::GrayImage::from_raw(width, height, bytes).expect("size checked above");
-    img.save(path).map_err(|e| draw_err(path, e))
+    let mut png = std::io::Cursor::new(Vec::new());
+    image::GrayImage::from_raw(width, height, bytes)
+        .expect("size checked above")
+        .write_to(&mut png, image::ImageFormat::Png)
+        .map_err(|e| draw_err(path, e))?;
+    write_file(path, png.get_ref())
 }
 
 #[cfg(test)]

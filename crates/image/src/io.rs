@@ -11,6 +11,24 @@ pub const MAX_SIDE_PX: u32 = 16_384;
 /// Largest decoded size accepted, bytes.
 pub const MAX_DECODED_BYTES: u64 = 512 << 20;
 
+/// Writes `bytes` to `path` whole or not at all: into a hidden temporary file beside it, then renamed over it, so
+/// that a failure part-way (a full disk, a kill) leaves no partial file and an earlier file intact.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map_or("out".into(), |n| n.to_string_lossy().to_string());
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
 impl GreyImage {
     /// Reads an eye image. 16-bit files whose largest value fits in 10 (or 12) bits are scaled as 10- (or 12-) bit
     /// sensor data; colour is turned to grey (Rec. 601 luma).
@@ -34,13 +52,15 @@ impl GreyImage {
             .iter()
             .map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
             .collect();
+        let mut png = std::io::Cursor::new(Vec::new());
         image::GrayImage::from_raw(self.width() as u32, self.height() as u32, bytes)
             .expect("sizes match")
-            .save(path)
-            .map_err(|e| ImageError::File {
-                path: path.display().to_string(),
-                reason: e.to_string(),
-            })
+            .write_to(&mut png, image::ImageFormat::Png)
+            .expect("PNG encoding into memory does not fail");
+        write_atomic(path, png.get_ref()).map_err(|e| ImageError::File {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })
     }
 }
 
@@ -118,6 +138,20 @@ mod tests {
         let rgb = image::RgbImage::from_pixel(2, 2, image::Rgb([255, 255, 255]));
         let img = GreyImage::decode(&png_bytes(rgb.into())).unwrap();
         assert!((img.at(0, 0) - 1.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn atomic_writes_replace_whole_files_and_leave_nothing_on_failure() {
+        let dir = std::env::temp_dir().join(format!("wfiris-atomic-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("a.txt");
+        write_atomic(&f, b"first").unwrap();
+        write_atomic(&f, b"second").unwrap();
+        assert_eq!(std::fs::read(&f).unwrap(), b"second");
+        // Into a folder that does not exist: an error, and no stray temporary file anywhere.
+        assert!(write_atomic(&dir.join("missing/b.txt"), b"x").is_err());
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]

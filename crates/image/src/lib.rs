@@ -28,3 +28,4 @@ pub mod io;
 pub use error::{ImageError, Result};
 pub use geometry::{rubber_sheet_point, Circle, Eyelid};
 pub use grey::GreyImage;
+pub use io::write_atomic;

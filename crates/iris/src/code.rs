@@ -167,7 +167,7 @@ pub fn compare_words(a: &[u64], am: &[u64], b: &[u64], bm: &[u64]) -> BitCounts 
 
 /// Matching settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct MatchConfig {
     /// Rotations tried: −max_shift..=max_shift columns of the code.
     pub max_shift: usize,

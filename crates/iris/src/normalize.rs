@@ -8,7 +8,7 @@ use crate::segment::Segmentation;
 
 /// Rubber-sheet settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct NormalizeConfig {
     /// Angular samples Φ (columns), over 0..2π.
     pub angular: usize,

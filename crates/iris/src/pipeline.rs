@@ -13,7 +13,7 @@ use wfiris_image::GreyImage;
 
 /// Every recognition setting, as a TOML/JSON-friendly tree with documented defaults.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct IrisConfig {
     pub segment: SegmentConfig,
     pub normalize: NormalizeConfig,
@@ -21,7 +21,134 @@ pub struct IrisConfig {
     pub matching: MatchConfig,
 }
 
+/// Largest normalised texture: angular samples (Φ) and radial samples (P); a Φ×P texture and its mask are
+/// ~5·Φ·P bytes a image, encoders keep a few rings of Φ complex samples.
+pub const MAX_ANGULAR: usize = 4096;
+pub const MAX_RADIAL: usize = 512;
+/// Largest working side of segmentation, px: the searched image is at most this on its shorter side.
+pub const MAX_WORKING_SIDE_PX: usize = 2048;
+
+fn check(ok: bool, field: &str, reason: String) -> Result<()> {
+    if ok {
+        Ok(())
+    } else {
+        Err(IrisError::InvalidParameter {
+            field: field.to_string(),
+            reason,
+        })
+    }
+}
+
+fn fraction(field: &str, v: f32, lo: f32, hi: f32) -> Result<()> {
+    check(
+        v.is_finite() && v >= lo && v <= hi,
+        field,
+        format!("must be in [{lo}, {hi}], got {v}"),
+    )
+}
+
 impl IrisConfig {
+    /// Checks every setting against its range (docs/formats.md): nothing that could silently weaken a decision
+    /// (a threshold outside (0, 1], a NaN) or allocate without bound (a texture of 10⁸ rings) gets through.
+    pub fn validate(&self) -> Result<()> {
+        let s = &self.segment;
+        for (f, (lo, hi)) in [
+            ("segment.pupil_radius_frac", s.pupil_radius_frac),
+            ("segment.limbus_pupil_ratio", s.limbus_pupil_ratio),
+        ] {
+            check(
+                lo.is_finite() && hi.is_finite() && 0.0 < lo && lo < hi,
+                f,
+                format!("must be [low, high] with 0 < low < high, got [{lo}, {hi}]"),
+            )?;
+        }
+        fraction("segment.pupil_radius_frac", s.pupil_radius_frac.1, 0.0, 1.0)?;
+        fraction(
+            "segment.max_limbus_radius_frac",
+            s.max_limbus_radius_frac,
+            0.01,
+            2.0,
+        )?;
+        fraction("segment.blur_sigma_px", s.blur_sigma_px, 0.0, 20.0)?;
+        fraction("segment.lash_sigmas", s.lash_sigmas, 0.0, 100.0)?;
+        fraction("segment.specular_sigmas", s.specular_sigmas, 0.0, 100.0)?;
+        fraction(
+            "segment.min_usable_fraction",
+            s.min_usable_fraction,
+            0.0,
+            1.0,
+        )?;
+        check(
+            (48..=MAX_WORKING_SIDE_PX).contains(&s.working_side_px),
+            "segment.working_side_px",
+            format!(
+                "must be in 48..={MAX_WORKING_SIDE_PX}, got {}",
+                s.working_side_px
+            ),
+        )?;
+        let n = &self.normalize;
+        check(
+            (8..=MAX_ANGULAR).contains(&n.angular),
+            "normalize.angular",
+            format!("must be in 8..={MAX_ANGULAR}, got {}", n.angular),
+        )?;
+        check(
+            (2..=MAX_RADIAL).contains(&n.radial),
+            "normalize.radial",
+            format!("must be in 2..={MAX_RADIAL}, got {}", n.radial),
+        )?;
+        let (r0, r1) = n.radial_range;
+        check(
+            r0.is_finite() && r1.is_finite() && (0.0..1.0).contains(&r0) && r0 < r1 && r1 <= 1.0,
+            "normalize.radial_range",
+            format!("must be [start, end] with 0 ≤ start < end ≤ 1, got [{r0}, {r1}]"),
+        )?;
+        let e = &self.encoder;
+        fraction("encoder.min_valid_fraction", e.min_valid_fraction, 0.0, 1.0)?;
+        let m = &self.matching;
+        check(
+            m.threshold.is_finite() && m.threshold > 0.0 && m.threshold <= 1.0,
+            "matching.threshold",
+            format!("must be in (0, 1], got {}", m.threshold),
+        )?;
+        check(
+            m.max_shift < n.angular / 2,
+            "matching.max_shift",
+            format!("must be below half the code's columns, got {}", m.max_shift),
+        )?;
+        check(
+            m.reference_bits.is_finite() && m.reference_bits >= 1.0,
+            "matching.reference_bits",
+            format!("must be ≥ 1, got {}", m.reference_bits),
+        )?;
+        check(
+            m.min_compared_bits >= 1,
+            "matching.min_compared_bits",
+            "must be at least 1".into(),
+        )?;
+        Ok(())
+    }
+
+    /// The settings as a TOML file (for `--print-config`); single-precision values written as they were given
+    /// (0.03, not 0.029999999329447746).
+    pub fn to_toml(&self) -> String {
+        fn shortest(v: &mut toml::Value) {
+            match v {
+                toml::Value::Float(f) if (*f as f32) as f64 == *f => {
+                    *f = format!("{}", *f as f32)
+                        .parse()
+                        .expect("a float's own text");
+                }
+                toml::Value::Array(a) => a.iter_mut().for_each(shortest),
+                toml::Value::Table(t) => t.iter_mut().for_each(|(_, v)| shortest(v)),
+                _ => {}
+            }
+        }
+        let mut value = toml::Value::try_from(self).expect("plain settings serialise");
+        shortest(&mut value);
+        toml::to_string(&value).expect("a TOML value serialises")
+    }
+
     /// Reads a recognition settings file (TOML; docs/recognition.md); `origin` (a path, say) starts error messages.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self> {
         Ok(wfiris_config::from_toml(text, origin)?)
@@ -53,6 +180,7 @@ pub struct Pipeline {
 
 impl Pipeline {
     pub fn new(config: IrisConfig) -> Result<Self> {
+        config.validate()?;
         let encoder = config.encoder.build(config.normalize.angular)?;
         Ok(Self { config, encoder })
     }

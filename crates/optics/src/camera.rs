@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use crate::error::{finite, positive, OpticsError, Result};
+use crate::error::{finite, positive, within, OpticsError, Result};
 use crate::mask::{MaskPhase, MaskStats, SeparablePolynomial};
 use crate::material::Material;
 use crate::otf::{pixel_mtf, OtfEngine};
@@ -12,6 +12,9 @@ use crate::pupil::{PhaseTerm, PupilPhase};
 use crate::spec::{CameraSpec, MaskKind, MaskSpec, MaskUnit, SphericalSpec};
 use crate::units::{format_length, parse_length_mm, LengthUnit};
 use crate::zernike::ZernikeSeries;
+
+/// Largest sensor side accepted, pixels.
+pub const MAX_SENSOR_SIDE_PX: u32 = 65_536;
 
 /// A camera ready to image: built from a [`CameraSpec`] by [`Camera::from_spec`], which checks every field.
 #[derive(Debug, Clone)]
@@ -83,8 +86,15 @@ impl Camera {
             return Err(OpticsError::field("name", "must not be empty"));
         }
         let lens = &spec.lens;
-        let efl_mm = positive("lens.efl", parse_length_mm("lens.efl", &lens.efl, None)?)?;
-        let f_number = positive("lens.f_number", lens.f_number)?;
+        let efl_mm = within(
+            "lens.efl",
+            parse_length_mm("lens.efl", &lens.efl, None)?,
+            0.1,
+            10_000.0,
+            " mm",
+        )?;
+        // Real lenses: F/0.5 (the limit of a lens in air) to F/128.
+        let f_number = within("lens.f_number", lens.f_number, 0.5, 128.0, "")?;
         let wavelength_nm = positive("lens.wavelength_nm", lens.wavelength_nm)?;
         if !(100.0..=20_000.0).contains(&wavelength_nm) {
             return Err(OpticsError::field(
@@ -92,9 +102,12 @@ impl Camera {
                 format!("{wavelength_nm} nm is outside 100..=20000 nm"),
             ));
         }
-        let focus_distance_mm = positive(
+        let focus_distance_mm = within(
             "lens.focus_distance",
             parse_length_mm("lens.focus_distance", &lens.focus_distance, None)?,
+            0.1,
+            1e9,
+            " mm",
         )?;
         if focus_distance_mm <= efl_mm {
             return Err(OpticsError::field(
@@ -109,15 +122,23 @@ impl Camera {
             .map(|m| parse_mask(m, wavelength_nm, efl_mm / f_number / 2.0))
             .transpose()?;
         let s = &spec.sensor;
-        if s.width_px == 0 || s.height_px == 0 {
-            return Err(OpticsError::field(
-                "sensor.width_px",
-                "sensor must have at least one pixel in each direction",
-            ));
+        for (field, v) in [
+            ("sensor.width_px", s.width_px),
+            ("sensor.height_px", s.height_px),
+        ] {
+            if !(1..=MAX_SENSOR_SIDE_PX).contains(&v) {
+                return Err(OpticsError::field(
+                    field,
+                    format!("must be in 1..={MAX_SENSOR_SIDE_PX}, got {v}"),
+                ));
+            }
         }
-        let pitch_um = positive(
+        let pitch_um = within(
             "sensor.pitch",
             parse_length_mm("sensor.pitch", &s.pitch, None)? * 1e3,
+            0.1,
+            1000.0,
+            " um",
         )?;
         let fill_factor = positive("sensor.fill_factor", s.fill_factor)?;
         if fill_factor > 1.0 {

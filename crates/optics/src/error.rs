@@ -22,6 +22,9 @@ pub enum OpticsError {
     /// A camera file could not be read.
     #[error("{path}: {reason}")]
     Io { path: String, reason: String },
+    /// The request would need more memory than the budget (`wfiris_config::budget`).
+    #[error(transparent)]
+    Budget(#[from] wfiris_config::BudgetError),
     /// A camera file is not valid TOML or does not have the expected fields.
     #[error("{origin}: {reason}")]
     Parse { origin: String, reason: String },
@@ -47,6 +50,22 @@ pub(crate) fn positive(field: &str, value: f64) -> Result<f64> {
         Err(OpticsError::field(
             field,
             format!("must be > 0, got {value}"),
+        ))
+    }
+}
+
+/// Checks that `value` is finite and in `lo..=hi` (`unit` for the message).
+pub(crate) fn within(field: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<f64> {
+    finite(field, value)?;
+    if (lo..=hi).contains(&value) {
+        Ok(value)
+    } else {
+        Err(OpticsError::field(
+            field,
+            format!(
+                "must be in {lo}..={hi}{unit}, got {}",
+                crate::units::readable(value)
+            ),
         ))
     }
 }

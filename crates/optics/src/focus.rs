@@ -3,9 +3,9 @@
 use rayon::prelude::*;
 
 use crate::camera::Camera;
-use crate::error::Result;
+use crate::error::{OpticsError, Result};
 use crate::otf::Otf2d;
-use crate::psf::Psf;
+use crate::psf::{Psf, PsfEngine};
 
 /// One object distance of a stack.
 #[derive(Debug, Clone)]
@@ -24,6 +24,14 @@ pub fn through_focus(
     distances_mm: &[f64],
     with_otf: bool,
 ) -> Result<Vec<FocusPlane>> {
+    check_planes(distances_mm)?;
+    let m = camera.psf_engine().fft_size() as f64;
+    let per_plane = 4.0 * m * m * if with_otf { 2.0 } else { 1.0 };
+    wfiris_config::check_memory(
+        &format!("{} planes of {m}² samples", distances_mm.len()),
+        per_plane * distances_mm.len() as f64
+            + PsfEngine::bytes_in_flight(m as usize, rayon::current_num_threads()),
+    )?;
     let phases = distances_mm
         .iter()
         .map(|&d| Ok((d, camera.w020_waves(d)?, camera.pupil_phase(d)?)))
@@ -43,6 +51,25 @@ pub fn through_focus(
         .collect())
 }
 
+/// Most object distances one request images (each a PSF of the camera's sampling: ≈ 10 ms at the defaults).
+pub const MAX_PLANES: usize = 10_000;
+
+fn check_planes(distances_mm: &[f64]) -> Result<()> {
+    if distances_mm.len() > MAX_PLANES {
+        return Err(OpticsError::field(
+            "distances",
+            format!(
+                "{} distances, more than {MAX_PLANES} at a time",
+                distances_mm.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Most values an MTF table ([`mtf_table`]) holds: distances × frequencies.
+pub const MAX_TABLE_CELLS: usize = 1_000_000;
+
 /// The MTF along fx at one object distance, for a table.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct MtfRow {
@@ -60,19 +87,31 @@ pub fn mtf_table(
     freqs_lpmm: &[f64],
     pixel: bool,
 ) -> Result<Vec<MtfRow>> {
-    through_focus(camera, distances_mm, false)?
-        .iter()
-        .map(|p| {
-            let mut mtf = p.psf.mtf_x(freqs_lpmm);
+    check_planes(distances_mm)?;
+    let cells = distances_mm.len() as f64 * freqs_lpmm.len() as f64;
+    if cells > MAX_TABLE_CELLS as f64 {
+        return Err(OpticsError::field(
+            "distances × frequencies",
+            format!("{cells} values, more than a table holds ({MAX_TABLE_CELLS})"),
+        ));
+    }
+    for &d in distances_mm {
+        camera.check_distance(d)?;
+    }
+    // One PSF at a time per thread, its row kept and the PSF dropped: memory does not grow with the distances.
+    distances_mm
+        .par_iter()
+        .map(|&d| {
+            let mut mtf = camera.psf(d)?.mtf_x(freqs_lpmm);
             if pixel {
                 for (m, &f) in mtf.iter_mut().zip(freqs_lpmm) {
                     *m *= camera.pixel_mtf(f);
                 }
             }
             Ok(MtfRow {
-                distance_mm: p.distance_mm,
-                w020_waves: p.w020_waves,
-                w040_waves: camera.w040_waves(p.distance_mm)?,
+                distance_mm: d,
+                w020_waves: camera.w020_waves(d)?,
+                w040_waves: camera.w040_waves(d)?,
                 mtf,
             })
         })

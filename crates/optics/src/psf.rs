@@ -68,6 +68,13 @@ impl PsfEngine {
         let n = pupil_samples;
         let mut m = (n as f64 * oversampling).round() as usize;
         m += m % 2;
+        wfiris_config::check_memory(
+            &format!(
+                "sampling ({n} pupil samples × oversampling {oversampling} = {m}² FFT, {} threads)",
+                rayon::current_num_threads()
+            ),
+            Self::bytes_in_flight(m, rayon::current_num_threads()),
+        )?;
         let dx_um = wavelength_um * f_number * n as f64 / m as f64;
         let coords: Vec<f64> = (0..n)
             .map(|i| (i as f64 + 0.5 - n as f64 / 2.0) * 2.0 / n as f64)
@@ -94,6 +101,12 @@ impl PsfEngine {
             fft,
             pool: Arc::default(),
         })
+    }
+
+    /// Memory held while `threads` PSFs of an M = `fft_size` engine are computed at once, bytes: per thread two
+    /// M² complex work arrays and the FFT's scratch (≈ 3 · 8 · M²), and the M² result (4 · M²).
+    pub fn bytes_in_flight(fft_size: usize, threads: usize) -> f64 {
+        28.0 * (fft_size as f64).powi(2) * threads.max(1) as f64
     }
 
     pub fn pupil_samples(&self) -> usize {

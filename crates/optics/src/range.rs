@@ -81,13 +81,17 @@ fn parse_range(field: &str, text: &str) -> Result<Vec<f64>> {
             format!("step {step} does not divide {start}..{stop} evenly"),
         ));
     }
-    let count = (whole as usize).saturating_add(1);
-    if count > MAX_RANGE_LEN {
+    // Counted in floating point first: a span of 1e20 steps must not wrap an integer.
+    if !(whole + 1.0 <= MAX_RANGE_LEN as f64) {
         return Err(OpticsError::field(
             field,
-            format!("range has {count} values, more than {MAX_RANGE_LEN}"),
+            format!(
+                "range has {:.3e} values, more than {MAX_RANGE_LEN}",
+                whole + 1.0
+            ),
         ));
     }
+    let count = whole as usize + 1;
     Ok((0..count).map(|i| start + step * i as f64).collect())
 }
 

@@ -112,6 +112,16 @@ pub fn format_length(mm: f64, unit: LengthUnit) -> String {
     format!("{rounded} {}", unit.symbol())
 }
 
+/// A number as people read it: plain when it is of ordinary size, in scientific notation when it is tiny or huge
+/// (1e-300, not three hundred zeros).
+pub fn readable(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

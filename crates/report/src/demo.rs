@@ -174,6 +174,6 @@ pub fn run(out: &Path, progress: &(dyn Fn(Progress) + Sync)) -> Result<PathBuf> 
         },
     )?;
     let index = out.join("index.html");
-    std::fs::write(&index, html).map_err(|e| ReportError::io(&index, e))?;
+    wfiris_image::write_atomic(&index, html.as_bytes()).map_err(|e| ReportError::io(&index, e))?;
     Ok(index)
 }

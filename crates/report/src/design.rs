@@ -89,7 +89,8 @@ pub fn run(req: &DesignRequest, progress: &(dyn Fn(Progress) + Sync)) -> Result<
         outcome.name,
         outcome.spec.to_toml()
     );
-    std::fs::write(&req.camera_file, text).map_err(|e| ReportError::io(&req.camera_file, e))?;
+    wfiris_image::write_atomic(&req.camera_file, text.as_bytes())
+        .map_err(|e| ReportError::io(&req.camera_file, e))?;
 
     let stage = |stage: &str| {
         progress(Progress {
@@ -168,10 +169,14 @@ pub fn run(req: &DesignRequest, progress: &(dyn Fn(Progress) + Sync)) -> Result<
     };
     let json_path = dir.join("design.json");
     let json = serde_json::to_string_pretty(&report).expect("plain data serialises") + "\n";
-    std::fs::write(&json_path, json).map_err(|e| ReportError::io(&json_path, e))?;
+    wfiris_image::write_atomic(&json_path, json.as_bytes())
+        .map_err(|e| ReportError::io(&json_path, e))?;
     let index = dir.join("index.html");
-    std::fs::write(&index, render("design.html", page(&report, dir))?)
-        .map_err(|e| ReportError::io(&index, e))?;
+    wfiris_image::write_atomic(
+        &index,
+        render("design.html", page(&report, dir))?.as_bytes(),
+    )
+    .map_err(|e| ReportError::io(&index, e))?;
     Ok(report)
 }
 

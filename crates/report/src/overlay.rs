@@ -47,12 +47,11 @@ pub fn write_debug(dir: &Path, stem: &str, img: &GreyImage, enc: &Encoded) -> Re
         }
     }
     let overlay = dir.join(format!("{stem}-overlay.png"));
-    rgb.save(&overlay).map_err(|e| {
-        ReportError::Image(wfiris_image::ImageError::File {
-            path: overlay.display().to_string(),
-            reason: e.to_string(),
-        })
-    })?;
+    let mut png = std::io::Cursor::new(Vec::new());
+    rgb.write_to(&mut png, image::ImageFormat::Png)
+        .expect("PNG encoding into memory does not fail");
+    wfiris_image::write_atomic(&overlay, png.get_ref())
+        .map_err(|e| ReportError::io(&overlay, e))?;
     enc.texture
         .to_image()
         .save_png(&dir.join(format!("{stem}-texture.png")))?;

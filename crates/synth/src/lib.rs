@@ -424,7 +424,7 @@ pub fn write_dataset(
                 let json = dir.join(format!("{stem}.json"));
                 let text =
                     serde_json::to_string_pretty(&truth).expect("plain data serialises") + "\n";
-                std::fs::write(&json, text)
+                wfiris_image::write_atomic(&json, text.as_bytes())
                     .map_err(|source| SynthError::Io { path: json, source })?;
                 progress();
             }

@@ -65,7 +65,7 @@ impl std::str::FromStr for EncoderKind {
 
 /// Which encoder, and its settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct EncoderConfig {
     pub kind: EncoderKind,
     /// Code length in bits: 2048, 4096, 8192 or 16384.

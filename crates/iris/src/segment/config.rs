@@ -4,7 +4,7 @@ use serde::Serialize;
 
 /// Segmentation settings. The defaults scale with the image: radii are fractions of its shorter side.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct SegmentConfig {
     /// Smallest and largest pupil radius, as fractions of the image's shorter side.
     pub pupil_radius_frac: (f32, f32),
