@@ -82,7 +82,7 @@ fn parse_range(field: &str, text: &str) -> Result<Vec<f64>> {
         ));
     }
     // Counted in floating point first: a span of 1e20 steps must not wrap an integer.
-    if !(whole + 1.0 <= MAX_RANGE_LEN as f64) {
+    if whole.is_nan() || whole + 1.0 > MAX_RANGE_LEN as f64 {
         return Err(OpticsError::field(
             field,
             format!(
