@@ -53,10 +53,6 @@ impl CliError {
         Self::new(Kind::Storage, message)
     }
 
-    pub fn failure(message: impl Into<String>) -> Self {
-        Self::new(Kind::Failure, message)
-    }
-
     fn new(kind: Kind, message: impl Into<String>) -> Self {
         Self {
             kind,

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
-use wfiris_gallery::{matching, Eye, Gallery};
+use wfiris_gallery::{matching, EnrolPolicy, Eye, Gallery};
 use wfiris_iris::{Pipeline, Probe};
 
 use crate::error::{CliError, CliResult};
@@ -22,6 +22,12 @@ pub struct EnrollArgs {
     eye: String,
     #[arg(required = true)]
     images: Vec<PathBuf>,
+    /// Add these templates to an eye enrolled already.
+    #[arg(long, conflicts_with = "replace")]
+    append: bool,
+    /// Replace an eye's enrolment with these templates.
+    #[arg(long)]
+    replace: bool,
     #[command(flatten)]
     recognition: RecognitionArgs,
 }
@@ -29,7 +35,13 @@ pub struct EnrollArgs {
 pub fn enroll(args: EnrollArgs) -> CliResult {
     let eye = Eye::parse(&args.eye)?;
     let pipeline = args.recognition.pipeline()?;
-    let ids = Gallery::open(&args.db)?.enroll_images(&args.id, eye, &pipeline, &args.images)?;
+    let policy = match (args.append, args.replace) {
+        (true, _) => EnrolPolicy::Append,
+        (_, true) => EnrolPolicy::Replace,
+        _ => EnrolPolicy::New,
+    };
+    let ids =
+        Gallery::open(&args.db)?.enroll_images(&args.id, eye, &pipeline, &args.images, policy)?;
     eprintln!(
         "enrolled {} template(s) of {} ({})",
         ids.len(),
@@ -61,7 +73,7 @@ fn probe_for(pipeline: &Pipeline, image: &Path) -> CliResult<Probe> {
 pub fn verify(args: VerifyArgs) -> CliResult<Decision> {
     let pipeline = args.recognition.pipeline()?;
     let eye = args.eye.as_deref().map(Eye::parse).transpose()?;
-    let templates = Gallery::open(&args.db)?.templates(Some(&args.id), eye)?;
+    let templates = Gallery::open_read_only(&args.db)?.templates(Some(&args.id), eye)?;
     if templates.is_empty() {
         return Err(CliError::input(format!(
             "no enrolment for '{}' in {}",
@@ -110,7 +122,7 @@ pub struct IdentifyArgs {
 
 pub fn identify(args: IdentifyArgs) -> CliResult<Decision> {
     let pipeline = args.recognition.pipeline()?;
-    let templates = Gallery::open(&args.db)?.templates(None, None)?;
+    let templates = Gallery::open_read_only(&args.db)?.templates(None, None)?;
     if templates.is_empty() {
         return Err(CliError::input(format!(
             "{} has no enrolments",
@@ -149,15 +161,7 @@ pub enum GalleryCommand {
 
 pub fn gallery(cmd: GalleryCommand) -> CliResult {
     match cmd {
-        GalleryCommand::List { db } => {
-            if !db.exists() {
-                return Err(CliError::input(format!(
-                    "{}: no such gallery",
-                    db.display()
-                )));
-            }
-            print(&to_json(&Gallery::open(&db)?.list()?))
-        }
+        GalleryCommand::List { db } => print(&to_json(&Gallery::open_read_only(&db)?.list()?)),
         GalleryCommand::Remove { db, id, eye } => {
             let eye = eye.as_deref().map(Eye::parse).transpose()?;
             let n = Gallery::open(&db)?.remove(&id, eye)?;

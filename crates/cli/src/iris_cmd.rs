@@ -64,15 +64,23 @@ pub struct SegmentArgs {
     debug_dir: Option<PathBuf>,
 }
 
+/// One image of `segment`'s output: what was found, or why nothing was.
 #[derive(Serialize)]
-struct SegmentRow {
-    image: String,
-    pupil: Circle,
-    limbus: Circle,
-    upper_lid: Option<Eyelid>,
-    lower_lid: Option<Eyelid>,
-    quality: Quality,
-    valid_code_bits: u32,
+#[serde(untagged)]
+enum SegmentRow {
+    Found {
+        image: String,
+        pupil: Circle,
+        limbus: Circle,
+        upper_lid: Option<Eyelid>,
+        lower_lid: Option<Eyelid>,
+        quality: Quality,
+        valid_code_bits: u32,
+    },
+    Failed {
+        image: String,
+        error: String,
+    },
 }
 
 pub fn segment(args: SegmentArgs) -> CliResult {
@@ -80,8 +88,7 @@ pub fn segment(args: SegmentArgs) -> CliResult {
     if let Some(dir) = &args.debug_dir {
         check_writable_dir(dir)?;
     }
-    let mut rows = Vec::new();
-    let mut first_error = None;
+    let (mut rows, mut errors) = (Vec::new(), Vec::new());
     for path in &args.images {
         let encoded = GreyImage::open(path)
             .map_err(wfiris_iris::IrisError::from)
@@ -90,7 +97,11 @@ pub fn segment(args: SegmentArgs) -> CliResult {
         let (img, enc) = match encoded {
             Ok(v) => v,
             Err(e) => {
-                first_error.get_or_insert(e.to_string());
+                errors.push(e.to_string());
+                rows.push(SegmentRow::Failed {
+                    image: path.display().to_string(),
+                    error: e.to_string(),
+                });
                 continue;
             }
         };
@@ -101,7 +112,7 @@ pub fn segment(args: SegmentArgs) -> CliResult {
             wfiris_report::overlay::write_debug(dir, &stem, &img, &enc)?;
         }
         let seg = &enc.segmentation;
-        rows.push(SegmentRow {
+        rows.push(SegmentRow::Found {
             image: path.display().to_string(),
             pupil: seg.pupil,
             limbus: seg.limbus,
@@ -112,7 +123,15 @@ pub fn segment(args: SegmentArgs) -> CliResult {
         });
     }
     print(&to_json(&rows))?;
-    first_error.map_or(Ok(()), |e| Err(CliError::input(e)))
+    match errors.len() {
+        0 => Ok(()),
+        1 => Err(CliError::input(errors.remove(0))),
+        n => Err(CliError::input(format!(
+            "{n} of {} images failed: {}",
+            args.images.len(),
+            errors.join("; ")
+        ))),
+    }
 }
 
 #[derive(Args)]
@@ -139,7 +158,7 @@ pub fn run_evaluate(args: EvaluateArgs) -> CliResult {
     bar.set_message("encoding");
     let images = enroll_all(&pipeline, &files, &|| bar.inc(1));
     bar.finish_and_clear();
-    let r = evaluate(&pipeline, &images).map_err(|e| CliError::failure(e.to_string()))?;
+    let r = evaluate(&pipeline, &images)?;
     if let Some(dir) = &args.plot_dir {
         wfiris_report::charts::write_evaluation_plots(dir, &r)?;
     }

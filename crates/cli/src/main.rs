@@ -13,7 +13,7 @@ mod synth_cmd;
 
 use clap::{Parser, Subcommand};
 
-use error::CliResult;
+use error::{CliError, CliResult};
 
 #[derive(Parser)]
 #[command(
@@ -24,6 +24,9 @@ use error::CliResult;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// The most memory one request may use (e.g. 8GiB); default WFIRIS_MEMORY_BUDGET, or half the machine's.
+    #[arg(long, global = true, value_name = "BYTES")]
+    memory_budget: Option<String>,
 }
 
 #[derive(Subcommand)]
@@ -65,6 +68,11 @@ pub enum Decision {
 }
 
 fn run(cli: Cli) -> CliResult<Decision> {
+    if let Some(text) = &cli.memory_budget {
+        let bytes = wfiris_config::budget::parse_bytes(text)
+            .map_err(|e| CliError::input(format!("--memory-budget: {e}")))?;
+        wfiris_config::budget::set_memory_budget_bytes(bytes);
+    }
     let done = |r: CliResult| r.map(|()| Decision::Accept);
     match cli.command {
         Command::Optics { command } => done(optics_cmd::run(command)),

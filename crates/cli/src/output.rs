@@ -35,6 +35,13 @@ pub fn to_json<T: serde::Serialize>(value: &T) -> String {
 /// Creates the parent folder of `path` if needed.
 pub fn ensure_parent(path: &Path) -> CliResult {
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        if let Some(file) = parent.ancestors().find(|a| a.is_file()) {
+            return Err(CliError::input(format!(
+                "{}: {} is a file, not a folder",
+                path.display(),
+                file.display()
+            )));
+        }
         std::fs::create_dir_all(parent)
             .map_err(|e| CliError::storage(format!("{}: {e}", parent.display())))?;
     }

@@ -142,7 +142,10 @@ pub fn run(args: SimulateArgs) -> CliResult {
                 args.iris_diameter_mm,
             ),
         }
-        .map_err(|e| CliError::from(e).prefixed("--population "))?;
+        .map_err(|e| match e {
+            ExperimentError::Invalid { .. } => as_option(e),
+            other => CliError::from(other).prefixed("--population "),
+        })?;
         let results = run_population_cameras(
             &pipeline,
             &cameras,

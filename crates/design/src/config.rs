@@ -297,6 +297,31 @@ impl DesignConfig {
                 "max_evaluations and restarts must be at least 1".into(),
             );
         }
+        // Bounded work: each merit evaluation is ≈ 13 ms, each simulated trial of the task check a few seconds.
+        for (field, v, max) in [
+            (
+                "optimizer.max_evaluations",
+                self.optimizer.max_evaluations,
+                1_000_000,
+            ),
+            ("optimizer.restarts", self.optimizer.restarts, 1000),
+            ("task.trials", self.task.trials, 1000),
+            ("tolerance.samples", self.tolerance.samples, 10_000),
+            ("tolerance.trials", self.tolerance.trials, 1000),
+        ] {
+            if v > max {
+                return bad(field, format!("at most {max}, got {v}"));
+            }
+        }
+        if self.optimizer.max_seconds > 7.0 * 86_400.0 {
+            return bad(
+                "optimizer.max_seconds",
+                format!(
+                    "at most a week (604800 s), got {}",
+                    self.optimizer.max_seconds
+                ),
+            );
+        }
         if self.task.enabled && self.task.trials == 0 {
             return bad("task.trials", "must be at least 1".into());
         }

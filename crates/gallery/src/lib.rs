@@ -5,7 +5,7 @@
 //! [`StoredTemplate`]s; [`matching::verify`] (1:1) and [`matching::identify`] (1:N) compare a probe with them.
 //!
 //! ```
-//! use wfiris_gallery::{matching, Eye, Gallery};
+//! use wfiris_gallery::{matching, EnrolPolicy, Eye, Gallery};
 //! use wfiris_iris::template::Template;
 //! use wfiris_iris::{IrisCode, MatchConfig, Probe};
 //!
@@ -15,7 +15,7 @@
 //! let mut code = IrisCode::new(8, 128, 2);
 //! for r in 0..8 { for c in 0..128 { for b in 0..2 { code.set(r, c, b, (r + c + b) % 2 == 0, true); } } }
 //! let t = Template { encoder: "doc".into(), code: code.clone() };
-//! g.enroll("alice", Eye::Left, &[("a.png".into(), t)]).unwrap();
+//! g.enroll("alice", Eye::Left, &[("a.png".into(), t)], EnrolPolicy::New).unwrap();
 //! let stored = g.templates(Some("alice"), None).unwrap();
 //! let cfg = MatchConfig::default();
 //! let v = matching::verify("alice", &stored, &Probe::new(&code, cfg.max_shift), "doc", &cfg).unwrap();
@@ -30,7 +30,7 @@ pub mod matching;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use rusqlite::{params, Connection, ErrorCode, OptionalExtension};
+use rusqlite::{params, Connection, ErrorCode, OpenFlags, OptionalExtension, TransactionBehavior};
 use serde::Serialize;
 use wfiris_iris::template::Template;
 use wfiris_iris::Pipeline;
@@ -57,6 +57,15 @@ pub enum GalleryError {
     },
     #[error("{path}: {reason}")]
     Database { path: PathBuf, reason: String },
+    /// The eye is enrolled already and the enrolment neither appends nor replaces.
+    #[error("'{subject}' ({}) is enrolled already: append to the enrolment or replace it", eye.as_str())]
+    Exists { subject: String, eye: Eye },
+    /// The same image twice in one enrolment.
+    #[error("{image} is the same image as {other}, already in this enrolment")]
+    Duplicate { image: String, other: String },
+    /// The gallery path is not a regular file (a folder, a device) or does not exist for reading.
+    #[error("{}: {reason}", path.display())]
+    NotAGallery { path: PathBuf, reason: String },
     /// An image to enrol could not be read or encoded.
     #[error(transparent)]
     Recognition(#[from] wfiris_iris::IrisError),
@@ -119,9 +128,34 @@ pub struct Gallery {
     conn: Connection,
 }
 
+/// How an enrolment treats an eye that is enrolled already.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EnrolPolicy {
+    /// Refuse it (the default: a second enrolment of one eye is a mistake more often than not).
+    #[default]
+    New,
+    /// Add the new templates to the ones it has.
+    Append,
+    /// Remove the ones it has and store the new ones, in one transaction.
+    Replace,
+}
+
+/// The columns of the templates table, as this version writes them.
+const COLUMNS: [&str; 7] = [
+    "id",
+    "subject",
+    "eye",
+    "source",
+    "encoder",
+    "enrolled_at",
+    "template",
+];
+
 impl Gallery {
-    /// Opens (creating if needed) a gallery file.
+    /// Opens a gallery file for enrolment and removal, creating it if needed (an existing empty file becomes a
+    /// gallery; a file of another kind is refused untouched).
     pub fn open(path: &Path) -> Result<Self> {
+        check_file(path, false)?;
         let conn = Connection::open(path).map_err(|e| classify(path, e))?;
         let g = Gallery {
             path: path.to_path_buf(),
@@ -134,11 +168,52 @@ impl Gallery {
         Ok(g)
     }
 
+    /// Opens an existing gallery for reading only — listing, verification, identification — without writing a
+    /// byte: a read-only file, or one in a read-only folder, can be read; a missing file is not created; a file
+    /// that is not a gallery is refused as it is.
+    pub fn open_read_only(path: &Path) -> Result<Self> {
+        check_file(path, true)?;
+        let flags = OpenFlags::SQLITE_OPEN_READ_ONLY
+            | OpenFlags::SQLITE_OPEN_NO_MUTEX
+            | OpenFlags::SQLITE_OPEN_URI;
+        let open = |immutable: bool| -> Result<Gallery> {
+            let uri = format!(
+                "file:{}{}",
+                uri_path(path),
+                if immutable { "?immutable=1" } else { "" }
+            );
+            let conn = Connection::open_with_flags(uri, flags).map_err(|e| classify(path, e))?;
+            let g = Gallery {
+                path: path.to_path_buf(),
+                conn,
+            };
+            g.conn
+                .busy_timeout(Duration::from_millis(1500))
+                .map_err(|e| g.err(e))?;
+            g.check_schema()?;
+            Ok(g)
+        };
+        match open(false) {
+            // A WAL gallery needs its shared-memory file to be read; where neither it nor its folder can be
+            // written (a read-only copy), SQLite reads the file as immutable instead.
+            Err(GalleryError::Database { .. }) if !writable(path) => open(true),
+            other => other,
+        }
+    }
+
     fn err(&self, e: rusqlite::Error) -> GalleryError {
         classify(&self.path, e)
     }
 
-    fn init(&self) -> Result<()> {
+    fn damaged(&self, reason: impl Into<String>) -> GalleryError {
+        GalleryError::Damaged {
+            path: self.path.clone(),
+            reason: reason.into(),
+        }
+    }
+
+    /// Checks, without writing, that the file is a wfiris gallery of a schema this version reads.
+    fn check_schema(&self) -> Result<()> {
         let app: i32 = self
             .conn
             .query_row("PRAGMA application_id", [], |r| r.get(0))
@@ -151,11 +226,54 @@ impl Gallery {
                 |r| r.get(0),
             )
             .map_err(|e| self.err(e))?;
-        if tables > 0 && app != APPLICATION_ID {
-            return Err(GalleryError::Damaged {
-                path: self.path.clone(),
-                reason: "an SQLite database of another application".into(),
-            });
+        if tables == 0 {
+            return Err(self.damaged("an empty file, not a gallery"));
+        }
+        if app != APPLICATION_ID {
+            return Err(self.damaged("an SQLite database of another application"));
+        }
+        let version: i32 = self
+            .conn
+            .query_row("PRAGMA user_version", [], |r| r.get(0))
+            .map_err(|e| self.err(e))?;
+        if version > SCHEMA_VERSION {
+            return Err(self.damaged(format!(
+                "written by a newer wfiris (schema {version}; this one reads {SCHEMA_VERSION})"
+            )));
+        }
+        let mut stmt = self
+            .conn
+            .prepare("SELECT name FROM pragma_table_info('templates')")
+            .map_err(|e| self.err(e))?;
+        let columns: Vec<String> = stmt
+            .query_map([], |r| r.get(0))
+            .and_then(|rows| rows.collect())
+            .map_err(|e| self.err(e))?;
+        if let Some(missing) = COLUMNS.iter().find(|c| !columns.iter().any(|x| x == *c)) {
+            return Err(self.damaged(format!("the templates table has no column '{missing}'")));
+        }
+        let check: String = self
+            .conn
+            .query_row("PRAGMA quick_check", [], |r| r.get(0))
+            .map_err(|e| self.err(e))?;
+        if check != "ok" {
+            return Err(self.damaged(check));
+        }
+        Ok(())
+    }
+
+    fn init(&self) -> Result<()> {
+        let tables: i64 = self
+            .conn
+            .query_row(
+                "SELECT count(*) FROM sqlite_master WHERE type = 'table'",
+                [],
+                |r| r.get(0),
+            )
+            .map_err(|e| self.err(e))?;
+        if tables > 0 {
+            // An existing file is checked before anything is written to it.
+            return self.check_schema();
         }
         // WAL: readers never block the writer, and a crash leaves the last committed state.
         self.conn
@@ -179,34 +297,78 @@ impl Gallery {
                  PRAGMA user_version = {SCHEMA_VERSION};"
             ))
             .map_err(|e| self.err(e))?;
-        let check: String = self
-            .conn
-            .query_row("PRAGMA quick_check", [], |r| r.get(0))
-            .map_err(|e| self.err(e))?;
-        if check != "ok" {
-            return Err(GalleryError::Damaged {
-                path: self.path.clone(),
-                reason: check,
-            });
-        }
-        Ok(())
+        self.check_schema()
     }
 
-    /// Stores templates of one eye in one transaction: all of them or, on any failure, none.
+    /// Stores templates of one eye in one transaction: all of them or, on any failure, none. An eye enrolled
+    /// already is refused, appended to or replaced as `policy` says; a template equal to another of the same
+    /// enrolment (the same image twice) is refused. Concurrent enrolments serialise: the check and the insert are
+    /// one write transaction, so the second enrolment of an eye sees the first.
     pub fn enroll(
         &mut self,
         subject: &str,
         eye: Eye,
         templates: &[(String, Template)],
+        policy: EnrolPolicy,
     ) -> Result<Vec<i64>> {
         check_subject(subject)?;
+        let blobs: Vec<Vec<u8>> = templates.iter().map(|(_, t)| t.to_bytes()).collect();
+        for (i, b) in blobs.iter().enumerate() {
+            if let Some(j) = blobs[..i].iter().position(|x| x == b) {
+                return Err(GalleryError::Duplicate {
+                    image: templates[i].0.clone(),
+                    other: templates[j].0.clone(),
+                });
+            }
+        }
         let path = self.path.clone();
-        let tx = self.conn.transaction().map_err(|e| classify(&path, e))?;
+        let tx = self
+            .conn
+            .transaction_with_behavior(TransactionBehavior::Immediate)
+            .map_err(|e| classify(&path, e))?;
+        let existing: Vec<(String, Vec<u8>)> = {
+            let mut stmt = tx
+                .prepare("SELECT source, template FROM templates WHERE subject = ?1 AND eye = ?2")
+                .map_err(|e| classify(&path, e))?;
+            let rows = stmt
+                .query_map(params![subject, eye.as_str()], |r| {
+                    Ok((r.get(0)?, r.get(1)?))
+                })
+                .and_then(|rows| rows.collect::<rusqlite::Result<Vec<_>>>())
+                .map_err(|e| classify(&path, e))?;
+            rows
+        };
+        match policy {
+            EnrolPolicy::New if !existing.is_empty() => {
+                return Err(GalleryError::Exists {
+                    subject: subject.to_string(),
+                    eye,
+                })
+            }
+            EnrolPolicy::Append => {
+                for ((source, _), b) in templates.iter().zip(&blobs) {
+                    if let Some((other, _)) = existing.iter().find(|(_, x)| x == b) {
+                        return Err(GalleryError::Duplicate {
+                            image: source.clone(),
+                            other: other.clone(),
+                        });
+                    }
+                }
+            }
+            EnrolPolicy::Replace => {
+                tx.execute(
+                    "DELETE FROM templates WHERE subject = ?1 AND eye = ?2",
+                    params![subject, eye.as_str()],
+                )
+                .map_err(|e| classify(&path, e))?;
+            }
+            EnrolPolicy::New => {}
+        }
         let mut ids = Vec::with_capacity(templates.len());
-        for (source, t) in templates {
+        for ((source, t), blob) in templates.iter().zip(&blobs) {
             tx.execute(
                 "INSERT INTO templates (subject, eye, source, encoder, template) VALUES (?1, ?2, ?3, ?4, ?5)",
-                params![subject, eye.as_str(), source, t.encoder, t.to_bytes()],
+                params![subject, eye.as_str(), source, t.encoder, blob],
             )
             .map_err(|e| classify(&path, e))?;
             ids.push(tx.last_insert_rowid());
@@ -223,6 +385,7 @@ impl Gallery {
         eye: Eye,
         pipeline: &Pipeline,
         images: &[PathBuf],
+        policy: EnrolPolicy,
     ) -> Result<Vec<i64>> {
         use rayon::prelude::*;
         let encoder = pipeline.encoder().descriptor();
@@ -234,7 +397,7 @@ impl Gallery {
                 Ok((p.display().to_string(), Template { encoder, code }))
             })
             .collect::<Result<Vec<_>>>()?;
-        self.enroll(subject, eye, &templates)
+        self.enroll(subject, eye, &templates, policy)
     }
 
     /// Every template, or those of one subject (and eye).
@@ -337,6 +500,53 @@ impl Gallery {
     }
 }
 
+/// A gallery path must be a regular file (or, to create one, not exist yet).
+fn check_file(path: &Path, must_exist: bool) -> Result<()> {
+    let not = |reason: &str| {
+        Err(GalleryError::NotAGallery {
+            path: path.to_path_buf(),
+            reason: reason.to_string(),
+        })
+    };
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => Ok(()),
+        Ok(m) if m.is_dir() => not("a folder, not a gallery file"),
+        Ok(_) => not("not a regular file"),
+        Err(_) if must_exist => not("no such gallery"),
+        Err(_) => Ok(()),
+    }
+}
+
+/// Whether the file and its folder can be written by this process (as far as their modes tell).
+fn writable(path: &Path) -> bool {
+    let w = |p: &Path| std::fs::metadata(p).is_ok_and(|m| !m.permissions().readonly());
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    w(path) && w(dir) && {
+        let probe = dir.join(format!(".wfiris-gallery-probe-{}", std::process::id()));
+        let ok = std::fs::File::create(&probe).is_ok();
+        let _ = std::fs::remove_file(&probe);
+        ok
+    }
+}
+
+/// A path in an SQLite URI: `?`, `#` and `%` percent-encoded.
+fn uri_path(path: &Path) -> String {
+    let text = path.display().to_string();
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '?' => out.push_str("%3f"),
+            '#' => out.push_str("%23"),
+            '%' => out.push_str("%25"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
 fn check_subject(subject: &str) -> Result<()> {
     if subject.trim().is_empty() || subject.len() > 256 || subject.chars().any(|c| c.is_control()) {
         return Err(GalleryError::Invalid {
@@ -354,6 +564,14 @@ fn classify(path: &Path, e: rusqlite::Error) -> GalleryError {
         Some(ErrorCode::NotADatabase | ErrorCode::DatabaseCorrupt) => GalleryError::Damaged {
             path,
             reason: e.to_string(),
+        },
+        Some(ErrorCode::ReadOnly) => GalleryError::Database {
+            path,
+            reason: "the gallery cannot be written (a read-only file or folder)".into(),
+        },
+        Some(ErrorCode::CannotOpen) => GalleryError::Database {
+            path,
+            reason: "cannot be opened (a missing folder, or no permission)".into(),
         },
         _ => GalleryError::Database {
             path,

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use wfiris_gallery::{Eye, Gallery, GalleryError};
+use wfiris_gallery::{EnrolPolicy, Eye, Gallery, GalleryError};
 use wfiris_iris::template::Template;
 use wfiris_iris::IrisCode;
 
@@ -37,10 +37,16 @@ fn enrol_list_read_remove() {
             ("a1.png".into(), template(1)),
             ("a2.png".into(), template(2)),
         ],
+        EnrolPolicy::Append,
     )
     .unwrap();
-    g.enroll("bob", Eye::Right, &[("b1.png".into(), template(3))])
-        .unwrap();
+    g.enroll(
+        "bob",
+        Eye::Right,
+        &[("b1.png".into(), template(3))],
+        EnrolPolicy::Append,
+    )
+    .unwrap();
     drop(g);
     let mut g = Gallery::open(&db).unwrap();
     let list = g.list().unwrap();
@@ -60,21 +66,36 @@ fn enrol_list_read_remove() {
 fn a_locked_gallery_is_a_clear_error_and_keeps_earlier_enrolments() {
     let db = temp_db("locked");
     let mut g = Gallery::open(&db).unwrap();
-    g.enroll("alice", Eye::Left, &[("a1.png".into(), template(1))])
-        .unwrap();
+    g.enroll(
+        "alice",
+        Eye::Left,
+        &[("a1.png".into(), template(1))],
+        EnrolPolicy::Append,
+    )
+    .unwrap();
     // Another process holds the write lock.
     let other = rusqlite::Connection::open(&db).unwrap();
     other.execute_batch("BEGIN EXCLUSIVE").unwrap();
     let e = g
-        .enroll("bob", Eye::Left, &[("b1.png".into(), template(2))])
+        .enroll(
+            "bob",
+            Eye::Left,
+            &[("b1.png".into(), template(2))],
+            EnrolPolicy::Append,
+        )
         .unwrap_err();
     assert!(matches!(e, GalleryError::Locked(_)), "{e}");
     assert!(e.to_string().contains("locked"), "{e}");
     other.execute_batch("ROLLBACK").unwrap();
     drop(other);
     assert_eq!(g.templates(None, None).unwrap().len(), 1);
-    g.enroll("bob", Eye::Left, &[("b1.png".into(), template(2))])
-        .unwrap();
+    g.enroll(
+        "bob",
+        Eye::Left,
+        &[("b1.png".into(), template(2))],
+        EnrolPolicy::Append,
+    )
+    .unwrap();
     assert_eq!(g.list().unwrap().len(), 2);
 }
 
@@ -112,6 +133,7 @@ fn damaged_and_foreign_files_are_refused_without_touching_them() {
                 &format!("s{i}"),
                 Eye::Left,
                 &[("x.png".into(), template(i))],
+                EnrolPolicy::Append,
             )
             .unwrap();
         }
@@ -129,7 +151,12 @@ fn a_damaged_template_names_its_row() {
     let db = temp_db("badtemplate");
     let mut g = Gallery::open(&db).unwrap();
     let ids = g
-        .enroll("alice", Eye::Left, &[("a1.png".into(), template(1))])
+        .enroll(
+            "alice",
+            Eye::Left,
+            &[("a1.png".into(), template(1))],
+            EnrolPolicy::Append,
+        )
         .unwrap();
     let raw = rusqlite::Connection::open(&db).unwrap();
     raw.execute(
@@ -153,10 +180,20 @@ fn bad_subject_ids_and_eyes_are_refused() {
     let db = temp_db("ids");
     let mut g = Gallery::open(&db).unwrap();
     assert!(g
-        .enroll("", Eye::Left, &[("x".into(), template(1))])
+        .enroll(
+            "",
+            Eye::Left,
+            &[("x".into(), template(1))],
+            EnrolPolicy::Append
+        )
         .is_err());
     assert!(g
-        .enroll("a\nb", Eye::Left, &[("x".into(), template(1))])
+        .enroll(
+            "a\nb",
+            Eye::Left,
+            &[("x".into(), template(1))],
+            EnrolPolicy::Append
+        )
         .is_err());
     assert!(Eye::parse("middle").is_err());
     assert!(g.list().unwrap().is_empty());

@@ -10,6 +10,9 @@ use crate::grey::GreyImage;
 pub const MAX_SIDE_PX: u32 = 16_384;
 /// Largest decoded size accepted, bytes.
 pub const MAX_DECODED_BYTES: u64 = 512 << 20;
+/// Most pixels accepted (5000 × 5000): a grey image of this size is 100 MB as samples, and segmentation keeps a
+/// few working copies of it.
+pub const MAX_PIXELS: u64 = 25_000_000;
 
 /// Writes `bytes` to `path` whole or not at all: into a hidden temporary file beside it, then renamed over it, so
 /// that a failure part-way (a full disk, a kill) leaves no partial file and an earlier file intact.
@@ -74,6 +77,15 @@ fn decode_image(bytes: &[u8]) -> std::result::Result<GreyImage, String> {
     if format == image::ImageFormat::Jpeg && !bytes.ends_with(&[0xFF, 0xD9]) {
         // Decoders fill a cut-off JPEG with grey without complaint; an eye half missing is not an eye.
         return Err("truncated JPEG (no end-of-image marker)".into());
+    }
+    // The header's size first: an image of too many pixels is refused before anything is allocated for it.
+    let (w, h) = image::ImageReader::with_format(std::io::Cursor::new(bytes), format)
+        .into_dimensions()
+        .map_err(|e| format!("cannot decode {format:?}: {e}"))?;
+    if w as u64 * h as u64 > MAX_PIXELS {
+        return Err(format!(
+            "image too large ({w}×{h} px; at most {MAX_PIXELS} pixels)"
+        ));
     }
     let mut reader = image::ImageReader::with_format(std::io::Cursor::new(bytes), format);
     let mut limits = image::Limits::default();

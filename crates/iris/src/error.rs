@@ -21,6 +21,9 @@ pub enum IrisError {
     /// A stored template is damaged, truncated or not a wfiris template.
     #[error("template: {0}")]
     Template(String),
+    /// An evaluation has nothing to evaluate.
+    #[error("evaluation: {0}")]
+    Evaluation(String),
     /// Two codes cannot be compared (different encoders or sizes).
     #[error("codes are not comparable: {0}")]
     Incompatible(String),

@@ -123,6 +123,17 @@ pub fn enroll_all(
 /// Scores every unordered pair and summarises.
 pub fn evaluate(pipeline: &Pipeline, images: &[EnrolledImage]) -> Result<EvaluationReport> {
     let cfg = &pipeline.config().matching;
+    // An evaluation needs codes to compare: without them its rates would be numbers of nothing (NaN means, a 50 %
+    // "EER").
+    let encoded = images.iter().filter(|im| im.code.is_ok()).count();
+    if encoded < 2 {
+        let first = images.iter().find_map(|im| im.code.as_ref().err());
+        return Err(IrisError::Evaluation(format!(
+            "{encoded} of {} images could be encoded, too few to compare{}",
+            images.len(),
+            first.map_or(String::new(), |e| format!(" (first failure: {e})"))
+        )));
+    }
     let probes: Vec<Option<Probe>> = images
         .iter()
         .map(|im| im.code.as_ref().ok().map(|c| Probe::new(c, cfg.max_shift)))

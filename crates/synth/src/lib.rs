@@ -364,6 +364,8 @@ pub fn eye_folder(person: u32, side: Side) -> String {
 pub const MAX_IDENTITIES: u32 = 100_000;
 /// Most images per eye [`write_dataset`] writes.
 pub const MAX_IMAGES_PER_EYE: u32 = 1000;
+/// Most images one [`write_dataset`] writes in all (≈ 50 kB of PNG each: 10 GB).
+pub const MAX_IMAGES: u64 = 200_000;
 
 /// Why a synthetic dataset could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -401,6 +403,15 @@ pub fn write_dataset(
                 reason: format!("must be in 1..={max}, got {v}"),
             });
         }
+    }
+    let total = 2 * identities as u64 * images_per_eye as u64;
+    if total > MAX_IMAGES {
+        return Err(SynthError::Invalid {
+            field: "identities",
+            reason: format!(
+                "{total} images (2 eyes × identities × images per eye), more than {MAX_IMAGES}"
+            ),
+        });
     }
     let scene = SceneConfig {
         seed,
