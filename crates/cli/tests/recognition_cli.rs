@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{assert_bad_input, scratch, wfiris};
+use common::{assert_bad_input, assert_error, scratch, wfiris};
 
 use std::path::Path;
 
@@ -79,12 +79,16 @@ fn enrol_verify_identify_on_synthetic_eyes() {
     }
     let verify = |id: &str, probe: &Path| -> serde_json::Value {
         let out = wfiris(&["verify", "--db", s(&db), "--id", id, s(probe)]);
-        assert!(
-            out.status.success(),
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        // Exit 0 for a match, 1 for a valid non-match: scripts can branch on it.
+        let want = if v["decision"] == "accept" { 0 } else { 1 };
+        assert_eq!(
+            out.status.code(),
+            Some(want),
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        serde_json::from_slice(&out.stdout).unwrap()
+        v
     };
     assert_eq!(verify("p1", &img("001L", 3))["decision"], "accept");
     assert_eq!(verify("p2", &img("001L", 3))["decision"], "reject");
@@ -208,10 +212,10 @@ fn locked_damaged_and_tampered_galleries_are_clear_errors() {
     let db = dir.join("g.db");
     assert!(enroll(&db, "p1", "left", &[&good]).status.success());
 
-    // Locked by another writer.
+    // Locked by another writer: a storage condition (exit 3), to retry.
     let other = rusqlite::Connection::open(&db).unwrap();
     other.execute_batch("BEGIN EXCLUSIVE").unwrap();
-    assert_bad_input(
+    assert_error(
         &wfiris(&[
             "enroll",
             "--db",
@@ -222,6 +226,7 @@ fn locked_damaged_and_tampered_galleries_are_clear_errors() {
             "left",
             s(&good),
         ]),
+        3,
         "locked",
     );
     other.execute_batch("ROLLBACK").unwrap();

@@ -1,4 +1,6 @@
 //! Helpers shared by the CLI tests.
+// Each test binary uses some of these helpers.
+#![allow(dead_code)]
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -21,8 +23,17 @@ pub fn scratch(name: &str) -> PathBuf {
 
 /// Asserts a bad-input failure: exit code 2, one line on stderr containing `needle`, no panic.
 pub fn assert_bad_input(out: &Output, needle: &str) {
+    assert_error(out, 2, needle);
+}
+
+/// Asserts a failure with exit code `code`: one line on stderr containing `needle`, no panic, no Debug text.
+pub fn assert_error(out: &Output, code: i32, needle: &str) {
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "stderr: {stderr}");
+    assert_eq!(out.status.code(), Some(code), "stderr: {stderr}");
+    assert!(
+        !stderr.contains("Os {") && !stderr.contains("Error("),
+        "Debug text: {stderr}"
+    );
     assert_eq!(
         stderr.trim_end().lines().count(),
         1,

@@ -1,0 +1,657 @@
+//! Hostile and careless input (issue 12): every case is one line on stderr with the documented exit code — 2 for
+//! bad input, 3 for I/O and storage, 1 for a valid non-match — never a panic, an abort, Debug text or raw SQL, and
+//! nothing stored is lost or rewritten.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use common::{assert_bad_input, assert_error, scratch, wfiris};
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn ok(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn synth(dir: &Path, identities: &str, images: &str) {
+    ok(&wfiris(&[
+        "synth",
+        "--identities",
+        identities,
+        "--images-per-eye",
+        images,
+        "--out",
+        s(dir),
+    ]));
+}
+
+/// A camera file: the preset `traditional` with `edit` applied to its text.
+fn camera_file(dir: &Path, name: &str, edit: impl Fn(String) -> String) -> String {
+    let out = wfiris(&["optics", "show", "traditional"]);
+    ok(&out);
+    let path = dir.join(name);
+    std::fs::write(&path, edit(String::from_utf8(out.stdout).unwrap())).unwrap();
+    path.display().to_string()
+}
+
+fn running_as_root() -> bool {
+    Command::new("id")
+        .arg("-u")
+        .output()
+        .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+}
+
+#[test]
+fn sizes_beyond_their_limits_are_refused_before_any_allocation() {
+    let dir = scratch("limits");
+    // Ranges that overflow any count, or exceed the number of planes one request images.
+    assert_bad_input(
+        &wfiris(&[
+            "simulate",
+            "--optics",
+            "traditional",
+            "--distances-in",
+            "1:1e20:1",
+            "--trials",
+            "1",
+        ]),
+        "--distances-in",
+    );
+    assert_bad_input(
+        &wfiris(&[
+            "simulate",
+            "--optics",
+            "traditional",
+            "--distances-in",
+            "20",
+            "--trials",
+            "18446744073709551615",
+        ]),
+        "--trials",
+    );
+    for range in ["1:1e20:1", "18:28:0.000125"] {
+        assert_bad_input(
+            &wfiris(&[
+                "optics",
+                "mtf",
+                "--optics",
+                "traditional",
+                "--distances-in",
+                range,
+                "--freqs-lpmm",
+                "10",
+            ]),
+            "distances",
+        );
+    }
+    // Each inside its own range, together 137 GB of FFT: refused against the memory budget.
+    let big = camera_file(&dir, "big.toml", |t| {
+        t.replace("pupil_samples = 512", "pupil_samples = 8192")
+            .replace("oversampling = 2.0", "oversampling = 16.0")
+    });
+    let t = Instant::now();
+    assert_bad_input(
+        &wfiris(&[
+            "optics",
+            "mtf",
+            "--optics",
+            &big,
+            "--distances-in",
+            "20",
+            "--freqs-lpmm",
+            "10",
+        ]),
+        "memory budget",
+    );
+    assert!(
+        t.elapsed() < Duration::from_secs(10),
+        "refused before working"
+    );
+    // A tighter budget refuses the default sampling too; a budget that is not an amount is bad input.
+    assert_bad_input(
+        &wfiris(&[
+            "--memory-budget",
+            "1MB",
+            "optics",
+            "mtf",
+            "--optics",
+            "traditional",
+            "--distances-in",
+            "20",
+            "--freqs-lpmm",
+            "10",
+        ]),
+        "needs about",
+    );
+    assert_bad_input(
+        &wfiris(&["optics", "list", "--memory-budget", "lots"]),
+        "--memory-budget",
+    );
+    // A lens no one can make.
+    let fast = camera_file(&dir, "fast.toml", |t| {
+        t.replace("f_number = 3.5", "f_number = 1e-300")
+    });
+    assert_bad_input(
+        &wfiris(&[
+            "optics",
+            "mtf",
+            "--optics",
+            &fast,
+            "--distances-in",
+            "20",
+            "--freqs-lpmm",
+            "10",
+        ]),
+        "lens.f_number",
+    );
+    // Simulation counts.
+    assert_bad_input(&wfiris(&["simulate", "--sources", "0"]), "--sources");
+    assert_bad_input(
+        &wfiris(&["simulate", "--iris-diameter-mm", "0"]),
+        "--iris-diameter-mm",
+    );
+    assert_bad_input(
+        &wfiris(&["simulate", "--population", "100000"]),
+        "--population",
+    );
+    assert_bad_input(
+        &wfiris(&[
+            "synth",
+            "--identities",
+            "100000",
+            "--images-per-eye",
+            "1000",
+            "--out",
+            s(&dir.join("s")),
+        ]),
+        "images",
+    );
+    assert!(
+        !dir.join("s").exists(),
+        "nothing written for a refused request"
+    );
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn settings_that_would_weaken_a_decision_are_refused() {
+    let dir = scratch("settings");
+    synth(&dir.join("eyes"), "1", "2");
+    let probe = dir.join("eyes/001L/001L_2.png");
+    let db = dir.join("g.db");
+    ok(&wfiris(&[
+        "enroll",
+        "--db",
+        s(&db),
+        "--id",
+        "a",
+        "--eye",
+        "left",
+        s(&dir.join("eyes/001L/001L_1.png")),
+    ]));
+    for (text, needle) in [
+        (
+            "[matching]\nthreshhold = 0.99\n",
+            "line 2 (matching.threshhold)",
+        ),
+        ("[matching]\nthreshold = -1.0\n", "matching.threshold"),
+        ("[matching]\nthreshold = nan\n", "matching.threshold"),
+        ("[matching]\nthreshold = 1.5\n", "matching.threshold"),
+        ("[bogus]\nx = 1\n", "bogus"),
+        ("[normalize]\nradial = 100000000\n", "normalize.radial"),
+        (
+            "[segment]\nworking_side_px = 100000\n",
+            "segment.working_side_px",
+        ),
+        ("[encoder]\nkind = \"wavelet\"\n", "encoder.kind"),
+    ] {
+        let cfg = dir.join("r.toml");
+        std::fs::write(&cfg, text).unwrap();
+        assert_bad_input(
+            &wfiris(&[
+                "verify",
+                "--db",
+                s(&db),
+                "--id",
+                "a",
+                "--config",
+                s(&cfg),
+                s(&probe),
+            ]),
+            needle,
+        );
+    }
+    // The settings in force can be shown, and read back as they are.
+    let out = wfiris(&[
+        "verify",
+        "--db",
+        s(&db),
+        "--id",
+        "a",
+        s(&probe),
+        "--print-config",
+    ]);
+    ok(&out);
+    let shown = String::from_utf8(out.stdout).unwrap();
+    assert!(shown.contains("threshold = 0.3"), "{shown}");
+    let cfg = dir.join("shown.toml");
+    std::fs::write(&cfg, &shown).unwrap();
+    let out = wfiris(&[
+        "verify",
+        "--db",
+        s(&db),
+        "--id",
+        "a",
+        "--config",
+        s(&cfg),
+        s(&probe),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn read_commands_never_write_the_gallery_and_refuse_what_is_not_one() {
+    let dir = scratch("readonly");
+    synth(&dir.join("eyes"), "2", "2");
+    let img = |e: &str, k: u32| dir.join("eyes").join(e).join(format!("{e}_{k}.png"));
+    let db = dir.join("g.db");
+    ok(&wfiris(&[
+        "enroll",
+        "--db",
+        s(&db),
+        "--id",
+        "a",
+        "--eye",
+        "left",
+        s(&img("001L", 1)),
+    ]));
+    let before = std::fs::read(&db).unwrap();
+    ok(&wfiris(&["gallery", "list", "--db", s(&db)]));
+    assert_eq!(
+        wfiris(&["verify", "--db", s(&db), "--id", "a", s(&img("001L", 2))])
+            .status
+            .code(),
+        Some(0)
+    );
+    // A valid comparison that does not match exits 1, with its verdict on stdout.
+    let out = wfiris(&["verify", "--db", s(&db), "--id", "a", s(&img("002L", 2))]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("\"decision\": \"reject\""));
+    assert!(out.stderr.is_empty());
+    assert_eq!(
+        wfiris(&["identify", "--db", s(&db), s(&img("002R", 2))])
+            .status
+            .code(),
+        Some(1)
+    );
+    assert_eq!(
+        std::fs::read(&db).unwrap(),
+        before,
+        "read commands wrote the gallery"
+    );
+
+    // A missing gallery is not created by a read; an empty file is not turned into one.
+    let missing = dir.join("missing.db");
+    assert_bad_input(
+        &wfiris(&["gallery", "list", "--db", s(&missing)]),
+        "no such gallery",
+    );
+    assert!(!missing.exists());
+    let empty = dir.join("empty.db");
+    std::fs::write(&empty, b"").unwrap();
+    assert_bad_input(
+        &wfiris(&["gallery", "list", "--db", s(&empty)]),
+        "not a gallery",
+    );
+    assert_eq!(std::fs::metadata(&empty).unwrap().len(), 0);
+    // A folder, a device.
+    assert_bad_input(&wfiris(&["gallery", "list", "--db", s(&dir)]), "folder");
+    assert_bad_input(
+        &wfiris(&[
+            "verify",
+            "--db",
+            "/dev/null",
+            "--id",
+            "a",
+            s(&img("001L", 2)),
+        ]),
+        "regular file",
+    );
+    assert_bad_input(
+        &wfiris(&[
+            "enroll",
+            "--db",
+            "/dev/null",
+            "--id",
+            "a",
+            "--eye",
+            "left",
+            s(&img("001L", 2)),
+        ]),
+        "regular file",
+    );
+    // A schema damaged in place: named, no raw SQL, the file left as it was.
+    let damaged = dir.join("damaged.db");
+    std::fs::copy(&db, &damaged).unwrap();
+    {
+        let c = rusqlite::Connection::open(&damaged).unwrap();
+        c.execute_batch("ALTER TABLE templates RENAME COLUMN source TO src")
+            .unwrap();
+    }
+    let bytes = std::fs::read(&damaged).unwrap();
+    for args in [
+        vec!["gallery", "list", "--db", s(&damaged)],
+        vec![
+            "verify",
+            "--db",
+            s(&damaged),
+            "--id",
+            "a",
+            s(&img("001L", 2)),
+        ],
+        vec![
+            "enroll",
+            "--db",
+            s(&damaged),
+            "--id",
+            "b",
+            "--eye",
+            "left",
+            s(&img("002L", 1)),
+        ],
+    ] {
+        let out = wfiris(&args);
+        assert_bad_input(&out, "no column 'source'");
+        assert!(!String::from_utf8_lossy(&out.stderr).contains("SELECT"));
+    }
+    assert_eq!(std::fs::read(&damaged).unwrap(), bytes);
+    // Read-only files and folders: only meaningful when not root (root writes through file modes).
+    if running_as_root() {
+        println!("skipped the file-mode part: running as root, which file modes do not stop");
+    } else {
+        use std::os::unix::fs::PermissionsExt;
+        let ro = dir.join("ro");
+        std::fs::create_dir_all(&ro).unwrap();
+        let rodb = ro.join("g.db");
+        std::fs::copy(&db, &rodb).unwrap();
+        std::fs::set_permissions(&rodb, std::fs::Permissions::from_mode(0o444)).unwrap();
+        std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+        ok(&wfiris(&["gallery", "list", "--db", s(&rodb)]));
+        assert_eq!(
+            wfiris(&["verify", "--db", s(&rodb), "--id", "a", s(&img("001L", 2))])
+                .status
+                .code(),
+            Some(0)
+        );
+        assert_error(
+            &wfiris(&[
+                "enroll",
+                "--db",
+                s(&rodb),
+                "--id",
+                "b",
+                "--eye",
+                "left",
+                s(&img("002L", 1)),
+            ]),
+            3,
+            "",
+        );
+        std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn enrolment_refuses_copies_and_serialises_concurrent_writers() {
+    let dir = scratch("enrol-policy");
+    synth(&dir.join("eyes"), "2", "3");
+    let img = |e: &str, k: u32| dir.join("eyes").join(e).join(format!("{e}_{k}.png"));
+    let db = dir.join("g.db");
+    let enroll = |extra: &[&str], images: &[&Path]| {
+        let mut args = vec!["enroll", "--db", s(&db), "--id", "a", "--eye", "left"];
+        args.extend(extra);
+        args.extend(images.iter().map(|p| s(p)));
+        wfiris(&args)
+    };
+    let count = || -> i64 {
+        rusqlite::Connection::open(&db)
+            .unwrap()
+            .query_row("SELECT count(*) FROM templates", [], |r| r.get(0))
+            .unwrap()
+    };
+    ok(&enroll(&[], &[&img("001L", 1)]));
+    assert_bad_input(&enroll(&[], &[&img("001L", 2)]), "enrolled already");
+    assert_bad_input(&enroll(&["--append"], &[&img("001L", 1)]), "same image");
+    assert_bad_input(
+        &enroll(&[], &[&img("002L", 1), &img("002L", 1)]),
+        "same image",
+    );
+    assert_eq!(count(), 1);
+    ok(&enroll(&["--append"], &[&img("001L", 2)]));
+    assert_eq!(count(), 2);
+    ok(&enroll(&["--replace"], &[&img("001L", 3)]));
+    assert_eq!(count(), 1);
+    // Six concurrent first enrolments of one new eye: one stores it, the others are refused (or find it locked).
+    let spawned: Vec<_> = (0..6)
+        .map(|_| {
+            Command::new(env!("CARGO_BIN_EXE_wfiris"))
+                .args(["enroll", "--db", s(&db), "--id", "d", "--eye", "right"])
+                .args([s(&img("002R", 1)), s(&img("002R", 2))])
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    let codes: Vec<Option<i32>> = spawned
+        .into_iter()
+        .map(|c| c.wait_with_output().unwrap().status.code())
+        .collect();
+    assert_eq!(
+        codes.iter().filter(|c| **c == Some(0)).count(),
+        1,
+        "{codes:?}"
+    );
+    assert!(
+        codes.iter().all(|c| matches!(c, Some(0 | 2 | 3))),
+        "{codes:?}"
+    );
+    let d: i64 = rusqlite::Connection::open(&db)
+        .unwrap()
+        .query_row(
+            "SELECT count(*) FROM templates WHERE subject = 'd'",
+            [],
+            |r| r.get(0),
+        )
+        .unwrap();
+    assert_eq!(d, 2, "one enrolment's two templates, no copies");
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn an_enrolment_killed_at_any_moment_stores_all_of_itself_or_nothing() {
+    let dir = scratch("kill");
+    synth(&dir.join("eyes"), "1", "30");
+    let db = dir.join("g.db");
+    let files: Vec<String> = (1..=30)
+        .map(|k| s(&dir.join(format!("eyes/001L/001L_{k}.png"))).to_string())
+        .collect();
+    ok(&wfiris(&[
+        "enroll",
+        "--db",
+        s(&db),
+        "--id",
+        "earlier",
+        "--eye",
+        "left",
+        &files[0],
+    ]));
+    for (i, delay_ms) in [5u64, 40, 120, 250, 400, 700].into_iter().enumerate() {
+        let id = format!("k{i}");
+        let mut child = Command::new(env!("CARGO_BIN_EXE_wfiris"))
+            .args(["enroll", "--db", s(&db), "--id", &id, "--eye", "right"])
+            .args(&files[1..])
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        let _ = child.kill(); // SIGKILL
+        let _ = child.wait();
+        let c = rusqlite::Connection::open(&db).unwrap();
+        let n: i64 = c
+            .query_row(
+                "SELECT count(*) FROM templates WHERE subject = ?1",
+                [&id],
+                |r| r.get(0),
+            )
+            .unwrap();
+        assert!(
+            n == 0 || n == 29,
+            "{id} killed after {delay_ms} ms left {n} templates"
+        );
+        let earlier: i64 = c
+            .query_row(
+                "SELECT count(*) FROM templates WHERE subject = 'earlier'",
+                [],
+                |r| r.get(0),
+            )
+            .unwrap();
+        assert_eq!(earlier, 1);
+    }
+    ok(&wfiris(&["gallery", "list", "--db", s(&db)]));
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn outputs_are_checked_before_the_work_and_paths_stay_inside_their_folders() {
+    let dir = scratch("outputs");
+    let file = dir.join("a-file");
+    std::fs::write(&file, b"x").unwrap();
+    // A plot under a file: refused at once, although the run asked for would take minutes.
+    let t = Instant::now();
+    assert_bad_input(
+        &wfiris(&[
+            "simulate",
+            "--trials",
+            "1000",
+            "--plot",
+            s(&file.join("s.png")),
+        ]),
+        "not a folder",
+    );
+    assert!(
+        t.elapsed() < Duration::from_secs(20),
+        "checked before the work"
+    );
+    assert_bad_input(&wfiris(&["demo", "--out", s(&file)]), "not a folder");
+    assert_bad_input(
+        &wfiris(&["evaluate", s(&dir), "--plot-dir", s(&file)]),
+        "not a folder",
+    );
+    assert_bad_input(
+        &wfiris(&[
+            "optics",
+            "plot",
+            "--optics",
+            "wfc-cubic",
+            "--kind",
+            "mtf",
+            "--out",
+            s(&dir),
+        ]),
+        "folder",
+    );
+    if !running_as_root() {
+        use std::os::unix::fs::PermissionsExt;
+        let ro = dir.join("ro");
+        std::fs::create_dir_all(&ro).unwrap();
+        std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+        assert_error(
+            &wfiris(&[
+                "simulate",
+                "--trials",
+                "1000",
+                "--plot",
+                s(&ro.join("s.png")),
+            ]),
+            3,
+            "cannot write",
+        );
+        std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    // Eyes: names inside --eyes, and not one eye as its own impostor.
+    synth(&dir.join("eyes"), "2", "2");
+    let eyes = s(&dir.join("eyes")).to_string();
+    assert_bad_input(
+        &wfiris(&[
+            "simulate",
+            "--eyes",
+            &eyes,
+            "--enrolled",
+            "001L",
+            "--impostor",
+            "001L",
+        ]),
+        "own impostor",
+    );
+    for name in ["../eyes/001L", "/etc", "001L/..", ".."] {
+        assert_bad_input(
+            &wfiris(&[
+                "simulate",
+                "--eyes",
+                &eyes,
+                "--enrolled",
+                name,
+                "--impostor",
+                "002L",
+            ]),
+            "not the name of an eye folder",
+        );
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn failures_are_each_named_and_an_empty_evaluation_is_an_error() {
+    let dir = scratch("names");
+    synth(&dir.join("eyes"), "1", "1");
+    let good = dir.join("eyes/001L/001L_1.png");
+    let zero = dir.join("zero.png");
+    std::fs::write(&zero, b"").unwrap();
+    let text = dir.join("random.png");
+    std::fs::write(&text, b"not a png at all").unwrap();
+    let out = wfiris(&["segment", s(&zero), s(&good), s(&text)]);
+    assert_bad_input(&out, "2 of 3 images failed");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("zero.png") && stderr.contains("random.png"),
+        "{stderr}"
+    );
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(rows.as_array().unwrap().len(), 3);
+    assert!(rows[0]["error"].as_str().unwrap().contains("empty"));
+    assert!(rows[1]["pupil"].is_object());
+    // Every image of the folder fails: no rates of nothing.
+    let bad = dir.join("bad");
+    for eye in ["a", "b"] {
+        std::fs::create_dir_all(bad.join(eye)).unwrap();
+        std::fs::write(bad.join(eye).join("1.png"), b"junk").unwrap();
+    }
+    assert_bad_input(&wfiris(&["evaluate", s(&bad)]), "too few to compare");
+    std::fs::remove_dir_all(dir).ok();
+}
