@@ -16,6 +16,10 @@ use crate::zernike::ZernikeSeries;
 /// Largest sensor side accepted, pixels.
 pub const MAX_SENSOR_SIDE_PX: u32 = 65_536;
 
+/// Largest aberration or mask coefficient accepted, waves at the working wavelength. Far beyond any real lens or
+/// phase mask (the paper's cubic mask is a few tens of waves) and beyond what a 8192-sample pupil can represent.
+pub const MAX_ABERRATION_WAVES: f64 = 10_000.0;
+
 /// A camera ready to image: built from a [`CameraSpec`] by [`Camera::from_spec`], which checks every field.
 #[derive(Debug, Clone)]
 pub struct Camera {
@@ -322,8 +326,19 @@ impl Camera {
     }
 }
 
+/// Checks that an aberration coefficient is finite and at most [`MAX_ABERRATION_WAVES`] in size.
+fn waves(field: &str, w: f64) -> Result<f64> {
+    within(
+        field,
+        w,
+        -MAX_ABERRATION_WAVES,
+        MAX_ABERRATION_WAVES,
+        " waves",
+    )
+}
+
 fn parse_spherical(s: &SphericalSpec) -> Result<Spherical> {
-    finite("lens.spherical.w040_waves", s.w040_waves)?;
+    waves("lens.spherical.w040_waves", s.w040_waves)?;
     if s.distances.is_empty() && s.w040_waves_at.is_empty() {
         return Ok(Spherical::Constant(s.w040_waves));
     }
@@ -345,11 +360,14 @@ fn parse_spherical(s: &SphericalSpec) -> Result<Spherical> {
     }
     let mut table = Vec::with_capacity(s.distances.len());
     for (i, (d, &w)) in s.distances.iter().zip(&s.w040_waves_at).enumerate() {
-        let d_mm = positive(
+        let d_mm = within(
             &format!("lens.spherical.distances[{i}]"),
             parse_length_mm(&format!("lens.spherical.distances[{i}]"), d, None)?,
+            0.1,
+            1e9,
+            " mm",
         )?;
-        finite(&format!("lens.spherical.w040_waves_at[{i}]"), w)?;
+        waves(&format!("lens.spherical.w040_waves_at[{i}]"), w)?;
         table.push((d_mm, w));
     }
     table.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -382,13 +400,27 @@ fn parse_mask(m: &MaskSpec, wavelength_nm: f64, pupil_radius_mm: f64) -> Result<
     let working: Vec<f64> = m
         .coefficients
         .iter()
-        .map(|c| c * to_working_waves)
-        .collect();
+        .enumerate()
+        .map(|(i, c)| waves(&format!("mask.coefficients[{i}]"), c * to_working_waves))
+        .collect::<Result<_>>()?;
     let (dx, dy) = match m.decenter.as_slice() {
         [] => (0.0, 0.0),
+        // A decenter of more than the pupil radius moves the mask's centre off the pupil.
         [x, y] => (
-            parse_length_mm("mask.decenter[0]", x, None)? / pupil_radius_mm,
-            parse_length_mm("mask.decenter[1]", y, None)? / pupil_radius_mm,
+            within(
+                "mask.decenter[0]",
+                parse_length_mm("mask.decenter[0]", x, None)?,
+                -pupil_radius_mm,
+                pupil_radius_mm,
+                " mm (the pupil radius)",
+            )? / pupil_radius_mm,
+            within(
+                "mask.decenter[1]",
+                parse_length_mm("mask.decenter[1]", y, None)?,
+                -pupil_radius_mm,
+                pupil_radius_mm,
+                " mm (the pupil radius)",
+            )? / pupil_radius_mm,
         ),
         other => {
             return Err(OpticsError::field(
@@ -560,6 +592,27 @@ mod tests {
         spec.mask.as_mut().unwrap().coefficients[3] = f64::NAN;
         let e = Camera::from_spec(&spec).unwrap_err().to_string();
         assert!(e.starts_with("mask.coefficients[3]"), "{e}");
+    }
+
+    #[test]
+    fn aberrations_no_lens_could_have_are_refused() {
+        // Found by the fuzz target: 1e308 waves of spherical aberration made w040 at a distance infinite.
+        let mut spec = CameraSpec::traditional();
+        spec.lens.spherical.w040_waves_at[5] = 1e308;
+        let e = Camera::from_spec(&spec).unwrap_err().to_string();
+        assert!(e.starts_with("lens.spherical.w040_waves_at[5]"), "{e}");
+        let mut spec = CameraSpec::wfc_cubic();
+        spec.mask.as_mut().unwrap().coefficients[3] = -1e6;
+        let e = Camera::from_spec(&spec).unwrap_err().to_string();
+        assert!(e.starts_with("mask.coefficients[3]"), "{e}");
+        let mut spec = CameraSpec::wfc_cubic();
+        spec.mask.as_mut().unwrap().decenter = vec!["1e300 mm".into(), "0 mm".into()];
+        let e = Camera::from_spec(&spec).unwrap_err().to_string();
+        assert!(e.starts_with("mask.decenter[0]"), "{e}");
+        // The limits leave every preset, and a 1 mm decenter, alone.
+        let mut spec = CameraSpec::wfc_cubic();
+        spec.mask.as_mut().unwrap().decenter = vec!["1 mm".into(), "-0.5 mm".into()];
+        assert!(Camera::from_spec(&spec).is_ok());
     }
 
     #[test]

@@ -30,7 +30,14 @@ pub fn parse_distances_mm(field: &str, text: &str, default_unit: LengthUnit) -> 
                 format!("distances must be > 0, got {v}"),
             ));
         }
-        out.push(v * unit.mm());
+        let mm = v * unit.mm();
+        if !mm.is_finite() {
+            return Err(OpticsError::field(
+                field,
+                format!("{} is too far to be a distance", crate::units::readable(v)),
+            ));
+        }
+        out.push(mm);
     }
     Ok(out)
 }
@@ -125,6 +132,13 @@ fn split_trailing_unit(text: &str) -> (&str, &str) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_distance_that_overflows_in_millimetres_is_refused() {
+        // Found by the fuzz target: 1e308 in is finite, 2.54e309 mm is not.
+        let e = parse_distances_mm("d", "1e308", LengthUnit::Inch).unwrap_err();
+        assert!(e.to_string().contains("too far"), "{e}");
+    }
 
     #[test]
     fn ranges_include_both_ends() {
