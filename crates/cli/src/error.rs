@@ -53,6 +53,10 @@ impl CliError {
         Self::new(Kind::Storage, message)
     }
 
+    pub fn failure(message: impl Into<String>) -> Self {
+        Self::new(Kind::Failure, message)
+    }
+
     fn new(kind: Kind, message: impl Into<String>) -> Self {
         Self {
             kind,
@@ -108,6 +112,8 @@ classify! {
     // Every optics error comes from what the user gave: a camera, a distance, a sampling.
     OpticsError => |e| Kind::Input;
     wfiris_iris::IrisError => |e| Kind::Input;
+    // A frame that is not the camera's, a decoding the options cannot give.
+    wfiris_decode::DecodeError => |e| Kind::Input;
     FigureError => |e| figure_kind(&e);
     GalleryError => |e| match e {
         GalleryError::Locked(_) | GalleryError::Database { .. } => Kind::Storage,

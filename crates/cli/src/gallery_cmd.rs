@@ -7,6 +7,7 @@ use wfiris_gallery::{matching, EnrolPolicy, Eye, Gallery};
 use wfiris_iris::{Pipeline, Probe};
 
 use crate::error::{CliError, CliResult};
+use crate::frames_cmd::{load_image, FrameArgs};
 use crate::iris_cmd::RecognitionArgs;
 use crate::output::{print, to_json};
 use crate::Decision;
@@ -30,6 +31,8 @@ pub struct EnrollArgs {
     replace: bool,
     #[command(flatten)]
     recognition: RecognitionArgs,
+    #[command(flatten)]
+    camera: FrameArgs,
 }
 
 pub fn enroll(args: EnrollArgs) -> CliResult {
@@ -40,8 +43,16 @@ pub fn enroll(args: EnrollArgs) -> CliResult {
         (_, true) => EnrolPolicy::Replace,
         _ => EnrolPolicy::New,
     };
-    let ids =
-        Gallery::open(&args.db)?.enroll_images(&args.id, eye, &pipeline, &args.images, policy)?;
+    let decoder = args.camera.decoder(&pipeline)?;
+    let load = |p: &Path| load_image(p, decoder.as_ref());
+    let ids = Gallery::open(&args.db)?.enroll_images_with(
+        &args.id,
+        eye,
+        &pipeline,
+        &args.images,
+        policy,
+        &load,
+    )?;
     eprintln!(
         "enrolled {} template(s) of {} ({})",
         ids.len(),
@@ -63,10 +74,17 @@ pub struct VerifyArgs {
     image: PathBuf,
     #[command(flatten)]
     recognition: RecognitionArgs,
+    #[command(flatten)]
+    camera: FrameArgs,
 }
 
-fn probe_for(pipeline: &Pipeline, image: &Path) -> CliResult<Probe> {
-    let code = pipeline.encode_file(image)?.code;
+fn probe_for(pipeline: &Pipeline, camera: &FrameArgs, image: &Path) -> CliResult<Probe> {
+    let decoder = camera.decoder(pipeline)?;
+    let img = load_image(image, decoder.as_ref())?;
+    let code = pipeline
+        .encode(&img)
+        .map_err(|e| e.with_origin(&image.display().to_string()))?
+        .code;
     Ok(Probe::new(&code, pipeline.config().matching.max_shift))
 }
 
@@ -81,7 +99,7 @@ pub fn verify(args: VerifyArgs) -> CliResult<Decision> {
             args.db.display()
         )));
     }
-    let probe = probe_for(&pipeline, &args.image)?;
+    let probe = probe_for(&pipeline, &args.camera, &args.image)?;
     let encoder = pipeline.encoder().descriptor();
     let v = matching::verify(
         &args.id,
@@ -118,6 +136,8 @@ pub struct IdentifyArgs {
     top: usize,
     #[command(flatten)]
     recognition: RecognitionArgs,
+    #[command(flatten)]
+    camera: FrameArgs,
 }
 
 pub fn identify(args: IdentifyArgs) -> CliResult<Decision> {
@@ -129,7 +149,7 @@ pub fn identify(args: IdentifyArgs) -> CliResult<Decision> {
             args.db.display()
         )));
     }
-    let probe = probe_for(&pipeline, &args.image)?;
+    let probe = probe_for(&pipeline, &args.camera, &args.image)?;
     let encoder = pipeline.encoder().descriptor();
     let cfg = &pipeline.config().matching;
     let list = matching::identify(&templates, &probe, &encoder, cfg, args.top)?;

@@ -4,11 +4,11 @@ use std::path::PathBuf;
 
 use clap::Args;
 use serde::Serialize;
-use wfiris_image::GreyImage;
-use wfiris_iris::evaluate::{enroll_all, evaluate, list_dataset};
+use wfiris_iris::evaluate::{enroll_all_with, evaluate, list_dataset};
 use wfiris_iris::{Circle, Eyelid, IrisConfig, Pipeline, Quality};
 
 use crate::error::{CliError, CliResult};
+use crate::frames_cmd::{load_image, FrameArgs};
 use crate::output::{bar, check_writable_dir, print, to_json, Format};
 use wfiris_report::templates::render;
 
@@ -59,6 +59,8 @@ pub struct SegmentArgs {
     images: Vec<PathBuf>,
     #[command(flatten)]
     recognition: RecognitionArgs,
+    #[command(flatten)]
+    camera: FrameArgs,
     /// Write overlays (circles, eyelids, mask) and the normalised texture here, as PNG.
     #[arg(long)]
     debug_dir: Option<PathBuf>,
@@ -88,10 +90,10 @@ pub fn segment(args: SegmentArgs) -> CliResult {
     if let Some(dir) = &args.debug_dir {
         check_writable_dir(dir)?;
     }
+    let decoder = args.camera.decoder(&pipeline)?;
     let (mut rows, mut errors) = (Vec::new(), Vec::new());
     for path in &args.images {
-        let encoded = GreyImage::open(path)
-            .map_err(wfiris_iris::IrisError::from)
+        let encoded = load_image(path, decoder.as_ref())
             .and_then(|img| pipeline.encode(&img).map(|enc| (img, enc)))
             .map_err(|e| e.with_origin(&path.display().to_string()));
         let (img, enc) = match encoded {
@@ -140,6 +142,8 @@ pub struct EvaluateArgs {
     dir: PathBuf,
     #[command(flatten)]
     recognition: RecognitionArgs,
+    #[command(flatten)]
+    camera: FrameArgs,
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
     /// Write the DET curve and the score histograms here (PNG).
@@ -152,11 +156,13 @@ pub fn run_evaluate(args: EvaluateArgs) -> CliResult {
     if let Some(dir) = &args.plot_dir {
         check_writable_dir(dir)?;
     }
+    let decoder = args.camera.decoder(&pipeline)?;
     let files = list_dataset(&args.dir)?;
     let bar = bar();
     bar.set_length(files.len() as u64);
     bar.set_message("encoding");
-    let images = enroll_all(&pipeline, &files, &|| bar.inc(1));
+    let load = |p: &std::path::Path| load_image(p, decoder.as_ref());
+    let images = enroll_all_with(&pipeline, &files, &load, &|| bar.inc(1));
     bar.finish_and_clear();
     let r = evaluate(&pipeline, &images)?;
     if let Some(dir) = &args.plot_dir {

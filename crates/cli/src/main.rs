@@ -4,6 +4,7 @@
 mod demo;
 mod design_cmd;
 mod error;
+mod frames_cmd;
 mod gallery_cmd;
 mod iris_cmd;
 mod optics_cmd;
@@ -54,6 +55,11 @@ enum Command {
     Simulate(simulate_cmd::SimulateArgs),
     /// Optimises a phase mask and its decoding filters for iris recognition; writes a camera file and a report.
     Design(design_cmd::DesignArgs),
+    /// Writes the simulation's raw frames of an eye through a camera at distances (one PNG, or a series with a
+    /// manifest).
+    Capture(frames_cmd::CaptureArgs),
+    /// Decodes a camera's raw frame through its decoding filters and writes it.
+    Decode(frames_cmd::DecodeArgs),
     /// Lists or removes enrolments.
     Gallery {
         #[command(subcommand)]
@@ -86,6 +92,8 @@ fn run(cli: Cli) -> CliResult<Decision> {
         Command::Gallery { command } => done(gallery_cmd::gallery(command)),
         Command::Simulate(args) => done(simulate_cmd::run(args)),
         Command::Design(args) => done(design_cmd::run(args)),
+        Command::Capture(args) => done(frames_cmd::capture(args)),
+        Command::Decode(args) => done(frames_cmd::decode(args)),
     }
 }
 

@@ -11,4 +11,10 @@ pub enum DecodeError {
     NoEstimator(DecodeMode),
     #[error("decoding {0}: takes a known distance (it has no scout filter for an estimate that reads the frame)")]
     NeedsKnownDistance(DecodeMode),
+    /// A frame that is not what the camera gives (bit depth, size) or cannot be read as an image.
+    #[error("{0}")]
+    Frame(String),
+    /// A frame file that cannot be read, or is not the camera's: the file and why.
+    #[error("{path}: {reason}")]
+    Io { path: String, reason: String },
 }

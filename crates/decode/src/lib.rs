@@ -6,7 +6,8 @@
 //! (`single`), the paper's bank of three by distance range (`bank3`, [`FilterBank`]), or one per distance
 //! (`oracle`) — the scout filter that gives a first look, a [`DistanceEstimator`] ([`IrisDiameter`], the paper's
 //! Fig. 17, or a [`KnownDistance`]) and the FFT plans of each filter for each image size it has met. The same
-//! decoder decodes simulated and real frames; a plain lens is never decoded ([`DecodeMode::for_camera`]).
+//! decoder decodes simulated and real frames — a [`FrameDecoder`] reads a camera's frame files (bit depth, black
+//! level, size) into it; a plain lens is never decoded ([`DecodeMode::for_camera`]).
 //! [`decoded_otf_x`] gives the decoded system's transfer function (Figs. 18 and 20).
 //!
 //! ```
@@ -38,6 +39,7 @@ pub mod decoder;
 pub mod distance;
 pub mod error;
 pub mod filter;
+pub mod frames;
 pub mod mode;
 pub mod otf;
 pub mod wiener;
@@ -47,6 +49,7 @@ pub use decoder::{Decoded, Decoder, FilterChoice};
 pub use distance::{distance_from_iris_mm, DistanceEstimator, IrisDiameter, KnownDistance};
 pub use error::DecodeError;
 pub use filter::{design, pixel_psf, DecodingFilter, FilterDesign, PlannedFilter};
+pub use frames::{FrameDecoder, FrameSettings};
 pub use mode::DecodeMode;
 pub use otf::decoded_otf_x;
 pub use wiener::Wiener;

@@ -28,6 +28,7 @@
 //! assert_eq!(r.dof_range_in, Some((21.5, 21.5)));
 //! ```
 
+pub mod captures;
 pub mod error;
 pub mod eyes;
 pub mod metrics;
@@ -37,6 +38,7 @@ pub mod rig;
 pub mod settings;
 pub mod sweep;
 
+pub use captures::{capture_series, CaptureRecord, Role};
 pub use error::ExperimentError;
 pub use eyes::{
     check_iris_diameter_mm, check_sources, load_eye, real_eye, real_pair, synthetic_eye,
@@ -47,6 +49,6 @@ pub use population::{
     run_population, run_population_cameras, Criteria, PopulationResult, PopulationRow,
 };
 pub use progress::Progress;
-pub use rig::{enroll, AtDistance, Rig};
+pub use rig::{enroll, enrolment_capture, trial_seed, AtDistance, Rig};
 pub use settings::Settings;
 pub use sweep::{depth_of_field, run_camera, run_cameras, run_synthetic, CameraResult, Row};

@@ -13,20 +13,35 @@ use crate::error::ExperimentError;
 use crate::eyes::EyeSource;
 use crate::settings::Settings;
 
+/// The enrolment capture of `reference`: best focus through `traditional`, with the noise of the settings' seed.
+pub fn enrolment_capture(
+    reference: &Scene,
+    settings: &Settings,
+) -> Result<GreyImage, ExperimentError> {
+    let camera = Camera::preset("traditional")?;
+    let engine = capture_engine(&camera, &settings.detector)?;
+    let d = camera.focus_distance_mm();
+    let psf = engine.psf(&camera.pupil_phase(d)?);
+    let clean = blur(&camera, &psf, reference, d, &settings.detector)?;
+    Ok(settings
+        .detector
+        .expose(&clean, camera.f_number(), settings.seed))
+}
+
+/// The noise seed of capture `trial` (from 0) of eye stream `stream` (0 the enrolled eye, 1 the impostor, or the
+/// eye's index in a population) at `distance_mm`: every capture of a run has its own.
+pub fn trial_seed(seed: u64, distance_mm: f64, stream: usize, trial: usize) -> u64 {
+    seed ^ ((distance_mm * 1e3) as u64).wrapping_mul(0x9E37_79B9)
+        ^ ((stream * 1000 + trial + 1) as u64) << 32
+}
+
 /// The enrolled code: a best-focus, noisy capture of the eye's first source image through `traditional`.
 pub fn enroll(
     pipeline: &Pipeline,
     eye: &EyeSource,
     settings: &Settings,
 ) -> Result<IrisCode, ExperimentError> {
-    let camera = Camera::preset("traditional")?;
-    let engine = capture_engine(&camera, &settings.detector)?;
-    let d = camera.focus_distance_mm();
-    let psf = engine.psf(&camera.pupil_phase(d)?);
-    let clean = blur(&camera, &psf, &eye.scenes[0], d, &settings.detector)?;
-    let img = settings
-        .detector
-        .expose(&clean, camera.f_number(), settings.seed);
+    let img = enrolment_capture(&eye.scenes[0], settings)?;
     pipeline
         .encode(&img)
         .map(|e| e.code)
@@ -121,6 +136,33 @@ impl AtDistance<'_> {
         Ok(det.expose(&clean, camera.f_number(), seed))
     }
 
+    /// The raw frame of the sweep's capture `trial` of `eye` as stream `stream` ([`trial_seed`]; its source image
+    /// `trial mod sources`): the very frame [`AtDistance::probe_codes`] decodes and encodes.
+    pub fn trial_capture(
+        &self,
+        eye: &EyeSource,
+        stream: usize,
+        trial: usize,
+    ) -> Result<GreyImage, ExperimentError> {
+        let seed = trial_seed(self.rig.settings.seed, self.distance_mm, stream, trial);
+        self.capture(&eye.scenes[trial % eye.scenes.len()], seed)
+    }
+
+    /// The decoder of this rig for captures of `eye`: for `bank3` with a distance estimate from the iris diameter
+    /// the eye is assumed to have, for `oracle` told this distance.
+    pub fn decoder_for(&self, eye: &EyeSource) -> Decoder {
+        let rig = self.rig;
+        match rig.decoder.mode() {
+            DecodeMode::Oracle => rig.decoder.with_estimator(self.oracle.clone()),
+            DecodeMode::Bank3 => rig.decoder.with_estimator(Arc::new(IrisDiameter::new(
+                rig.camera,
+                rig.pipeline.config().segment.clone(),
+                eye.iris_diameter_mm,
+            ))),
+            DecodeMode::None | DecodeMode::Single => rig.decoder.clone(),
+        }
+    }
+
     /// The iris codes of `trials` captures of `eye` (new noise each, cycling through its source images), decoded
     /// and segmented afresh; `None` where segmentation or encoding failed. `stream` separates the noise of
     /// different eyes. `bank3` estimates each capture's distance from its iris diameter, assuming the eye's
@@ -133,21 +175,11 @@ impl AtDistance<'_> {
         let rig = self.rig;
         let (camera, settings, det) = (rig.camera, rig.settings, &rig.settings.detector);
         let d = self.distance_mm;
-        let decoder = match rig.decoder.mode() {
-            DecodeMode::Oracle => rig.decoder.with_estimator(self.oracle.clone()),
-            DecodeMode::Bank3 => rig.decoder.with_estimator(Arc::new(IrisDiameter::new(
-                camera,
-                rig.pipeline.config().segment.clone(),
-                eye.iris_diameter_mm,
-            ))),
-            DecodeMode::None | DecodeMode::Single => rig.decoder.clone(),
-        };
+        let decoder = self.decoder_for(eye);
         let clean = blur_all(camera, &self.psf, &eye.scenes, d, det)?;
         let mut codes = Vec::with_capacity(settings.trials);
         for t in 0..settings.trials {
-            let seed = settings.seed
-                ^ ((d * 1e3) as u64).wrapping_mul(0x9E37_79B9)
-                ^ ((stream * 1000 + t + 1) as u64) << 32;
+            let seed = trial_seed(settings.seed, d, stream, t);
             let raw = det.expose(&clean[t % clean.len()], camera.f_number(), seed);
             let decoded = decoder.decode(raw)?;
             codes.push(rig.pipeline.encode(&decoded.image).ok().map(|e| e.code));

@@ -33,7 +33,7 @@ use std::time::Duration;
 use rusqlite::{params, Connection, ErrorCode, OpenFlags, OptionalExtension, TransactionBehavior};
 use serde::Serialize;
 use wfiris_iris::template::Template;
-use wfiris_iris::Pipeline;
+use wfiris_iris::{GreyImage, Pipeline};
 
 /// 'WFIR', stored as the database's application id so that other SQLite files are recognised as foreign.
 const APPLICATION_ID: i32 = 0x5746_4952;
@@ -387,12 +387,31 @@ impl Gallery {
         images: &[PathBuf],
         policy: EnrolPolicy,
     ) -> Result<Vec<i64>> {
+        self.enroll_images_with(subject, eye, pipeline, images, policy, &|p| {
+            Ok(GreyImage::open(p)?)
+        })
+    }
+
+    /// [`Gallery::enroll_images`] with the images read by `load` (a camera's frames decoded, say).
+    pub fn enroll_images_with(
+        &mut self,
+        subject: &str,
+        eye: Eye,
+        pipeline: &Pipeline,
+        images: &[PathBuf],
+        policy: EnrolPolicy,
+        load: &(dyn Fn(&Path) -> std::result::Result<GreyImage, wfiris_iris::IrisError> + Sync),
+    ) -> Result<Vec<i64>> {
         use rayon::prelude::*;
         let encoder = pipeline.encoder().descriptor();
         let templates = images
             .par_iter()
             .map(|p| {
-                let code = pipeline.encode_file(p)?.code;
+                let img = load(p)?;
+                let code = pipeline
+                    .encode(&img)
+                    .map_err(|e| e.with_origin(&p.display().to_string()))?
+                    .code;
                 let encoder = encoder.clone();
                 Ok((p.display().to_string(), Template { encoder, code }))
             })

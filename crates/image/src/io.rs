@@ -1,5 +1,5 @@
 //! Image files: eye images read from disk (PNG, JPEG, BMP, TIFF, PGM; 8 or 16 bit; colour turned to grey), with
-//! limits on size, and written as 8-bit grey PNG.
+//! limits on size, and written as 8-bit grey PNG. Camera frames with their bit depth are in [`crate::frame`].
 
 use std::path::Path;
 
@@ -67,6 +67,12 @@ impl GreyImage {
     }
 }
 
+/// The bit depth a 16-bit PNG declares (crate::frame), if any.
+fn declared_bits(bytes: &[u8]) -> Option<u32> {
+    crate::frame::png_header(bytes)
+        .and_then(|(bits, depth, _)| (depth == png::BitDepth::Sixteen).then_some(bits)?)
+}
+
 /// Decodes an image file held in memory, within [`MAX_SIDE_PX`] and [`MAX_DECODED_BYTES`].
 fn decode_image(bytes: &[u8]) -> std::result::Result<GreyImage, String> {
     if bytes.is_empty() {
@@ -107,6 +113,14 @@ fn decode_image(bytes: &[u8]) -> std::result::Result<GreyImage, String> {
     let data: Vec<f32> = match img {
         image::DynamicImage::ImageLuma8(g) => {
             g.into_raw().into_iter().map(|v| v as f32 / 255.0).collect()
+        }
+        image::DynamicImage::ImageLuma16(g) if declared_bits(bytes).is_some() => {
+            // A frame that states its ADC's depth (sBIT): full-range samples back to DN / (2^B − 1), exactly.
+            let levels = ((1u32 << declared_bits(bytes).unwrap_or(16)) - 1) as f64;
+            g.into_raw()
+                .into_iter()
+                .map(|v| ((v as f64 * levels / 65535.0).round() / levels) as f32)
+                .collect()
         }
         image::DynamicImage::ImageLuma16(g) => {
             let raw = g.into_raw();

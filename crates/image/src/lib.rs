@@ -4,7 +4,8 @@
 //! [`GreyImage::decode`], [`GreyImage::save_png`], within the limits [`io::MAX_SIDE_PX`] and
 //! [`io::MAX_DECODED_BYTES`]), sampled bilinearly ([`GreyImage::sample`]), blurred and downscaled. The geometry of
 //! an eye lives beside it: the pupil and limbus [`Circle`]s, the eyelid margins ([`Eyelid`]) and Daugman's
-//! rubber-sheet mapping between the circles ([`rubber_sheet_point`]). Failures are [`ImageError`]s.
+//! rubber-sheet mapping between the circles ([`rubber_sheet_point`]). Camera frames — DNs of a B-bit ADC with
+//! the camera, distance and seed that made them — are written and read by [`frame`]. Failures are [`ImageError`]s.
 //!
 //! ```
 //! use wfiris_image::{rubber_sheet_point, Circle, GreyImage};
@@ -21,11 +22,13 @@
 //! ```
 
 pub mod error;
+pub mod frame;
 pub mod geometry;
 pub mod grey;
 pub mod io;
 
 pub use error::{ImageError, Result};
+pub use frame::{Frame, FrameMeta};
 pub use geometry::{rubber_sheet_point, Circle, Eyelid};
 pub use grey::GreyImage;
 pub use io::write_atomic;

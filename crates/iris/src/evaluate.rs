@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 use serde::Serialize;
-use wfiris_image::ImageError;
+use wfiris_image::{GreyImage, ImageError};
 
 use crate::code::{IrisCode, Probe};
 use crate::error::{IrisError, Result};
@@ -100,14 +100,24 @@ pub fn enroll_all(
     files: &[(String, PathBuf)],
     progress: &(dyn Fn() + Sync),
 ) -> Vec<EnrolledImage> {
+    enroll_all_with(pipeline, files, &|p| Ok(GreyImage::open(p)?), progress)
+}
+
+/// [`enroll_all`] with the images read by `load` (a camera's frames decoded, say).
+pub fn enroll_all_with(
+    pipeline: &Pipeline,
+    files: &[(String, PathBuf)],
+    load: &(dyn Fn(&Path) -> crate::Result<GreyImage> + Sync),
+    progress: &(dyn Fn() + Sync),
+) -> Vec<EnrolledImage> {
     files
         .par_iter()
         .map(|(eye, path)| {
             let t = std::time::Instant::now();
-            let code = pipeline
-                .encode_file(path)
+            let code = load(path)
+                .and_then(|img| pipeline.encode(&img))
                 .map(|e| e.code)
-                .map_err(|e| e.to_string());
+                .map_err(|e| e.with_origin(&path.display().to_string()).to_string());
             let seconds = t.elapsed().as_secs_f64();
             progress();
             EnrolledImage {

@@ -1,0 +1,463 @@
+//! The camera as a device: `capture` writes the simulation's raw frames to files, `decode` decodes a frame file,
+//! and [`FrameArgs`] lets the recognition commands take raw frames of a camera (docs/formats.md, Camera frames).
+
+use std::path::{Path, PathBuf};
+
+use clap::{Args, ValueEnum};
+use serde::{Deserialize, Serialize};
+use wfiris_capture::Detector;
+use wfiris_decode::{DecodeMode, FilterChoice, FilterDesign, FrameDecoder, FrameSettings};
+use wfiris_experiment::{
+    capture_series, check_iris_diameter_mm, check_sources, enrolment_capture, real_pair,
+    synthetic_pair, CaptureRecord, ExperimentError, Role, Settings,
+};
+use wfiris_image::frame::{encode_png16, encode_png8};
+use wfiris_image::{write_atomic, FrameMeta, GreyImage};
+use wfiris_iris::Pipeline;
+use wfiris_optics::units::MM_PER_IN;
+use wfiris_optics::Camera;
+
+use crate::error::{CliError, CliResult};
+use crate::iris_cmd::RecognitionArgs;
+use crate::optics_cmd::distances_mm;
+use crate::output::{bar, check_writable, check_writable_dir, print, show, to_json};
+
+/// The raw frames of a camera: which camera, how its frames are read and decoded. Shared by `decode` and the
+/// recognition commands.
+#[derive(Args, Clone)]
+pub struct FrameArgs {
+    /// The images are raw frames of this camera (preset or camera file): checked against its sensor and ADC and
+    /// decoded before recognition.
+    #[arg(long)]
+    pub optics: Option<String>,
+    /// With --optics: none, single, bank3 (the filter chosen from the iris diameter, or from --distance-in) or
+    /// oracle (the filter designed for --distance-in). A plain lens is never decoded.
+    #[arg(long, default_value = "bank3")]
+    pub decode: String,
+    /// With --optics: the distances the filters are designed over (the simulation's; the same filters).
+    #[arg(
+        long = "design-distances-in",
+        default_value = "18:28:0.5",
+        allow_hyphen_values = true
+    )]
+    pub design_distances: String,
+    /// With --optics: the object distance, if known (a rangefinder's reading); picks the filter.
+    #[arg(long = "distance-in", allow_hyphen_values = true)]
+    pub distance: Option<String>,
+    /// With --optics: the iris diameter the distance estimate assumes, mm.
+    #[arg(long, default_value_t = 11.0)]
+    pub iris_diameter_mm: f64,
+    /// With --optics: the ADC's bits (a 16-bit frame that declares another depth, or whose values do not fit, is
+    /// refused).
+    #[arg(long, default_value_t = Detector::default().adc_bits)]
+    pub adc_bits: u32,
+    /// With --optics: the DN of black, subtracted before decoding.
+    #[arg(long, default_value_t = 0)]
+    pub black_level_dn: u32,
+}
+
+impl FrameArgs {
+    /// The frame decoder the options describe, or `None` without --optics (images are read as they are).
+    pub fn decoder(&self, pipeline: &Pipeline) -> CliResult<Option<FrameDecoder>> {
+        let Some(optics) = &self.optics else {
+            return Ok(None);
+        };
+        let camera = Camera::resolve(optics.trim())?;
+        let mode = DecodeMode::parse(&self.decode).ok_or_else(|| {
+            CliError::input(format!(
+                "--decode: unknown mode '{}' (none, single, bank3, oracle)",
+                self.decode
+            ))
+        })?;
+        check_iris_diameter_mm(self.iris_diameter_mm)
+            .map_err(|e| CliError::input(format!("--{e}").replace('_', "-")))?;
+        let known_distance_mm = match &self.distance {
+            None => None,
+            Some(text) => match distances_mm("--distance-in", text)?.as_slice() {
+                [d] => Some(*d),
+                other => {
+                    return Err(CliError::input(format!(
+                        "--distance-in: one distance, got {}",
+                        other.len()
+                    )))
+                }
+            },
+        };
+        let detector = Detector {
+            adc_bits: self.adc_bits,
+            ..Detector::default()
+        };
+        detector
+            .validate()
+            .map_err(|e| CliError::input(format!("--adc-bits: {e}")))?;
+        let settings = FrameSettings {
+            mode,
+            design_distances_mm: distances_mm("--design-distances-in", &self.design_distances)?,
+            known_distance_mm,
+            assumed_iris_diameter_mm: self.iris_diameter_mm,
+            detector,
+            black_level_dn: self.black_level_dn,
+            filter: FilterDesign::default(),
+        };
+        Ok(Some(FrameDecoder::new(
+            &camera,
+            &settings,
+            &pipeline.config().segment,
+        )?))
+    }
+}
+
+/// An image as recognition sees it: decoded through `decoder` when the images are a camera's raw frames.
+pub fn load_image(
+    path: &Path,
+    decoder: Option<&FrameDecoder>,
+) -> Result<GreyImage, wfiris_iris::IrisError> {
+    match decoder {
+        None => Ok(GreyImage::open(path)?),
+        Some(d) => d
+            .decode_file(path)
+            .map(|decoded| decoded.image)
+            .map_err(|e| match e {
+                wfiris_decode::DecodeError::Io { path, reason } => {
+                    wfiris_iris::IrisError::File { path, reason }
+                }
+                other => wfiris_iris::IrisError::File {
+                    path: path.display().to_string(),
+                    reason: other.to_string(),
+                },
+            }),
+    }
+}
+
+/// Which eyes of the pair `capture` writes.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Which {
+    Enrolled,
+    Impostor,
+    Both,
+}
+
+#[derive(Args)]
+pub struct CaptureArgs {
+    /// Cameras: preset names or camera files, comma-separated.
+    #[arg(long, default_value = "wfc-cubic")]
+    optics: String,
+    #[arg(
+        long = "distances-in",
+        default_value = "18:28:0.5",
+        allow_hyphen_values = true
+    )]
+    distances: String,
+    /// Frames per eye and distance.
+    #[arg(long, default_value_t = 1)]
+    trials: usize,
+    /// Source images per synthetic eye (frames cycle through them, as in `simulate`).
+    #[arg(long, default_value_t = 3)]
+    sources: u32,
+    #[arg(long, default_value_t = 2005)]
+    seed: u64,
+    /// Real eyes: a folder with one sub-folder of best-focus images per eye (the evaluate layout).
+    #[arg(long)]
+    eyes: Option<PathBuf>,
+    /// With --eyes: the enrolled eye's folder name.
+    #[arg(long)]
+    enrolled: Option<String>,
+    /// With --eyes: the impostor eye's folder name.
+    #[arg(long)]
+    impostor: Option<String>,
+    /// Iris diameter assumed for real eyes' scale, mm.
+    #[arg(long, default_value_t = 11.0)]
+    iris_diameter_mm: f64,
+    /// The eyes to capture.
+    #[arg(long, value_enum, default_value_t = Which::Both)]
+    eye: Which,
+    /// Write only the enrolment frame (the simulation's: `traditional` at best focus, the enrolled eye's reference).
+    #[arg(long, conflicts_with_all = ["trials", "eye"])]
+    enrolment: bool,
+    /// 16: the ADC's DNs in a 16-bit PNG (full range, sBIT and metadata); 8: an 8-bit PNG.
+    #[arg(long, default_value_t = 16)]
+    depth: u32,
+    /// A .png file for one frame; otherwise a folder: manifest.json, enrolment.png and OPTICS/EYE/<D>in_<T>.png.
+    #[arg(long)]
+    out: PathBuf,
+    #[command(flatten)]
+    recognition: RecognitionArgs,
+}
+
+/// The series' manifest (docs/formats.md): the frames of a capture series and what made each.
+#[derive(Serialize, Deserialize)]
+pub struct Manifest {
+    pub format: String,
+    pub version: u32,
+    pub seed: u64,
+    pub trials: usize,
+    pub adc_bits: u32,
+    pub depth: u32,
+    pub enrolled: String,
+    pub impostor: String,
+    /// The enrolment frame, relative to the manifest.
+    pub enrolment: String,
+    /// Ground truth, for checking estimators against: never read by wfiris's estimators.
+    pub truth_iris_diameter_mm: std::collections::BTreeMap<String, f64>,
+    pub frames: Vec<ManifestFrame>,
+}
+
+#[derive(Serialize, Deserialize)]
+pub struct ManifestFrame {
+    /// Relative to the manifest.
+    pub path: String,
+    #[serde(flatten)]
+    pub record: CaptureRecord,
+}
+
+fn frame_bytes(img: &GreyImage, depth: u32, adc_bits: u32, meta: &FrameMeta) -> CliResult<Vec<u8>> {
+    match depth {
+        16 => encode_png16(img, adc_bits, meta),
+        8 => encode_png8(img, meta),
+        other => return Err(CliError::input(format!("--depth: 16 or 8, got {other}"))),
+    }
+    .map_err(|e| CliError::failure(e.to_string()))
+}
+
+fn meta_of(r: &CaptureRecord) -> FrameMeta {
+    let mut m = FrameMeta::new();
+    m.insert("optics".into(), r.optics.clone());
+    m.insert("eye".into(), r.eye.clone());
+    m.insert(
+        "role".into(),
+        match r.role {
+            Role::Enrolled => "enrolled".into(),
+            Role::Impostor => "impostor".into(),
+        },
+    );
+    m.insert("distance_in".into(), r.distance_in.to_string());
+    m.insert("distance_mm".into(), r.distance_mm.to_string());
+    m.insert("trial".into(), r.trial.to_string());
+    m.insert("seed".into(), r.seed.to_string());
+    m.insert(
+        "software".into(),
+        format!("wfiris {}", env!("CARGO_PKG_VERSION")),
+    );
+    m
+}
+
+fn write(path: &Path, bytes: &[u8]) -> CliResult {
+    write_atomic(path, bytes).map_err(|e| CliError::storage(format!("{}: {e}", path.display())))
+}
+
+pub fn capture(args: CaptureArgs) -> CliResult {
+    let pipeline = args.recognition.pipeline()?;
+    let as_option = |e: ExperimentError| match e {
+        ExperimentError::Invalid { field, reason } => {
+            CliError::input(format!("--{}: {reason}", field.replace('_', "-")))
+        }
+        other => other.into(),
+    };
+    check_sources(args.sources).map_err(as_option)?;
+    check_iris_diameter_mm(args.iris_diameter_mm).map_err(as_option)?;
+    if args.depth != 16 && args.depth != 8 {
+        return Err(CliError::input(format!(
+            "--depth: 16 or 8, got {}",
+            args.depth
+        )));
+    }
+    let settings = Settings {
+        seed: args.seed,
+        ..Settings::paper_with(
+            distances_mm("--distances-in", &args.distances)?,
+            args.trials,
+        )
+    };
+    let adc_bits = settings.detector.adc_bits;
+    let cameras = args
+        .optics
+        .split(',')
+        .map(|name| Camera::resolve(name.trim()))
+        .collect::<Result<Vec<_>, _>>()?;
+    for c in &cameras {
+        for &d in &settings.distances_mm {
+            c.check_distance(d)?;
+        }
+    }
+    let single_file = args
+        .out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    let eye_count = if args.eye == Which::Both { 2 } else { 1 };
+    let frames = cameras.len() * settings.distances_mm.len() * settings.trials * eye_count;
+    if single_file && !args.enrolment && frames != 1 {
+        return Err(CliError::input(format!(
+            "--out {}: one frame goes in a .png file, these options make {frames} (give a folder)",
+            args.out.display()
+        )));
+    }
+    if single_file {
+        check_writable(&args.out)?;
+    } else {
+        check_writable_dir(&args.out)?;
+    }
+    let (enrolled, impostor, reference) = match &args.eyes {
+        None => synthetic_pair(args.sources, args.seed),
+        Some(dir) => {
+            let (Some(e), Some(i)) = (&args.enrolled, &args.impostor) else {
+                return Err(CliError::input(
+                    "--eyes needs --enrolled ID and --impostor ID",
+                ));
+            };
+            real_pair(&pipeline.config().segment, dir, e, i, args.iris_diameter_mm)
+                .map_err(as_option)?
+        }
+    };
+    let enrolment = enrolment_capture(&reference, &settings).map_err(as_option)?;
+    let traditional = Camera::preset("traditional")?;
+    let enrol_record = CaptureRecord {
+        optics: traditional.name().to_string(),
+        eye: enrolled.name.clone(),
+        role: Role::Enrolled,
+        distance_in: traditional.focus_distance_mm() / MM_PER_IN,
+        distance_mm: traditional.focus_distance_mm(),
+        trial: 0,
+        seed: settings.seed,
+    };
+    let mut enrol_meta = meta_of(&enrol_record);
+    enrol_meta.insert("role".into(), "enrolment".into());
+    let enrol_bytes = frame_bytes(&enrolment, args.depth, adc_bits, &enrol_meta)?;
+    if args.enrolment {
+        let path = if single_file {
+            args.out.clone()
+        } else {
+            args.out.join("enrolment.png")
+        };
+        return write(&path, &enrol_bytes);
+    }
+    let eyes: Vec<(Role, &wfiris_experiment::EyeSource)> = match args.eye {
+        Which::Enrolled => vec![(Role::Enrolled, &enrolled)],
+        Which::Impostor => vec![(Role::Impostor, &impostor)],
+        Which::Both => vec![(Role::Enrolled, &enrolled), (Role::Impostor, &impostor)],
+    };
+    let relative =
+        |r: &CaptureRecord| format!("{}/{}/{}in_{}.png", r.optics, r.eye, r.distance_in, r.trial);
+    let out = &args.out;
+    let each = |r: &CaptureRecord, img: GreyImage| -> Result<(), ExperimentError> {
+        let io = |e: CliError| ExperimentError::Eyes {
+            path: out.clone(),
+            reason: e.message(),
+        };
+        let bytes = frame_bytes(&img, args.depth, adc_bits, &meta_of(r)).map_err(io)?;
+        let path = if single_file {
+            out.clone()
+        } else {
+            let p = out.join(relative(r));
+            if let Some(parent) = p.parent() {
+                std::fs::create_dir_all(parent).map_err(|e| ExperimentError::Eyes {
+                    path: parent.to_path_buf(),
+                    reason: e.to_string(),
+                })?;
+            }
+            p
+        };
+        write(&path, &bytes).map_err(io)
+    };
+    let bar = bar();
+    let progress = |p: wfiris_experiment::Progress| show(&bar, p.stage, p.done, p.total);
+    let records = capture_series(&pipeline, &cameras, &settings, &eyes, &each, &progress).map_err(
+        |e| match e {
+            ExperimentError::Eyes { path, reason } => {
+                CliError::storage(format!("{}: {reason}", path.display()))
+            }
+            other => as_option(other),
+        },
+    )?;
+    bar.finish_and_clear();
+    if single_file {
+        return Ok(());
+    }
+    write(&out.join("enrolment.png"), &enrol_bytes)?;
+    let manifest = Manifest {
+        format: "wfiris-captures".into(),
+        version: 1,
+        seed: settings.seed,
+        trials: settings.trials,
+        adc_bits,
+        depth: args.depth,
+        enrolled: enrolled.name.clone(),
+        impostor: impostor.name.clone(),
+        enrolment: "enrolment.png".into(),
+        truth_iris_diameter_mm: [
+            (enrolled.name.clone(), enrolled.iris_diameter_mm),
+            (impostor.name.clone(), impostor.iris_diameter_mm),
+        ]
+        .into_iter()
+        .collect(),
+        frames: records
+            .into_iter()
+            .map(|record| ManifestFrame {
+                path: relative(&record),
+                record,
+            })
+            .collect(),
+    };
+    write(&out.join("manifest.json"), to_json(&manifest).as_bytes())
+}
+
+#[derive(Args)]
+pub struct DecodeArgs {
+    /// A raw frame of the camera (PNG or another image format; 8 or 16 bit).
+    frame: PathBuf,
+    /// Where the decoded frame goes (PNG).
+    #[arg(long)]
+    out: PathBuf,
+    /// 16: a 16-bit PNG (full range); 8: an 8-bit PNG.
+    #[arg(long, default_value_t = 16)]
+    depth: u32,
+    #[command(flatten)]
+    camera: FrameArgs,
+    #[command(flatten)]
+    recognition: RecognitionArgs,
+}
+
+pub fn decode(args: DecodeArgs) -> CliResult {
+    let pipeline = args.recognition.pipeline()?;
+    if args.camera.optics.is_none() {
+        return Err(CliError::input("decode needs --optics CAMERA"));
+    }
+    if args.depth != 16 && args.depth != 8 {
+        return Err(CliError::input(format!(
+            "--depth: 16 or 8, got {}",
+            args.depth
+        )));
+    }
+    check_writable(&args.out)?;
+    let decoder = args.camera.decoder(&pipeline)?.expect("--optics given");
+    let decoded = decoder.decode_file(&args.frame)?;
+    let filter = match decoded.filter {
+        FilterChoice::Raw => None,
+        FilterChoice::Filter(i) => Some(i),
+    };
+    let mut meta = FrameMeta::new();
+    meta.insert("decoded_from".into(), args.frame.display().to_string());
+    meta.insert("decode".into(), decoder.decoder().mode().as_str().into());
+    if let Some(i) = filter {
+        meta.insert("filter".into(), i.to_string());
+    }
+    if let Some(d) = decoded.distance_mm {
+        meta.insert("distance_estimate_mm".into(), d.to_string());
+    }
+    let bytes = frame_bytes(&decoded.image, args.depth, 16, &meta)?;
+    write(&args.out, &bytes)?;
+    #[derive(Serialize)]
+    struct Out {
+        frame: String,
+        out: String,
+        decode: DecodeMode,
+        filter: Option<usize>,
+        distance_estimate_in: Option<f64>,
+    }
+    print(&to_json(&Out {
+        frame: args.frame.display().to_string(),
+        out: args.out.display().to_string(),
+        decode: decoder.decoder().mode(),
+        filter,
+        distance_estimate_in: decoded.distance_mm.map(|d| d / MM_PER_IN),
+    }))
+}

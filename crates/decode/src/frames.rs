@@ -1,0 +1,140 @@
+//! Real or saved frames of a camera: read as the camera's sensor gives them (bit depth, black level, size) and
+//! decoded by the same [`Decoder`] the simulation uses.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use wfiris_capture::{capture_engine, Detector};
+use wfiris_image::frame::read_frame;
+use wfiris_image::{Frame, GreyImage};
+use wfiris_iris::SegmentConfig;
+use wfiris_optics::Camera;
+
+use crate::decoder::{Decoded, Decoder};
+use crate::distance::{IrisDiameter, KnownDistance};
+use crate::error::DecodeError;
+use crate::filter::FilterDesign;
+use crate::mode::DecodeMode;
+
+/// How a camera's frames are read and decoded.
+#[derive(Debug, Clone)]
+pub struct FrameSettings {
+    pub mode: DecodeMode,
+    /// The distances the filters are designed over, mm (the simulation's range: the same filters).
+    pub design_distances_mm: Vec<f64>,
+    /// A known object distance (a rangefinder's), mm: picks the filter instead of an estimate from the frame.
+    pub known_distance_mm: Option<f64>,
+    /// The iris diameter the estimate from the frame assumes, mm.
+    pub assumed_iris_diameter_mm: f64,
+    /// The sensor's detector: its ADC's bit depth is the frames' (and its noise goes into the filters' design).
+    pub detector: Detector,
+    /// The DN of black, subtracted before decoding.
+    pub black_level_dn: u32,
+    pub filter: FilterDesign,
+}
+
+/// A camera's frame reader and decoder.
+#[derive(Debug, Clone)]
+pub struct FrameDecoder {
+    camera: Camera,
+    decoder: Decoder,
+    adc_bits: u32,
+    black_level_dn: u32,
+}
+
+impl FrameDecoder {
+    /// The reader and decoder of `camera`'s frames; `segment` is the segmentation the distance estimate uses.
+    pub fn new(
+        camera: &Camera,
+        settings: &FrameSettings,
+        segment: &SegmentConfig,
+    ) -> Result<Self, DecodeError> {
+        let det = &settings.detector;
+        let levels = (1u32 << det.adc_bits.clamp(1, 16)) - 1;
+        if settings.black_level_dn >= levels {
+            return Err(DecodeError::Frame(format!(
+                "black level {} DN is not below the {}-bit ADC's white ({levels})",
+                settings.black_level_dn, det.adc_bits
+            )));
+        }
+        let engine = capture_engine(camera, det).map_err(|e| DecodeError::Frame(e.to_string()))?;
+        let mode = settings.mode.for_camera(camera);
+        if mode == DecodeMode::Oracle && settings.known_distance_mm.is_none() {
+            return Err(DecodeError::Frame(
+                "decoding oracle needs the distance (a filter per known distance)".into(),
+            ));
+        }
+        let distances = match (mode, settings.known_distance_mm) {
+            // One filter, designed for the distance given, as the simulation's oracle has at each distance.
+            (DecodeMode::Oracle, Some(d)) => vec![d],
+            _ => settings.design_distances_mm.clone(),
+        };
+        let decoder = Decoder::new(camera, &engine, mode, &distances, det, &settings.filter)?;
+        let decoder = match (mode, settings.known_distance_mm) {
+            (DecodeMode::Bank3 | DecodeMode::Oracle, Some(d)) => {
+                camera.check_distance(d)?;
+                decoder.with_estimator(Arc::new(KnownDistance {
+                    distance_mm: d,
+                    oracle: false,
+                }))
+            }
+            (DecodeMode::Bank3, None) => decoder.with_estimator(Arc::new(IrisDiameter::new(
+                camera,
+                segment.clone(),
+                settings.assumed_iris_diameter_mm,
+            ))),
+            _ => decoder,
+        };
+        Ok(Self {
+            camera: camera.clone(),
+            decoder,
+            adc_bits: det.adc_bits,
+            black_level_dn: settings.black_level_dn,
+        })
+    }
+
+    /// The decoder (its mode, filters and estimator).
+    pub fn decoder(&self) -> &Decoder {
+        &self.decoder
+    }
+
+    /// A frame file held in memory, checked against the camera: a frame that declares another bit depth, whose
+    /// values do not fit the ADC, or larger than the sensor is refused; the black level is taken off.
+    pub fn read(&self, bytes: &[u8]) -> Result<Frame, DecodeError> {
+        let mut frame = read_frame(bytes, Some(self.adc_bits))
+            .map_err(|e| DecodeError::Frame(e.to_string()))?;
+        let s = self.camera.sensor();
+        let (w, h) = (frame.image.width(), frame.image.height());
+        if w > s.width_px as usize || h > s.height_px as usize {
+            return Err(DecodeError::Frame(format!(
+                "a {w}×{h} px frame, larger than the {}×{} px sensor of {}",
+                s.width_px,
+                s.height_px,
+                self.camera.name()
+            )));
+        }
+        if self.black_level_dn > 0 {
+            let levels = ((1u32 << frame.bits) - 1) as f32;
+            let black = self.black_level_dn as f32;
+            let data = frame
+                .image
+                .data()
+                .iter()
+                .map(|&v| ((v * levels - black) / (levels - black)).max(0.0))
+                .collect();
+            frame.image = GreyImage::new(w, h, data).expect("same size");
+        }
+        Ok(frame)
+    }
+
+    /// Reads a frame file and decodes it; errors name the file.
+    pub fn decode_file(&self, path: &Path) -> Result<Decoded, DecodeError> {
+        let in_file = |e: DecodeError| DecodeError::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        };
+        let bytes = std::fs::read(path).map_err(|e| in_file(DecodeError::Frame(e.to_string())))?;
+        let frame = self.read(&bytes).map_err(in_file)?;
+        self.decoder.decode(frame.image).map_err(in_file)
+    }
+}
