@@ -266,12 +266,20 @@ pub fn capture_engine(camera: &Camera, detector: &Detector) -> Result<PsfEngine>
     })
     .unwrap_or((target.round() as usize + 1) & !1);
     let n2 = (((m as f64 / q) / 2.0).round() as usize * 2).max(16);
-    Ok(PsfEngine::new(
+    PsfEngine::new(
         n2,
         m as f64 / n2 as f64,
         camera.wavelength_nm() * 1e-3,
         camera.f_number(),
-    )?)
+    )
+    .map_err(|e| CaptureError::Invalid {
+        field: "camera",
+        reason: format!(
+            "{}: its PSF (λ·F# = {lambda_fno_um:.3} µm) cannot be sampled at the detector's sub-pixels \
+             ({q_um:.3} µm) with {n} pupil samples ({e})",
+            camera.name()
+        ),
+    })
 }
 
 /// The noise-free sensor image of `scene` at `distance_mm` through `camera` with `psf` (the camera's PSF at that

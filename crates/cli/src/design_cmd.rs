@@ -52,7 +52,7 @@ pub fn run(args: DesignArgs) -> CliResult {
     }
     let config = match &args.config {
         Some(path) => {
-            let text = std::fs::read_to_string(path)
+            let text = wfiris_config::read_settings_file(path)
                 .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
             DesignConfig::from_toml(&text, &path.display().to_string())?
         }

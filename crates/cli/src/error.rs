@@ -101,9 +101,11 @@ fn design_kind(e: &DesignError) -> Kind {
 
 fn experiment_kind(e: &ExperimentError) -> Kind {
     match e {
+        // Capture errors come from the camera or detector given (a PSF that cannot be sampled at its pixels).
         ExperimentError::Eyes { .. }
         | ExperimentError::Invalid { .. }
-        | ExperimentError::Optics(_) => Kind::Input,
+        | ExperimentError::Optics(_)
+        | ExperimentError::Capture(_) => Kind::Input,
         _ => Kind::Failure,
     }
 }
@@ -116,7 +118,12 @@ classify! {
     wfiris_decode::DecodeError => |e| Kind::Input;
     FigureError => |e| figure_kind(&e);
     GalleryError => |e| match e {
-        GalleryError::Locked(_) | GalleryError::Database { .. } => Kind::Storage,
+        // The gallery file itself: locked, unwritable, damaged, or another program's (docs/formats.md, exit 3). A
+        // missing gallery, or a folder or device given as one, is bad input.
+        GalleryError::Locked(_)
+        | GalleryError::Database { .. }
+        | GalleryError::Damaged { .. }
+        | GalleryError::BadTemplate { .. } => Kind::Storage,
         _ => Kind::Input,
     };
     DesignError => |e| design_kind(&e);

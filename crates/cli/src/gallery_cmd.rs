@@ -100,7 +100,7 @@ pub fn verify(args: VerifyArgs) -> CliResult<Decision> {
         )));
     }
     let probe = probe_for(&pipeline, &args.camera, &args.image)?;
-    let encoder = pipeline.encoder().descriptor();
+    let encoder = pipeline.descriptor();
     let v = matching::verify(
         &args.id,
         &templates,
@@ -150,7 +150,7 @@ pub fn identify(args: IdentifyArgs) -> CliResult<Decision> {
         )));
     }
     let probe = probe_for(&pipeline, &args.camera, &args.image)?;
-    let encoder = pipeline.encoder().descriptor();
+    let encoder = pipeline.descriptor();
     let cfg = &pipeline.config().matching;
     let list = matching::identify(&templates, &probe, &encoder, cfg, args.top)?;
     print(&to_json(&list))?;

@@ -57,6 +57,12 @@ pub fn check_writable(path: &Path) -> CliResult {
             path.display()
         )));
     }
+    if path.exists() && !path.is_file() {
+        return Err(CliError::input(format!(
+            "{}: not a regular file (a device or pipe is not written over)",
+            path.display()
+        )));
+    }
     ensure_parent(path)?;
     let dir = path
         .parent()

@@ -314,9 +314,10 @@ fn read_commands_never_write_the_gallery_and_refuse_what_is_not_one() {
     assert!(!missing.exists());
     let empty = dir.join("empty.db");
     std::fs::write(&empty, b"").unwrap();
-    assert_bad_input(
+    assert_error(
         &wfiris(&["gallery", "list", "--db", s(&empty)]),
-        "not a gallery",
+        3,
+        "not a wfiris gallery",
     );
     assert_eq!(std::fs::metadata(&empty).unwrap().len(), 0);
     // A folder, a device.
@@ -376,7 +377,7 @@ fn read_commands_never_write_the_gallery_and_refuse_what_is_not_one() {
         ],
     ] {
         let out = wfiris(&args);
-        assert_bad_input(&out, "no column 'source'");
+        assert_error(&out, 3, "no column 'source'");
         assert!(!String::from_utf8_lossy(&out.stderr).contains("SELECT"));
     }
     assert_eq!(std::fs::read(&damaged).unwrap(), bytes);
@@ -654,4 +655,206 @@ fn failures_are_each_named_and_an_empty_evaluation_is_an_error() {
     }
     assert_bad_input(&wfiris(&["evaluate", s(&bad)]), "too few to compare");
     std::fs::remove_dir_all(dir).ok();
+}
+
+/// The second hostile sweep (issue 12): pipes, devices and endless files, a design that steps past the camera
+/// file's limits, gallery blobs of any size, settings that made impostors match or compared codes of other
+/// normalisations, mixed-encoder galleries, one-eye evaluations, cameras the detector cannot sample, and argument
+/// errors — each one line with its exit code.
+#[test]
+fn pipes_devices_oversized_blobs_and_mismatched_codes_are_refused() {
+    let dir = scratch("second-sweep");
+    synth(&dir.join("eyes"), "2", "2");
+    let img = |e: &str, k: u32| dir.join("eyes").join(e).join(format!("{e}_{k}.png"));
+    // A FIFO would block a reader forever, /dev/zero never ends: both refused unread, at once.
+    let fifo = dir.join("fifo.png");
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success());
+    let mut unreadable = vec!["/dev/zero".to_string()];
+    if made {
+        unreadable.push(s(&fifo).to_string());
+    } else {
+        println!("skipped the FIFO case: mkfifo is not available");
+    }
+    for path in &unreadable {
+        let t = Instant::now();
+        let out = wfiris(&["segment", path]);
+        assert_error(&out, 2, "not a regular file");
+        assert_bad_input(&wfiris(&["optics", "show", path]), "not a regular file");
+        assert_bad_input(
+            &wfiris(&["segment", "--config", path, s(&img("001L", 1))]),
+            "not a regular file",
+        );
+        assert!(t.elapsed() < Duration::from_secs(30), "{path} was read");
+    }
+    // A device is never replaced by an output file.
+    assert_bad_input(
+        &wfiris(&[
+            "optics",
+            "psf",
+            "--optics",
+            "traditional",
+            "--distance-in",
+            "21.5",
+            "--out",
+            "/dev/null",
+        ]),
+        "not a regular file",
+    );
+    assert!(!Path::new("/dev/null").is_file());
+
+    // A gallery row with a blob of 400 MB is not loaded to be refused.
+    let db = dir.join("g.db");
+    ok(&wfiris(&[
+        "enroll",
+        "--db",
+        s(&db),
+        "--id",
+        "a",
+        "--eye",
+        "left",
+        s(&img("001L", 1)),
+    ]));
+    let copy = dir.join("blob.db");
+    std::fs::copy(&db, &copy).unwrap();
+    {
+        let c = rusqlite::Connection::open(&copy).unwrap();
+        c.execute("UPDATE templates SET template = zeroblob(400000000)", [])
+            .unwrap();
+    }
+    assert_error(
+        &wfiris(&[
+            "--memory-budget",
+            "100MiB",
+            "verify",
+            "--db",
+            s(&copy),
+            "--id",
+            "a",
+            s(&img("001L", 2)),
+        ]),
+        3,
+        "a blob of 400000000 bytes, not a template",
+    );
+    // A template column holding text, a source holding bytes: named as damage, not as SQL.
+    for (name, update, needle) in [
+        (
+            "text.db",
+            "UPDATE templates SET template = 'x'",
+            "a text of 1 bytes, not a template",
+        ),
+        (
+            "bytes.db",
+            "UPDATE templates SET source = x'ff'",
+            "column source holds a Blob value",
+        ),
+    ] {
+        let damaged = dir.join(name);
+        std::fs::copy(&db, &damaged).unwrap();
+        rusqlite::Connection::open(&damaged)
+            .unwrap()
+            .execute(update, [])
+            .unwrap();
+        assert_error(
+            &wfiris(&[
+                "verify",
+                "--db",
+                s(&damaged),
+                "--id",
+                "a",
+                s(&img("001L", 2)),
+            ]),
+            3,
+            needle,
+        );
+    }
+
+    // Daugman's normalisation with a reference of 1 bit made an impostor match: refused.
+    let cfg = dir.join("norm.toml");
+    std::fs::write(
+        &cfg,
+        "[matching]\nnormalise_bits = true\nreference_bits = 1.0\n",
+    )
+    .unwrap();
+    assert_bad_input(
+        &wfiris(&[
+            "verify",
+            "--db",
+            s(&db),
+            "--id",
+            "a",
+            "--config",
+            s(&cfg),
+            s(&img("002L", 1)),
+        ]),
+        "matching.reference_bits",
+    );
+    // Codes of another normalisation are not compared; codes of another encoder are not enrolled beside others.
+    let radial = dir.join("radial.toml");
+    std::fs::write(&radial, "[normalize]\nradial = 2\n").unwrap();
+    assert_bad_input(
+        &wfiris(&[
+            "verify",
+            "--db",
+            s(&db),
+            "--id",
+            "a",
+            "--config",
+            s(&radial),
+            s(&img("001L", 1)),
+        ]),
+        "radial=2",
+    );
+    assert_bad_input(
+        &wfiris(&[
+            "enroll",
+            "--db",
+            s(&db),
+            "--id",
+            "b",
+            "--eye",
+            "left",
+            "--encoder",
+            "hilbert",
+            s(&img("002L", 1)),
+        ]),
+        "the gallery holds codes made with",
+    );
+    ok(&wfiris(&["identify", "--db", s(&db), s(&img("001L", 2))]));
+
+    // One eye has no impostors: no rates to report.
+    let one = dir.join("one");
+    std::fs::create_dir_all(one.join("001L")).unwrap();
+    for k in 1..=2 {
+        std::fs::copy(img("001L", k), one.join("001L").join(format!("{k}.png"))).unwrap();
+    }
+    assert_bad_input(&wfiris(&["evaluate", s(&one)]), "0 impostor comparisons");
+
+    // A camera whose PSF the detector's sub-pixels cannot sample: bad input, not a failure.
+    let cam = camera_file(&dir, "fine-pitch.toml", |t| {
+        t.replace("pitch = \"4.65 um\"", "pitch = \"0.1 um\"")
+    });
+    assert_bad_input(
+        &wfiris(&[
+            "simulate",
+            "--optics",
+            &cam,
+            "--trials",
+            "1",
+            "--distances-in",
+            "21.5",
+            "--sources",
+            "1",
+        ]),
+        "cannot be sampled",
+    );
+    // Argument errors are one line too.
+    assert_bad_input(
+        &wfiris(&["synth", "--identities", "-1", "--out", s(&dir)]),
+        "--help",
+    );
+    assert_bad_input(&wfiris(&["segment"]), "<IMAGES>");
+    std::fs::remove_dir_all(&dir).ok();
 }

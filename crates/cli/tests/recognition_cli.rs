@@ -238,16 +238,18 @@ fn locked_damaged_and_tampered_galleries_are_clear_errors() {
     raw.execute("UPDATE templates SET template = zeroblob(64)", [])
         .unwrap();
     drop(raw);
-    assert_bad_input(
+    assert_error(
         &wfiris(&["verify", "--db", s(&db), "--id", "p1", s(&probe)]),
+        3,
         "unreadable",
     );
 
     // Not a database at all.
     let junk = dir.join("junk.db");
     std::fs::write(&junk, vec![0x42u8; 8192]).unwrap();
-    assert_bad_input(
+    assert_error(
         &wfiris(&["gallery", "list", "--db", s(&junk)]),
+        3,
         "damaged or not a wfiris gallery",
     );
     assert_eq!(std::fs::read(&junk).unwrap(), vec![0x42u8; 8192]);

@@ -1,6 +1,6 @@
 //! wfiris' configuration files — camera files, recognition settings, design files — are TOML read into typed
 //! settings with [`from_toml`]; and the [`budget`] of memory one request may use, checked before large
-//! allocations ([`check_memory`]). A file that does not parse gives one [`ConfigError`] line: where (the origin, the
+//! allocations ([`check_memory`]); user files are read only when regular and not too large ([`files`]). A file that does not parse gives one [`ConfigError`] line: where (the origin, the
 //! line and, when the error points at a key, `table.key`) and why.
 //!
 //! ```
@@ -18,8 +18,10 @@
 //! ```
 
 pub mod budget;
+pub mod files;
 
 pub use budget::{check_memory, BudgetError};
+pub use files::{read_regular_file, read_settings_file};
 
 use serde::de::DeserializeOwned;
 

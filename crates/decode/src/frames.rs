@@ -133,7 +133,8 @@ impl FrameDecoder {
             path: path.display().to_string(),
             reason: e.to_string(),
         };
-        let bytes = std::fs::read(path).map_err(|e| in_file(DecodeError::Frame(e.to_string())))?;
+        let bytes = wfiris_image::io::read_image_file(path)
+            .map_err(|e| in_file(DecodeError::Frame(e.to_string())))?;
         let frame = self.read(&bytes).map_err(in_file)?;
         self.decoder.decode(frame.image).map_err(in_file)
     }

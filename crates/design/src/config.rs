@@ -251,6 +251,10 @@ impl DesignConfig {
             if let Some(x) = v.iter().find(|x| !x.is_finite()) {
                 return bad(field, format!("must be finite, got {x}"));
             }
+            let max = wfiris_optics::camera::MAX_ABERRATION_WAVES;
+            if let Some(x) = v.iter().find(|x| x.abs() > max) {
+                return bad(field, format!("at most {max} waves in size, got {x}"));
+            }
         }
         let r = &self.merit;
         let positive = [

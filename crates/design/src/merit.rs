@@ -27,6 +27,9 @@ use crate::otf::PupilModel;
 /// Frequencies of the evaluation grid between 0 and the pixel Nyquist frequency.
 const GRID: usize = 24;
 
+/// The merit of a mask no camera file may hold (finite, so that the optimiser's arithmetic stays finite).
+pub const INFEASIBLE_MERIT: f64 = 1e300;
+
 /// The merit's parts, for reports.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Terms {
@@ -189,11 +192,10 @@ impl Problem {
         }
     }
 
-    /// The base camera carrying the mask of `params`.
-    pub fn candidate(&self, params: &[f64]) -> Camera {
-        self.camera
-            .with_mask(Some(self.mask_spec(params, false)))
-            .expect("design coefficients are finite and the material was checked")
+    /// The base camera carrying the mask of `params`; an error for coefficients no camera file may hold (beyond
+    /// [`wfiris_optics::camera::MAX_ABERRATION_WAVES`], where the optimiser can step).
+    pub fn candidate(&self, params: &[f64]) -> Result<Camera, DesignError> {
+        Ok(self.camera.with_mask(Some(self.mask_spec(params, false)))?)
     }
 
     /// The designed camera's file.
@@ -319,8 +321,26 @@ impl Problem {
             .collect()
     }
 
+    /// The merit of the mask `params` (lower is better); a mask beyond the camera file's limits gets
+    /// [`INFEASIBLE_MERIT`], which the optimiser never keeps over a feasible one.
     pub fn evaluate(&self, params: &[f64]) -> Evaluation {
-        let camera = self.candidate(params);
+        let Ok(camera) = self.candidate(params) else {
+            return Evaluation {
+                merit: INFEASIBLE_MERIT,
+                terms: Terms {
+                    min_mtf: 0.0,
+                    softmin_mtf: 0.0,
+                    phase_excess: 0.0,
+                    max_phase_rad: 0.0,
+                    max_residual_phase_rad: 0.0,
+                    max_rms_spot_um: 0.0,
+                    noise_gain: 0.0,
+                    overshoot: 0.0,
+                    pv_sag_um: 0.0,
+                    max_slope_mrad: 0.0,
+                },
+            };
+        };
         let mask = &camera.mask().expect("a candidate has a mask").phase;
         let m = &self.cfg;
         let h = self.system_otf(&camera);
@@ -403,6 +423,24 @@ impl Problem {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_mask_beyond_the_camera_files_limits_is_infeasible_not_a_panic() {
+        // Found by the hostile sweep: the optimiser stepped from 9999 waves past the 10,000-wave limit.
+        let p = Problem::new(&DesignConfig::default()).unwrap();
+        let params = [0.0, 10_050.0, 0.0, 0.0, 0.0];
+        assert!(p.candidate(&params).is_err());
+        assert_eq!(p.evaluate(&params).merit, INFEASIBLE_MERIT);
+        assert!(p.evaluate(&[0.0, 19.6, 0.0, 0.0, 0.0]).merit < INFEASIBLE_MERIT);
+        // And a start point beyond the limit is refused in the design file.
+        let mut cfg = DesignConfig::default();
+        cfg.mask.start_waves[1] = 1e6;
+        assert!(cfg
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("mask.start_waves"));
+    }
 
     #[test]
     fn a_pure_image_shift_leaves_no_phase_residual() {

@@ -39,6 +39,9 @@ use wfiris_iris::{GreyImage, Pipeline};
 const APPLICATION_ID: i32 = 0x5746_4952;
 const SCHEMA_VERSION: i32 = 1;
 
+/// Largest stored template read, bytes: a template's code and mask are at most 2 × 65,536 words (docs/formats.md).
+pub const MAX_TEMPLATE_BYTES: i64 = 2 << 20;
+
 #[derive(Debug, thiserror::Error)]
 pub enum GalleryError {
     #[error("{0}: the gallery is locked by another process (try again when it has finished)")]
@@ -338,6 +341,27 @@ impl Gallery {
                 .map_err(|e| classify(&path, e))?;
             rows
         };
+        // One gallery, one kind of code: a template of other settings would make every 1:N search fail.
+        let stored: Option<String> = tx
+            .query_row(
+                "SELECT encoder FROM templates WHERE NOT (subject = ?1 AND eye = ?2) LIMIT 1",
+                params![subject, eye.as_str()],
+                |r| r.get(0),
+            )
+            .optional()
+            .map_err(|e| classify(&path, e))?;
+        if let (Some(stored), Some((_, t))) = (stored, templates.first()) {
+            if stored != t.encoder {
+                return Err(GalleryError::Invalid {
+                    field: "settings",
+                    reason: format!(
+                        "the gallery holds codes made with {stored}; these are made with {} (enrol with the \
+                         gallery's settings, or into another gallery)",
+                        t.encoder
+                    ),
+                });
+            }
+        }
         match policy {
             EnrolPolicy::New if !existing.is_empty() => {
                 return Err(GalleryError::Exists {
@@ -403,7 +427,7 @@ impl Gallery {
         load: &(dyn Fn(&Path) -> std::result::Result<GreyImage, wfiris_iris::IrisError> + Sync),
     ) -> Result<Vec<i64>> {
         use rayon::prelude::*;
-        let encoder = pipeline.encoder().descriptor();
+        let encoder = pipeline.descriptor();
         let templates = images
             .par_iter()
             .map(|p| {
@@ -428,24 +452,42 @@ impl Gallery {
         let mut stmt = self
             .conn
             .prepare(
-                "SELECT id, subject, eye, source, template FROM templates
+                // A blob larger than any template is not loaded: its size is reported instead.
+                "SELECT id, subject, eye, source,
+                        CASE WHEN typeof(template) = 'blob' AND length(template) <= ?3 THEN template END,
+                        typeof(template), length(template)
+                 FROM templates
                  WHERE (?1 IS NULL OR subject = ?1) AND (?2 IS NULL OR eye = ?2) ORDER BY id",
             )
             .map_err(|e| self.err(e))?;
         let rows = stmt
-            .query_map(params![subject, eye.map(Eye::as_str)], |r| {
-                Ok((
-                    r.get::<_, i64>(0)?,
-                    r.get::<_, String>(1)?,
-                    r.get::<_, String>(2)?,
-                    r.get::<_, String>(3)?,
-                    r.get::<_, Vec<u8>>(4)?,
-                ))
-            })
+            .query_map(
+                params![subject, eye.map(Eye::as_str), MAX_TEMPLATE_BYTES],
+                |r| {
+                    Ok((
+                        r.get::<_, i64>(0)?,
+                        r.get::<_, String>(1)?,
+                        r.get::<_, String>(2)?,
+                        r.get::<_, String>(3)?,
+                        r.get::<_, Option<Vec<u8>>>(4)?,
+                        r.get::<_, String>(5)?,
+                        r.get::<_, i64>(6)?,
+                    ))
+                },
+            )
             .map_err(|e| self.err(e))?;
         let mut out = Vec::new();
         for row in rows {
-            let (id, subject, eye, source, blob) = row.map_err(|e| self.err(e))?;
+            let (id, subject, eye, source, blob, kind, len) = row.map_err(|e| self.err(e))?;
+            let Some(blob) = blob else {
+                return Err(GalleryError::BadTemplate {
+                    path: self.path.clone(),
+                    row: id,
+                    reason: format!(
+                        "a {kind} of {len} bytes, not a template (at most {MAX_TEMPLATE_BYTES} bytes)"
+                    ),
+                });
+            };
             let template = Template::from_bytes(&blob).map_err(|e| GalleryError::BadTemplate {
                 path: self.path.clone(),
                 row: id,
@@ -578,6 +620,20 @@ fn check_subject(subject: &str) -> Result<()> {
 
 fn classify(path: &Path, e: rusqlite::Error) -> GalleryError {
     let path = path.to_path_buf();
+    // A value of the wrong type or encoding where the schema says otherwise: another program wrote to the file.
+    let damaged_value = match &e {
+        rusqlite::Error::InvalidColumnType(_, name, ty) => {
+            Some(format!("column {name} holds a {ty} value"))
+        }
+        rusqlite::Error::FromSqlConversionFailure(i, ty, _) => {
+            Some(format!("column {i} holds a {ty} value that cannot be read"))
+        }
+        rusqlite::Error::Utf8Error(_) => Some("text that is not UTF-8".to_string()),
+        _ => None,
+    };
+    if let Some(reason) = damaged_value {
+        return GalleryError::Damaged { path, reason };
+    }
     match e.sqlite_error_code() {
         Some(ErrorCode::DatabaseBusy | ErrorCode::DatabaseLocked) => GalleryError::Locked(path),
         Some(ErrorCode::NotADatabase | ErrorCode::DatabaseCorrupt) => GalleryError::Damaged {

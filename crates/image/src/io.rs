@@ -14,9 +14,35 @@ pub const MAX_DECODED_BYTES: u64 = 512 << 20;
 /// few working copies of it.
 pub const MAX_PIXELS: u64 = 25_000_000;
 
+/// Largest image file read, bytes: a 25 Mpx image (the pixel limit) is at most 100 MB even as 16-bit BMP or TIFF.
+pub const MAX_FILE_BYTES: u64 = 256 << 20;
+
+/// The bytes of an image file: a regular file of at most [`MAX_FILE_BYTES`] (a pipe, a device or a larger file is
+/// refused unread).
+pub fn read_image_file(path: &Path) -> std::io::Result<Vec<u8>> {
+    wfiris_config::read_regular_file(path, MAX_FILE_BYTES)
+}
+
 /// Writes `bytes` to `path` whole or not at all: into a hidden temporary file beside it, then renamed over it, so
 /// that a failure part-way (a full disk, a kill) leaves no partial file and an earlier file intact.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    // A symbolic link is followed (the file it names is replaced, not the link); a device, FIFO or socket is
+    // never replaced by a file.
+    let resolved;
+    let path = match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_symlink() => {
+            resolved = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+            resolved.as_path()
+        }
+        _ => path,
+    };
+    if let Ok(m) = std::fs::metadata(path) {
+        if !m.is_file() {
+            return Err(std::io::Error::other(
+                "not a regular file (a folder, device or pipe is not replaced)",
+            ));
+        }
+    }
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -36,7 +62,7 @@ impl GreyImage {
     /// Reads an eye image. 16-bit files whose largest value fits in 10 (or 12) bits are scaled as 10- (or 12-) bit
     /// sensor data; colour is turned to grey (Rec. 601 luma).
     pub fn open(path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| ImageError::File {
+        let bytes = read_image_file(path).map_err(|e| ImageError::File {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
@@ -104,6 +130,10 @@ fn decode_image(bytes: &[u8]) -> std::result::Result<GreyImage, String> {
             "image too large (limit {MAX_SIDE_PX} px a side, {} MiB decoded)",
             MAX_DECODED_BYTES >> 20
         ),
+        // Some decoders' messages carry Rust debug text (`ChunkType { … }`): not for a user's eyes.
+        other if other.to_string().contains(" { ") => {
+            format!("cannot decode {format:?}: corrupt or unsupported data")
+        }
         other => format!("cannot decode {format:?}: {other}"),
     })?;
     let (width, height) = (img.width() as usize, img.height() as usize);
@@ -142,6 +172,8 @@ fn decode_image(bytes: &[u8]) -> std::result::Result<GreyImage, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[cfg(unix)]
+    use std::os::unix::fs::FileTypeExt;
 
     fn png_bytes(img: image::DynamicImage) -> Vec<u8> {
         let mut out = std::io::Cursor::new(Vec::new());
@@ -177,6 +209,25 @@ mod tests {
         // Into a folder that does not exist: an error, and no stray temporary file anywhere.
         assert!(write_atomic(&dir.join("missing/b.txt"), b"x").is_err());
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        // A device is not replaced (as root, a rename over /dev/null would succeed).
+        let e = write_atomic(Path::new("/dev/null"), b"x").unwrap_err();
+        assert!(e.to_string().contains("not a regular file"), "{e}");
+        assert!(std::fs::metadata("/dev/null")
+            .unwrap()
+            .file_type()
+            .is_char_device());
+        // A link is followed: the file it names gets the bytes, the link stays a link.
+        #[cfg(unix)]
+        {
+            let link = dir.join("link.txt");
+            std::os::unix::fs::symlink(&f, &link).unwrap();
+            write_atomic(&link, b"third").unwrap();
+            assert!(std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink());
+            assert_eq!(std::fs::read(&f).unwrap(), b"third");
+        }
         std::fs::remove_dir_all(&dir).ok();
     }
 

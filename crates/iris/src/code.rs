@@ -240,7 +240,9 @@ impl Probe {
             } else {
                 let raw = c.differing as f64 / c.compared as f64;
                 if cfg.normalise_bits {
-                    0.5 - (0.5 - raw) * (c.compared as f64 / cfg.reference_bits).sqrt()
+                    // A distance stays a distance: in [0, 1], so that a score stays in [−1, 1].
+                    (0.5 - (0.5 - raw) * (c.compared as f64 / cfg.reference_bits).sqrt())
+                        .clamp(0.0, 1.0)
                 } else {
                     raw
                 }

@@ -179,6 +179,16 @@ pub fn evaluate(pipeline: &Pipeline, images: &[EnrolledImage]) -> Result<Evaluat
             }
         }
     }
+    // Both kinds of comparison are needed for error rates: one eye has no impostors, one image per eye no
+    // genuine pairs.
+    if genuine.is_empty() || impostor.is_empty() {
+        return Err(IrisError::Evaluation(format!(
+            "{} genuine and {} impostor comparisons: an evaluation needs both (at least two eyes, one with two \
+             encoded images)",
+            genuine.len(),
+            impostor.len()
+        )));
+    }
     let failures: Vec<String> = images
         .iter()
         .filter_map(|im| im.code.as_ref().err().map(|e| e.to_string()))

@@ -116,15 +116,27 @@ impl IrisConfig {
             "matching.max_shift",
             format!("must be below half the code's columns, got {}", m.max_shift),
         )?;
+        // Daugman's normalisation multiplies a score's distance from 0.5 by √(n / reference_bits): a small
+        // reference would turn an impostor's 0.45 into a match. At most a factor of 2 (n ≤ the code's bits).
+        let min_reference = e.code_bits as f64 / 4.0;
         check(
-            m.reference_bits.is_finite() && m.reference_bits >= 1.0,
+            m.reference_bits.is_finite()
+                && m.reference_bits >= 1.0
+                && (!m.normalise_bits || m.reference_bits >= min_reference),
             "matching.reference_bits",
-            format!("must be ≥ 1, got {}", m.reference_bits),
+            format!(
+                "must be ≥ 1, and with normalise_bits at least a quarter of the code's bits ({min_reference}), \
+                 got {}",
+                m.reference_bits
+            ),
         )?;
         check(
-            m.min_compared_bits >= 1,
+            m.min_compared_bits >= 1 && m.min_compared_bits as usize <= e.code_bits,
             "matching.min_compared_bits",
-            "must be at least 1".into(),
+            format!(
+                "must be in 1..={} (the code's bits), got {}",
+                e.code_bits, m.min_compared_bits
+            ),
         )?;
         Ok(())
     }
@@ -156,7 +168,7 @@ impl IrisConfig {
 
     /// Reads a recognition settings file from disk.
     pub fn from_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| IrisError::File {
+        let text = wfiris_config::read_settings_file(path).map_err(|e| IrisError::File {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
@@ -191,6 +203,19 @@ impl Pipeline {
 
     pub fn encoder(&self) -> &dyn Encoder {
         self.encoder.as_ref()
+    }
+
+    /// Every setting that changes a code, as stored with templates: the encoder's descriptor and the
+    /// normalisation's radial sampling (codes made with others are not compared).
+    pub fn descriptor(&self) -> String {
+        let n = &self.config.normalize;
+        format!(
+            "{};radial={};radial_range={}..{}",
+            self.encoder.descriptor(),
+            n.radial,
+            n.radial_range.0,
+            n.radial_range.1
+        )
     }
 
     /// Segments, normalises and encodes one image.

@@ -302,7 +302,7 @@ impl CameraSpec {
 
     /// Reads a camera file.
     pub fn from_file(path: &std::path::Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| OpticsError::Io {
+        let text = wfiris_config::read_settings_file(path).map_err(|e| OpticsError::Io {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
