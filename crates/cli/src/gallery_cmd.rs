@@ -141,6 +141,9 @@ pub struct IdentifyArgs {
 }
 
 pub fn identify(args: IdentifyArgs) -> CliResult<Decision> {
+    if args.top == 0 {
+        return Err(CliError::input("--top: at least 1"));
+    }
     let pipeline = args.recognition.pipeline()?;
     let templates = Gallery::open_read_only(&args.db)?.templates(None, None)?;
     if templates.is_empty() {

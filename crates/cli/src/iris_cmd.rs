@@ -89,6 +89,18 @@ pub fn segment(args: SegmentArgs) -> CliResult {
     let pipeline = args.recognition.pipeline()?;
     if let Some(dir) = &args.debug_dir {
         check_writable_dir(dir)?;
+        // Overlays are named by the image's stem: two images of one name would overwrite each other.
+        let mut seen = std::collections::HashMap::new();
+        for path in &args.images {
+            let stem = path.file_stem().map(|s| s.to_os_string());
+            if let Some(other) = seen.insert(stem, path) {
+                return Err(CliError::input(format!(
+                    "--debug-dir: {} and {} would write the same overlay files (rename one)",
+                    other.display(),
+                    path.display()
+                )));
+            }
+        }
     }
     let decoder = args.camera.decoder(&pipeline)?;
     let (mut rows, mut errors) = (Vec::new(), Vec::new());

@@ -78,6 +78,10 @@ fn run(cli: Cli) -> CliResult<Decision> {
         let bytes = wfiris_config::budget::parse_bytes(text)
             .map_err(|e| CliError::input(format!("--memory-budget: {e}")))?;
         wfiris_config::budget::set_memory_budget_bytes(bytes);
+    } else if let Ok(text) = std::env::var("WFIRIS_MEMORY_BUDGET") {
+        // A budget that cannot be read is an error, not the default in silence.
+        wfiris_config::budget::parse_bytes(&text)
+            .map_err(|e| CliError::input(format!("WFIRIS_MEMORY_BUDGET: {e}")))?;
     }
     let done = |r: CliResult| r.map(|()| Decision::Accept);
     match cli.command {

@@ -13,7 +13,7 @@ use wfiris_report::charts::{mask_map, through_focus_chart, write_psf_png};
 use wfiris_report::templates::render;
 
 use crate::error::{CliError, CliResult};
-use crate::output::{check_writable, print, to_json, Format};
+use crate::output::{check_figure_path, print, to_json, Format};
 
 #[derive(Subcommand)]
 pub enum OpticsCommand {
@@ -265,7 +265,7 @@ fn psf(args: PsfArgs) -> CliResult {
         ));
     }
     if let Some(path) = &args.out {
-        check_writable(path)?;
+        check_figure_path(path)?;
     }
     let full = camera.psf(d)?;
     let side = match args.window_um {
@@ -303,7 +303,7 @@ fn psf(args: PsfArgs) -> CliResult {
 
 fn plot(args: PlotArgs) -> CliResult {
     let camera = Camera::resolve(&args.optics)?;
-    check_writable(&args.out)?;
+    check_figure_path(&args.out)?;
     if args.kind == PlotKind::Mask {
         return Ok(mask_map(&camera)?.render(&args.out)?);
     }

@@ -74,6 +74,23 @@ pub fn check_writable(path: &Path) -> CliResult {
         .map_err(|e| CliError::storage(format!("{}: cannot write here: {e}", path.display())))
 }
 
+/// [`check_writable`] for a figure: also that its extension is one the figures are drawn in (PNG or SVG), so
+/// that a `.pdf` is refused before the work rather than after it.
+pub fn check_figure_path(path: &Path) -> CliResult {
+    check_writable(path)?;
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("png" | "svg")) {
+        return Err(CliError::input(format!(
+            "{}: figures are written as .png or .svg",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Checks that `dir` is a folder that can be written (made if needed).
 pub fn check_writable_dir(dir: &Path) -> CliResult {
     if dir.exists() && !dir.is_dir() {

@@ -18,7 +18,7 @@ use wfiris_report::templates::render;
 use crate::error::{CliError, CliResult};
 use crate::iris_cmd::RecognitionArgs;
 use crate::optics_cmd::distances_mm;
-use crate::output::{bar, check_writable, print, show, to_json, Format};
+use crate::output::{bar, check_figure_path, print, show, to_json, Format};
 
 #[derive(Args)]
 pub struct SimulateArgs {
@@ -106,7 +106,7 @@ pub fn run(args: SimulateArgs) -> CliResult {
     check_sources(args.sources).map_err(as_option)?;
     check_iris_diameter_mm(args.iris_diameter_mm).map_err(as_option)?;
     if let Some(path) = &args.plot {
-        check_writable(path)?;
+        check_figure_path(path)?;
     }
     let settings = Settings {
         decode,

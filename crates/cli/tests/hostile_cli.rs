@@ -858,3 +858,75 @@ fn pipes_devices_oversized_blobs_and_mismatched_codes_are_refused() {
     assert_bad_input(&wfiris(&["segment"]), "<IMAGES>");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The second sweep's smaller findings: arrays with extra elements, names that inject lines or escapes, a figure
+/// format checked only after the work, an unreadable budget in the environment, `--top 0`, overlays of two images
+/// of one name.
+#[test]
+fn lenient_parsing_and_late_checks_are_gone() {
+    let dir = scratch("lenient");
+    let cfg = dir.join("range.toml");
+    std::fs::write(&cfg, "[normalize]\nradial_range = [0.1, 0.5, 0.9]\n").unwrap();
+    assert_bad_input(
+        &wfiris(&["segment", "--config", s(&cfg), "--print-config", "x.png"]),
+        "exactly two values",
+    );
+    let cam = camera_file(&dir, "inject.toml", |t| {
+        t.replacen(
+            "name = \"traditional\"",
+            "name = \"a\\n[lens]\\nefl = \\\"1 mm\\\"\"",
+            1,
+        )
+    });
+    assert_bad_input(
+        &wfiris(&["optics", "show", &cam]),
+        "name: must be at most 100 printable",
+    );
+    let t = Instant::now();
+    assert_bad_input(
+        &wfiris(&[
+            "simulate",
+            "--optics",
+            "traditional",
+            "--trials",
+            "1",
+            "--plot",
+            s(&dir.join("s.pdf")),
+        ]),
+        ".png or .svg",
+    );
+    assert!(t.elapsed() < Duration::from_secs(20), "the sweep ran first");
+    let out = Command::new(env!("CARGO_BIN_EXE_wfiris"))
+        .args(["optics", "list"])
+        .env("WFIRIS_MEMORY_BUDGET", "garbage")
+        .output()
+        .unwrap();
+    assert_bad_input(&out, "WFIRIS_MEMORY_BUDGET");
+    synth(&dir.join("eyes"), "1", "2");
+    let a = dir.join("eyes/001L/001L_1.png");
+    let b = dir.join("b");
+    std::fs::create_dir_all(&b).unwrap();
+    std::fs::copy(&a, b.join("001L_1.png")).unwrap();
+    assert_bad_input(
+        &wfiris(&[
+            "segment",
+            "--debug-dir",
+            s(&dir.join("dbg")),
+            s(&a),
+            s(&b.join("001L_1.png")),
+        ]),
+        "same overlay files",
+    );
+    assert_bad_input(
+        &wfiris(&[
+            "identify",
+            "--db",
+            s(&dir.join("g.db")),
+            "--top",
+            "0",
+            s(&a),
+        ]),
+        "--top",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

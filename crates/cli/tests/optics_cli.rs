@@ -185,7 +185,7 @@ fn psf_and_plots_write_their_files() {
             "--out",
             "x.gif",
         ]),
-        "unsupported figure format",
+        ".png or .svg",
     );
     std::fs::remove_dir_all(dir).ok();
 }

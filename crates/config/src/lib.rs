@@ -110,3 +110,44 @@ mod tests {
         assert!(e.origin.starts_with("f.toml: line 1"), "{e}");
     }
 }
+
+/// Serde helpers for fixed-length values in settings files: exactly two numbers, not two and whatever follows
+/// (serde's tuples take the first two elements of a longer TOML array and drop the rest).
+pub mod exact {
+    use serde::de::{Deserialize, Deserializer, Error};
+
+    /// A `(low, high)` pair from an array of exactly two values.
+    pub fn pair<'de, D: Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<(T, T), D::Error> {
+        let [a, b] = array2(d)?;
+        Ok((a, b))
+    }
+
+    /// A `[T; 2]` from an array of exactly two values.
+    pub fn array2<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+        d: D,
+    ) -> Result<[T; 2], D::Error> {
+        let v: Vec<T> = Vec::deserialize(d)?;
+        let n = v.len();
+        <[T; 2]>::try_from(v).map_err(|_| D::Error::invalid_length(n, &"exactly two values"))
+    }
+
+    #[cfg(test)]
+    mod tests {
+        #[derive(serde::Deserialize, Debug)]
+        struct Range {
+            #[serde(deserialize_with = "super::pair")]
+            r: (f32, f32),
+        }
+
+        #[test]
+        fn two_values_and_no_more() {
+            let ok: Range = crate::from_toml("r = [0.1, 0.5]", "t").unwrap();
+            assert_eq!(ok.r, (0.1, 0.5));
+            for bad in ["r = [0.1, 0.5, 0.9]", "r = [0.1]", "r = []"] {
+                let e = crate::from_toml::<Range>(bad, "t").unwrap_err().to_string();
+                assert!(e.contains("exactly two values"), "{bad}: {e}");
+            }
+            assert!(crate::from_toml::<Range>("r = [0.1, 0.5, \"junk\"]", "t").is_err());
+        }
+    }
+}

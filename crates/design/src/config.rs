@@ -54,6 +54,7 @@ pub struct RangeConfig {
 pub struct MeritConfig {
     /// The iris code's frequency band at the sensor, lp/mm: the MTF's minimum over it and the range is the main
     /// term.
+    #[serde(deserialize_with = "wfiris_config::exact::array2")]
     pub band_lpmm: [f64; 2],
     /// Temperature of the soft minimum over the band and the range (0: the hard minimum).
     pub softmin_temperature: f64,

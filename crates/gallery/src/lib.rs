@@ -427,6 +427,8 @@ impl Gallery {
         load: &(dyn Fn(&Path) -> std::result::Result<GreyImage, wfiris_iris::IrisError> + Sync),
     ) -> Result<Vec<i64>> {
         use rayon::prelude::*;
+        // What can be refused without the images, before the work of encoding them.
+        check_subject(subject)?;
         let encoder = pipeline.descriptor();
         let templates = images
             .par_iter()

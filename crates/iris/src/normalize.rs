@@ -15,6 +15,7 @@ pub struct NormalizeConfig {
     /// Radial samples P (rows), from the pupil towards the limbus.
     pub radial: usize,
     /// Part of the pupil→limbus span sampled, as fractions (0 = pupil boundary, 1 = limbus).
+    #[serde(deserialize_with = "wfiris_config::exact::pair")]
     pub radial_range: (f32, f32),
 }
 

@@ -89,6 +89,23 @@ impl Camera {
         if spec.name.trim().is_empty() {
             return Err(OpticsError::field("name", "must not be empty"));
         }
+        // A name is printed in tables, reports and file headers: no line breaks, escapes or direction overrides.
+        let unprintable = |c: char| {
+            c.is_control()
+                || matches!(c, '\u{200b}'..='\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+        };
+        if spec.name.chars().count() > 100 || spec.name.chars().any(unprintable) {
+            return Err(OpticsError::field(
+                "name",
+                "must be at most 100 printable characters (no control or direction characters)",
+            ));
+        }
+        if spec.description.chars().count() > 1000 || spec.description.chars().any(unprintable) {
+            return Err(OpticsError::field(
+                "description",
+                "must be at most 1000 printable characters on one line",
+            ));
+        }
         let lens = &spec.lens;
         let efl_mm = within(
             "lens.efl",

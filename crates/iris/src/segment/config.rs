@@ -7,10 +7,12 @@ use serde::Serialize;
 #[serde(default, deny_unknown_fields)]
 pub struct SegmentConfig {
     /// Smallest and largest pupil radius, as fractions of the image's shorter side.
+    #[serde(deserialize_with = "wfiris_config::exact::pair")]
     pub pupil_radius_frac: (f32, f32),
     /// Largest limbus radius, fraction of the shorter side.
     pub max_limbus_radius_frac: f32,
     /// Limbus/pupil radius ratio range searched.
+    #[serde(deserialize_with = "wfiris_config::exact::pair")]
     pub limbus_pupil_ratio: (f32, f32),
     /// Blur applied before gradients, px (at the working scale).
     pub blur_sigma_px: f32,
