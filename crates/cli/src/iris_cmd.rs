@@ -164,6 +164,11 @@ pub struct EvaluateArgs {
 }
 
 pub fn run_evaluate(args: EvaluateArgs) -> CliResult {
+    if args.format == Format::Csv {
+        return Err(CliError::input(
+            "--format: evaluate prints a table or json (its report is not one table)",
+        ));
+    }
     let pipeline = args.recognition.pipeline()?;
     if let Some(dir) = &args.plot_dir {
         check_writable_dir(dir)?;

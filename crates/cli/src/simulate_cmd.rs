@@ -18,7 +18,7 @@ use wfiris_report::templates::render;
 use crate::error::{CliError, CliResult};
 use crate::iris_cmd::RecognitionArgs;
 use crate::optics_cmd::distances_mm;
-use crate::output::{bar, check_figure_path, print, show, to_json, Format};
+use crate::output::{bar, check_figure_path, csv_field, print, show, to_json, Format};
 
 #[derive(Args)]
 pub struct SimulateArgs {
@@ -50,20 +50,20 @@ pub struct SimulateArgs {
     #[arg(long)]
     eyes: Option<PathBuf>,
     /// With --eyes: the enrolled eye's folder name.
-    #[arg(long)]
+    #[arg(long, requires = "eyes")]
     enrolled: Option<String>,
     /// With --eyes: the impostor eye's folder name.
-    #[arg(long)]
+    #[arg(long, requires = "eyes")]
     impostor: Option<String>,
     /// Population mode: N synthetic eyes, or a folder of eyes (the evaluate layout). Reports per distance the FNMR
     /// at --fmr and the range where it stays ≤ --max-fnmr.
     #[arg(long, conflicts_with_all = ["eyes", "enrolled", "impostor"])]
     population: Option<String>,
     /// Population mode: the false-match rate the FNMR is reported at.
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = 1e-3, requires = "population")]
     fmr: f64,
     /// Population mode: the largest FNMR inside the reported range.
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = 0.01, requires = "population")]
     max_fnmr: f64,
     /// Iris diameter assumed for real eyes' scale and for the distance estimate, mm.
     #[arg(long, default_value_t = 11.0)]
@@ -167,7 +167,33 @@ pub fn run(args: SimulateArgs) -> CliResult {
         };
         return match args.format {
             Format::Json => print(&to_json(&report)),
-            _ => print(&render("population.txt", &report)?),
+            Format::Csv => {
+                let mut out = String::from(
+                    "optics,decode,distance_in,genuine_mean,impostor_mean,threshold_at_fmr,fnmr_at_fmr,\
+                     fnmr_at_threshold,fmr_at_threshold,genuine_comparisons,impostor_comparisons,failed\n",
+                );
+                for c in &report.cameras {
+                    for r in &c.rows {
+                        out.push_str(&format!(
+                            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                            csv_field(&c.optics),
+                            c.decode.as_str(),
+                            r.distance_in,
+                            r.genuine_mean,
+                            r.impostor_mean,
+                            r.threshold_at_fmr,
+                            r.fnmr_at_fmr,
+                            r.fnmr_at_threshold,
+                            r.fmr_at_threshold,
+                            r.genuine_comparisons,
+                            r.impostor_comparisons,
+                            r.failed
+                        ));
+                    }
+                }
+                print(&out)
+            }
+            Format::Table => print(&render("population.txt", &report)?),
         };
     }
     let (enrolled, impostor, enrol) = match &args.eyes {
@@ -198,6 +224,27 @@ pub fn run(args: SimulateArgs) -> CliResult {
     let report = Report { cameras: results };
     match args.format {
         Format::Json => print(&to_json(&report)),
-        _ => print(&render("simulate.txt", &report)?),
+        Format::Csv => {
+            let mut out = String::from(
+                "optics,decode,distance_in,enrolled_mean,enrolled_min,impostor_mean,impostor_max,failed\n",
+            );
+            for c in &report.cameras {
+                for r in &c.rows {
+                    out.push_str(&format!(
+                        "{},{},{},{},{},{},{},{}\n",
+                        csv_field(&c.optics),
+                        c.decode.as_str(),
+                        r.distance_in,
+                        r.enrolled_mean,
+                        r.enrolled_min,
+                        r.impostor_mean,
+                        r.impostor_max,
+                        r.failed
+                    ));
+                }
+            }
+            print(&out)
+        }
+        Format::Table => print(&render("simulate.txt", &report)?),
     }
 }

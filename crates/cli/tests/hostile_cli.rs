@@ -928,5 +928,29 @@ fn lenient_parsing_and_late_checks_are_gone() {
         ]),
         "--top",
     );
+    // Options of another mode are refused, not ignored; CSV is CSV.
+    assert_bad_input(&wfiris(&["simulate", "--fmr", "0.01"]), "--population");
+    assert_bad_input(&wfiris(&["simulate", "--enrolled", "001"]), "--eyes");
+    let out = wfiris(&[
+        "simulate",
+        "--optics",
+        "traditional",
+        "--trials",
+        "1",
+        "--distances-in",
+        "20:21:1",
+        "--format",
+        "csv",
+    ]);
+    ok(&out);
+    let csv = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 3, "{csv}");
+    assert!(lines[0].starts_with("optics,decode,distance_in,enrolled_mean"));
+    assert!(lines[1].starts_with("traditional,none,20,"), "{csv}");
+    assert_bad_input(
+        &wfiris(&["evaluate", s(&dir), "--format", "csv"]),
+        "table or json",
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -239,6 +239,17 @@ impl DesignConfig {
         if let Some(t) = m.terms.iter().find(|&&t| t == 0 || t > 40) {
             return bad("mask.terms", format!("terms must be in 1..=40, got {t}"));
         }
+        if let Some(t) = m
+            .terms
+            .iter()
+            .enumerate()
+            .find_map(|(i, t)| m.terms[..i].contains(t).then_some(t))
+        {
+            return bad("mask.terms", format!("term {t} is given twice"));
+        }
+        if m.step_waves.contains(&0.0) {
+            return bad("mask.step_waves", "a step of 0 never moves its term".into());
+        }
         for (field, v) in [
             ("mask.start_waves", &m.start_waves),
             ("mask.step_waves", &m.step_waves),

@@ -434,6 +434,9 @@ mod tests {
         assert!(p.evaluate(&[0.0, 19.6, 0.0, 0.0, 0.0]).merit < INFEASIBLE_MERIT);
         // And a start point beyond the limit is refused in the design file.
         let mut cfg = DesignConfig::default();
+        let mut twice = cfg.clone();
+        twice.mask.terms[1] = twice.mask.terms[0];
+        assert!(twice.validate().unwrap_err().to_string().contains("twice"));
         cfg.mask.start_waves[1] = 1e6;
         assert!(cfg
             .validate()

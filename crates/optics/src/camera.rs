@@ -388,6 +388,12 @@ fn parse_spherical(s: &SphericalSpec) -> Result<Spherical> {
         table.push((d_mm, w));
     }
     table.sort_by(|a, b| a.0.total_cmp(&b.0));
+    if let Some(w) = table.windows(2).find(|w| w[0].0 == w[1].0) {
+        return Err(OpticsError::field(
+            "lens.spherical.distances",
+            format!("{} mm is given twice", w[0].0),
+        ));
+    }
     Ok(Spherical::Table(table))
 }
 
