@@ -341,11 +341,13 @@ impl Gallery {
                 .map_err(|e| classify(&path, e))?;
             rows
         };
-        // One gallery, one kind of code: a template of other settings would make every 1:N search fail.
+        // One gallery, one kind of code: a template of other settings would make every 1:N search fail. The
+        // templates a replacement removes do not count.
+        let replacing = policy == EnrolPolicy::Replace;
         let stored: Option<String> = tx
             .query_row(
-                "SELECT encoder FROM templates WHERE NOT (subject = ?1 AND eye = ?2) LIMIT 1",
-                params![subject, eye.as_str()],
+                "SELECT encoder FROM templates WHERE NOT (?3 AND subject = ?1 AND eye = ?2) LIMIT 1",
+                params![subject, eye.as_str(), replacing],
                 |r| r.get(0),
             )
             .optional()

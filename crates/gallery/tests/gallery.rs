@@ -198,3 +198,49 @@ fn bad_subject_ids_and_eyes_are_refused() {
     assert!(Eye::parse("middle").is_err());
     assert!(g.list().unwrap().is_empty());
 }
+
+#[test]
+fn a_gallery_holds_codes_of_one_descriptor() {
+    let db = temp_db("one-descriptor");
+    let mut g = Gallery::open(&db).unwrap();
+    let other = |seed| Template {
+        encoder: "hilbert;other".into(),
+        ..template(seed)
+    };
+    g.enroll(
+        "a",
+        Eye::Left,
+        &[("a1".into(), template(1))],
+        EnrolPolicy::New,
+    )
+    .unwrap();
+    // Not beside another identity's codes, nor appended to its own.
+    for (id, policy) in [("b", EnrolPolicy::New), ("a", EnrolPolicy::Append)] {
+        let e = g
+            .enroll(id, Eye::Left, &[("x".into(), other(2))], policy)
+            .unwrap_err();
+        assert!(
+            matches!(
+                e,
+                GalleryError::Invalid {
+                    field: "settings",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+    }
+    // Replacing the only enrolment with codes of new settings changes what the gallery holds.
+    g.enroll(
+        "a",
+        Eye::Left,
+        &[("a2".into(), other(3))],
+        EnrolPolicy::Replace,
+    )
+    .unwrap();
+    assert_eq!(
+        g.templates(None, None).unwrap()[0].template.encoder,
+        "hilbert;other"
+    );
+    std::fs::remove_file(&db).ok();
+}
