@@ -21,6 +21,7 @@ use crate::error::{CliError, CliResult};
 use crate::iris_cmd::RecognitionArgs;
 use crate::optics_cmd::distances_mm;
 use crate::output::{bar, check_writable, check_writable_dir, print, show, to_json};
+use crate::simulate_cmd::as_option;
 
 /// The raw frames of a camera: which camera, how its frames are read and decoded. Shared by `decode` and the
 /// recognition commands.
@@ -129,6 +130,26 @@ pub fn load_image(
     }
 }
 
+/// The bit depth of a PNG written.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Depth {
+    /// 16-bit: the ADC's DNs scaled to full range, with sBIT and metadata.
+    #[value(name = "16")]
+    Sixteen,
+    /// 8-bit.
+    #[value(name = "8")]
+    Eight,
+}
+
+impl Depth {
+    fn bits(self) -> u32 {
+        match self {
+            Depth::Sixteen => 16,
+            Depth::Eight => 8,
+        }
+    }
+}
+
 /// Which eyes of the pair `capture` writes.
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Which {
@@ -175,8 +196,8 @@ pub struct CaptureArgs {
     #[arg(long, conflicts_with_all = ["trials", "eye"])]
     enrolment: bool,
     /// 16: the ADC's DNs in a 16-bit PNG (full range, sBIT and metadata); 8: an 8-bit PNG.
-    #[arg(long, default_value_t = 16)]
-    depth: u32,
+    #[arg(long, value_enum, default_value = "16")]
+    depth: Depth,
     /// A .png file for one frame; otherwise a folder: manifest.json, enrolment.png and OPTICS/EYE/<D>in_<T>.png.
     #[arg(long)]
     out: PathBuf,
@@ -210,11 +231,15 @@ pub struct ManifestFrame {
     pub record: CaptureRecord,
 }
 
-fn frame_bytes(img: &GreyImage, depth: u32, adc_bits: u32, meta: &FrameMeta) -> CliResult<Vec<u8>> {
+fn frame_bytes(
+    img: &GreyImage,
+    depth: Depth,
+    adc_bits: u32,
+    meta: &FrameMeta,
+) -> CliResult<Vec<u8>> {
     match depth {
-        16 => encode_png16(img, adc_bits, meta),
-        8 => encode_png8(img, meta),
-        other => return Err(CliError::input(format!("--depth: 16 or 8, got {other}"))),
+        Depth::Sixteen => encode_png16(img, adc_bits, meta),
+        Depth::Eight => encode_png8(img, meta),
     }
     .map_err(|e| CliError::failure(e.to_string()))
 }
@@ -247,20 +272,8 @@ fn write(path: &Path, bytes: &[u8]) -> CliResult {
 
 pub fn capture(args: CaptureArgs) -> CliResult {
     let pipeline = args.recognition.pipeline()?;
-    let as_option = |e: ExperimentError| match e {
-        ExperimentError::Invalid { field, reason } => {
-            CliError::input(format!("--{}: {reason}", field.replace('_', "-")))
-        }
-        other => other.into(),
-    };
     check_sources(args.sources).map_err(as_option)?;
     check_iris_diameter_mm(args.iris_diameter_mm).map_err(as_option)?;
-    if args.depth != 16 && args.depth != 8 {
-        return Err(CliError::input(format!(
-            "--depth: 16 or 8, got {}",
-            args.depth
-        )));
-    }
     let settings = Settings {
         seed: args.seed,
         ..Settings::paper_with(
@@ -379,7 +392,7 @@ pub fn capture(args: CaptureArgs) -> CliResult {
         seed: settings.seed,
         trials: settings.trials,
         adc_bits,
-        depth: args.depth,
+        depth: args.depth.bits(),
         enrolled: enrolled.name.clone(),
         impostor: impostor.name.clone(),
         enrolment: "enrolment.png".into(),
@@ -408,8 +421,8 @@ pub struct DecodeArgs {
     #[arg(long)]
     out: PathBuf,
     /// 16: a 16-bit PNG (full range); 8: an 8-bit PNG.
-    #[arg(long, default_value_t = 16)]
-    depth: u32,
+    #[arg(long, value_enum, default_value = "16")]
+    depth: Depth,
     #[command(flatten)]
     camera: FrameArgs,
     #[command(flatten)]
@@ -420,12 +433,6 @@ pub fn decode(args: DecodeArgs) -> CliResult {
     let pipeline = args.recognition.pipeline()?;
     if args.camera.optics.is_none() {
         return Err(CliError::input("decode needs --optics CAMERA"));
-    }
-    if args.depth != 16 && args.depth != 8 {
-        return Err(CliError::input(format!(
-            "--depth: 16 or 8, got {}",
-            args.depth
-        )));
     }
     check_writable(&args.out)?;
     let decoder = args.camera.decoder(&pipeline)?.expect("--optics given");

@@ -86,7 +86,7 @@ struct PopulationReport {
 }
 
 /// A setting's error in the words of its option: `trials: …` becomes `--trials: …`.
-fn as_option(e: ExperimentError) -> CliError {
+pub(crate) fn as_option(e: ExperimentError) -> CliError {
     match e {
         ExperimentError::Invalid { field, reason } => {
             CliError::input(format!("--{}: {reason}", field.replace('_', "-")))
