@@ -8,8 +8,8 @@ use serde::{Deserialize, Serialize};
 use wfiris_capture::Detector;
 use wfiris_decode::{DecodeMode, FilterChoice, FilterDesign, FrameDecoder, FrameSettings};
 use wfiris_experiment::{
-    capture_series, check_iris_diameter_mm, check_sources, enrolment_capture, real_pair,
-    synthetic_pair, CaptureRecord, ExperimentError, Role, Settings,
+    capture_series, check_iris_diameter_mm, enrolment_capture, CaptureRecord, ExperimentError,
+    Role, Settings,
 };
 use wfiris_image::frame::{encode_png16, encode_png8};
 use wfiris_image::{write_atomic, FrameMeta, GreyImage};
@@ -21,7 +21,7 @@ use crate::error::{CliError, CliResult};
 use crate::iris_cmd::RecognitionArgs;
 use crate::optics_cmd::distances_mm;
 use crate::output::{bar, check_writable, check_writable_dir, print, show, to_json};
-use crate::simulate_cmd::as_option;
+use crate::simulate_cmd::{as_option, cameras, PairArgs};
 
 /// The raw frames of a camera: which camera, how its frames are read and decoded. Shared by `decode` and the
 /// recognition commands.
@@ -172,23 +172,8 @@ pub struct CaptureArgs {
     /// Frames per eye and distance.
     #[arg(long, default_value_t = 1)]
     trials: usize,
-    /// Source images per synthetic eye (frames cycle through them, as in `simulate`).
-    #[arg(long, default_value_t = 3)]
-    sources: u32,
-    #[arg(long, default_value_t = 2005)]
-    seed: u64,
-    /// Real eyes: a folder with one sub-folder of best-focus images per eye (the evaluate layout).
-    #[arg(long)]
-    eyes: Option<PathBuf>,
-    /// With --eyes: the enrolled eye's folder name.
-    #[arg(long)]
-    enrolled: Option<String>,
-    /// With --eyes: the impostor eye's folder name.
-    #[arg(long)]
-    impostor: Option<String>,
-    /// Iris diameter assumed for real eyes' scale, mm.
-    #[arg(long, default_value_t = 11.0)]
-    iris_diameter_mm: f64,
+    #[command(flatten)]
+    pair: PairArgs,
     /// The eyes to capture.
     #[arg(long, value_enum, default_value_t = Which::Both)]
     eye: Which,
@@ -272,26 +257,16 @@ fn write(path: &Path, bytes: &[u8]) -> CliResult {
 
 pub fn capture(args: CaptureArgs) -> CliResult {
     let pipeline = args.recognition.pipeline()?;
-    check_sources(args.sources).map_err(as_option)?;
-    check_iris_diameter_mm(args.iris_diameter_mm).map_err(as_option)?;
+    args.pair.check()?;
     let settings = Settings {
-        seed: args.seed,
+        seed: args.pair.seed,
         ..Settings::paper_with(
             distances_mm("--distances-in", &args.distances)?,
             args.trials,
         )
     };
     let adc_bits = settings.detector.adc_bits;
-    let cameras = args
-        .optics
-        .split(',')
-        .map(|name| Camera::resolve(name.trim()))
-        .collect::<Result<Vec<_>, _>>()?;
-    for c in &cameras {
-        for &d in &settings.distances_mm {
-            c.check_distance(d)?;
-        }
-    }
+    let cameras = cameras(&args.optics, &settings.distances_mm)?;
     let single_file = args
         .out
         .extension()
@@ -309,18 +284,7 @@ pub fn capture(args: CaptureArgs) -> CliResult {
     } else {
         check_writable_dir(&args.out)?;
     }
-    let (enrolled, impostor, reference) = match &args.eyes {
-        None => synthetic_pair(args.sources, args.seed),
-        Some(dir) => {
-            let (Some(e), Some(i)) = (&args.enrolled, &args.impostor) else {
-                return Err(CliError::input(
-                    "--eyes needs --enrolled ID and --impostor ID",
-                ));
-            };
-            real_pair(&pipeline.config().segment, dir, e, i, args.iris_diameter_mm)
-                .map_err(as_option)?
-        }
-    };
+    let (enrolled, impostor, reference) = args.pair.pair(&pipeline)?;
     let enrolment = enrolment_capture(&reference, &settings).map_err(as_option)?;
     let traditional = Camera::preset("traditional")?;
     let enrol_record = CaptureRecord {

@@ -5,12 +5,14 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 use serde::Serialize;
+use wfiris_capture::Scene;
 use wfiris_decode::DecodeMode;
 use wfiris_experiment::{
     check_iris_diameter_mm, check_sources, real_pair, run_cameras, run_population_cameras,
-    synthetic_pair, CameraResult, Criteria, ExperimentError, Population, PopulationResult,
-    Settings,
+    synthetic_pair, CameraResult, Criteria, ExperimentError, EyeSource, Population,
+    PopulationResult, Settings,
 };
+use wfiris_iris::Pipeline;
 use wfiris_optics::Camera;
 use wfiris_report::charts::{population_chart, score_chart};
 use wfiris_report::templates::render;
@@ -36,25 +38,13 @@ pub struct SimulateArgs {
     /// none, single, bank3 or oracle (applies to cameras with a phase mask; plain lenses are not decoded).
     #[arg(long, default_value = "bank3")]
     decode: String,
-    /// Source images per synthetic eye (captures cycle through them).
-    #[arg(long, default_value_t = 3)]
-    sources: u32,
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
     /// Write the score-vs-distance figure here (PNG or SVG).
     #[arg(long)]
     plot: Option<PathBuf>,
-    #[arg(long, default_value_t = 2005)]
-    seed: u64,
-    /// Real eyes: a folder with one sub-folder of best-focus images per eye (the evaluate layout).
-    #[arg(long)]
-    eyes: Option<PathBuf>,
-    /// With --eyes: the enrolled eye's folder name.
-    #[arg(long, requires = "eyes")]
-    enrolled: Option<String>,
-    /// With --eyes: the impostor eye's folder name.
-    #[arg(long, requires = "eyes")]
-    impostor: Option<String>,
+    #[command(flatten)]
+    pair: PairArgs,
     /// Population mode: N synthetic eyes, or a folder of eyes (the evaluate layout). Reports per distance the FNMR
     /// at --fmr and the range where it stays ≤ --max-fnmr.
     #[arg(long, conflicts_with_all = ["eyes", "enrolled", "impostor"])]
@@ -65,11 +55,68 @@ pub struct SimulateArgs {
     /// Population mode: the largest FNMR inside the reported range.
     #[arg(long, default_value_t = 0.01, requires = "population")]
     max_fnmr: f64,
-    /// Iris diameter assumed for real eyes' scale and for the distance estimate, mm.
-    #[arg(long, default_value_t = 11.0)]
-    iris_diameter_mm: f64,
     #[command(flatten)]
     recognition: RecognitionArgs,
+}
+
+/// The eyes a sweep or a capture series images: the synthetic pair, or two real eyes of a folder.
+#[derive(Args)]
+pub struct PairArgs {
+    /// Source images per synthetic eye (captures cycle through them).
+    #[arg(long, default_value_t = 3)]
+    pub sources: u32,
+    #[arg(long, default_value_t = 2005)]
+    pub seed: u64,
+    /// Real eyes: a folder with one sub-folder of best-focus images per eye (the evaluate layout).
+    #[arg(long)]
+    pub eyes: Option<PathBuf>,
+    /// With --eyes: the enrolled eye's folder name.
+    #[arg(long, requires = "eyes")]
+    pub enrolled: Option<String>,
+    /// With --eyes: the impostor eye's folder name.
+    #[arg(long, requires = "eyes")]
+    pub impostor: Option<String>,
+    /// Iris diameter assumed for real eyes' scale and for the distance estimate, mm.
+    #[arg(long, default_value_t = 11.0)]
+    pub iris_diameter_mm: f64,
+}
+
+impl PairArgs {
+    /// Checks the counts and sizes before any work.
+    pub fn check(&self) -> CliResult {
+        check_sources(self.sources).map_err(as_option)?;
+        check_iris_diameter_mm(self.iris_diameter_mm).map_err(as_option)
+    }
+
+    /// (enrolled, impostor, enrolment reference): the synthetic default, or the real eyes named.
+    pub fn pair(&self, pipeline: &Pipeline) -> CliResult<(EyeSource, EyeSource, Scene)> {
+        match &self.eyes {
+            None => Ok(synthetic_pair(self.sources, self.seed)),
+            Some(dir) => {
+                let (Some(e), Some(i)) = (&self.enrolled, &self.impostor) else {
+                    return Err(CliError::input(
+                        "--eyes needs --enrolled ID and --impostor ID",
+                    ));
+                };
+                real_pair(&pipeline.config().segment, dir, e, i, self.iris_diameter_mm)
+                    .map_err(as_option)
+            }
+        }
+    }
+}
+
+/// The cameras of a comma-separated list (presets or camera files), each checked at every distance.
+pub fn cameras(list: &str, distances_mm: &[f64]) -> CliResult<Vec<Camera>> {
+    let cameras = list
+        .split(',')
+        .map(|name| Camera::resolve(name.trim()))
+        .collect::<Result<Vec<_>, _>>()?;
+    for c in &cameras {
+        for &d in distances_mm {
+            c.check_distance(d)?;
+        }
+    }
+    Ok(cameras)
 }
 
 #[derive(Serialize)]
@@ -103,29 +150,19 @@ pub fn run(args: SimulateArgs) -> CliResult {
             args.decode
         ))
     })?;
-    check_sources(args.sources).map_err(as_option)?;
-    check_iris_diameter_mm(args.iris_diameter_mm).map_err(as_option)?;
+    args.pair.check()?;
     if let Some(path) = &args.plot {
         check_figure_path(path)?;
     }
     let settings = Settings {
         decode,
-        seed: args.seed,
+        seed: args.pair.seed,
         ..Settings::paper_with(
             distances_mm("--distances-in", &args.distances)?,
             args.trials,
         )
     };
-    let cameras = args
-        .optics
-        .split(',')
-        .map(|name| Camera::resolve(name.trim()))
-        .collect::<Result<Vec<_>, _>>()?;
-    for c in &cameras {
-        for &d in &settings.distances_mm {
-            c.check_distance(d)?;
-        }
-    }
+    let cameras = cameras(&args.optics, &settings.distances_mm)?;
     let bar = bar();
     let progress = |p: wfiris_experiment::Progress| show(&bar, p.stage, p.done, p.total);
     if let Some(spec) = &args.population {
@@ -135,11 +172,11 @@ pub fn run(args: SimulateArgs) -> CliResult {
         };
         criteria.validate().map_err(as_option)?;
         let population = match spec.parse::<usize>() {
-            Ok(n) => Population::synthetic(n, args.sources, args.seed),
+            Ok(n) => Population::synthetic(n, args.pair.sources, args.pair.seed),
             Err(_) => Population::from_folder(
                 &pipeline.config().segment,
                 Path::new(spec),
-                args.iris_diameter_mm,
+                args.pair.iris_diameter_mm,
             ),
         }
         .map_err(|e| match e {
@@ -196,18 +233,7 @@ pub fn run(args: SimulateArgs) -> CliResult {
             Format::Table => print(&render("population.txt", &report)?),
         };
     }
-    let (enrolled, impostor, enrol) = match &args.eyes {
-        None => synthetic_pair(args.sources, args.seed),
-        Some(dir) => {
-            let (Some(e), Some(i)) = (&args.enrolled, &args.impostor) else {
-                return Err(CliError::input(
-                    "--eyes needs --enrolled ID and --impostor ID",
-                ));
-            };
-            real_pair(&pipeline.config().segment, dir, e, i, args.iris_diameter_mm)
-                .map_err(as_option)?
-        }
-    };
+    let (enrolled, impostor, enrol) = args.pair.pair(&pipeline)?;
     let results = run_cameras(
         &pipeline,
         &cameras,
