@@ -251,6 +251,25 @@ fn meta_of(r: &CaptureRecord) -> FrameMeta {
     m
 }
 
+/// A name (a camera's, an eye's) as one folder name inside the series: a name of `../x` or `a/b` must not write
+/// outside it.
+fn path_component(name: &str) -> String {
+    let safe: String = name
+        .chars()
+        .map(|c| {
+            if matches!(c, '/' | '\\' | ':') {
+                '_'
+            } else {
+                c
+            }
+        })
+        .collect();
+    match safe.as_str() {
+        "" | "." | ".." => "_".into(),
+        _ => safe,
+    }
+}
+
 fn write(path: &Path, bytes: &[u8]) -> CliResult {
     write_atomic(path, bytes).map_err(|e| CliError::storage(format!("{}: {e}", path.display())))
 }
@@ -312,8 +331,15 @@ pub fn capture(args: CaptureArgs) -> CliResult {
         Which::Impostor => vec![(Role::Impostor, &impostor)],
         Which::Both => vec![(Role::Enrolled, &enrolled), (Role::Impostor, &impostor)],
     };
-    let relative =
-        |r: &CaptureRecord| format!("{}/{}/{}in_{}.png", r.optics, r.eye, r.distance_in, r.trial);
+    let relative = |r: &CaptureRecord| {
+        format!(
+            "{}/{}/{}in_{}.png",
+            path_component(&r.optics),
+            path_component(&r.eye),
+            r.distance_in,
+            r.trial
+        )
+    };
     let out = &args.out;
     let each = |r: &CaptureRecord, img: GreyImage| -> Result<(), ExperimentError> {
         let io = |e: CliError| ExperimentError::Eyes {

@@ -173,6 +173,37 @@ fn decode_writes_a_frame_that_segments_and_refuses_frames_not_of_the_camera() {
         ]),
         "larger than the 1024×768 px sensor",
     );
+    // A camera named like a path writes inside the series all the same.
+    let cam = dir.join("evil.toml");
+    let shown = wfiris(&["optics", "show", "wfc-cubic"]);
+    std::fs::write(
+        &cam,
+        String::from_utf8(shown.stdout).unwrap().replacen(
+            "name = \"wfc-cubic\"",
+            "name = \"../../escaped\"",
+            1,
+        ),
+    )
+    .unwrap();
+    let series = dir.join("series");
+    let out = wfiris(&[
+        "capture",
+        "--optics",
+        cam.to_str().unwrap(),
+        "--distances-in",
+        "22",
+        "--eye",
+        "enrolled",
+        "--out",
+        series.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(series.join(".._.._escaped/001L/22in_0.png").is_file());
+    assert!(!dir.parent().unwrap().join("escaped").exists());
     // One .png cannot hold a series.
     assert_bad_input(
         &wfiris(&[
