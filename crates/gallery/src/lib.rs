@@ -331,10 +331,14 @@ impl Gallery {
             .map_err(|e| classify(&path, e))?;
         let existing: Vec<(String, Vec<u8>)> = {
             let mut stmt = tx
-                .prepare("SELECT source, template FROM templates WHERE subject = ?1 AND eye = ?2")
+                // For the duplicate check: the identity's templates, never a blob larger than a template.
+                .prepare(
+                    "SELECT source, CASE WHEN length(template) <= ?3 THEN template ELSE x'' END
+                     FROM templates WHERE subject = ?1 AND eye = ?2",
+                )
                 .map_err(|e| classify(&path, e))?;
             let rows = stmt
-                .query_map(params![subject, eye.as_str()], |r| {
+                .query_map(params![subject, eye.as_str(), MAX_TEMPLATE_BYTES], |r| {
                     Ok((r.get(0)?, r.get(1)?))
                 })
                 .and_then(|rows| rows.collect::<rusqlite::Result<Vec<_>>>())
