@@ -4,9 +4,10 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use wfiris_capture::Detector;
 use wfiris_decode::{DecodeMode, FilterChoice, FilterDesign, FrameDecoder, FrameSettings};
+use wfiris_experiment::captures::{frame_meta, series_path, Manifest, ManifestFrame};
 use wfiris_experiment::{
     capture_series, check_iris_diameter_mm, enrolment_capture, CaptureRecord, ExperimentError,
     Role, Settings,
@@ -190,32 +191,6 @@ pub struct CaptureArgs {
     recognition: RecognitionArgs,
 }
 
-/// The series' manifest (docs/formats.md): the frames of a capture series and what made each.
-#[derive(Serialize, Deserialize)]
-pub struct Manifest {
-    pub format: String,
-    pub version: u32,
-    pub seed: u64,
-    pub trials: usize,
-    pub adc_bits: u32,
-    pub depth: u32,
-    pub enrolled: String,
-    pub impostor: String,
-    /// The enrolment frame, relative to the manifest.
-    pub enrolment: String,
-    /// Ground truth, for checking estimators against: never read by wfiris's estimators.
-    pub truth_iris_diameter_mm: std::collections::BTreeMap<String, f64>,
-    pub frames: Vec<ManifestFrame>,
-}
-
-#[derive(Serialize, Deserialize)]
-pub struct ManifestFrame {
-    /// Relative to the manifest.
-    pub path: String,
-    #[serde(flatten)]
-    pub record: CaptureRecord,
-}
-
 fn frame_bytes(
     img: &GreyImage,
     depth: Depth,
@@ -227,47 +202,6 @@ fn frame_bytes(
         Depth::Eight => encode_png8(img, meta),
     }
     .map_err(|e| CliError::failure(e.to_string()))
-}
-
-fn meta_of(r: &CaptureRecord) -> FrameMeta {
-    let mut m = FrameMeta::new();
-    m.insert("optics".into(), r.optics.clone());
-    m.insert("eye".into(), r.eye.clone());
-    m.insert(
-        "role".into(),
-        match r.role {
-            Role::Enrolled => "enrolled".into(),
-            Role::Impostor => "impostor".into(),
-        },
-    );
-    m.insert("distance_in".into(), r.distance_in.to_string());
-    m.insert("distance_mm".into(), r.distance_mm.to_string());
-    m.insert("trial".into(), r.trial.to_string());
-    m.insert("seed".into(), r.seed.to_string());
-    m.insert(
-        "software".into(),
-        format!("wfiris {}", env!("CARGO_PKG_VERSION")),
-    );
-    m
-}
-
-/// A name (a camera's, an eye's) as one folder name inside the series: a name of `../x` or `a/b` must not write
-/// outside it.
-fn path_component(name: &str) -> String {
-    let safe: String = name
-        .chars()
-        .map(|c| {
-            if matches!(c, '/' | '\\' | ':') {
-                '_'
-            } else {
-                c
-            }
-        })
-        .collect();
-    match safe.as_str() {
-        "" | "." | ".." => "_".into(),
-        _ => safe,
-    }
 }
 
 fn write(path: &Path, bytes: &[u8]) -> CliResult {
@@ -315,7 +249,7 @@ pub fn capture(args: CaptureArgs) -> CliResult {
         trial: 0,
         seed: settings.seed,
     };
-    let mut enrol_meta = meta_of(&enrol_record);
+    let mut enrol_meta = frame_meta(&enrol_record);
     enrol_meta.insert("role".into(), "enrolment".into());
     let enrol_bytes = frame_bytes(&enrolment, args.depth, adc_bits, &enrol_meta)?;
     if args.enrolment {
@@ -331,26 +265,17 @@ pub fn capture(args: CaptureArgs) -> CliResult {
         Which::Impostor => vec![(Role::Impostor, &impostor)],
         Which::Both => vec![(Role::Enrolled, &enrolled), (Role::Impostor, &impostor)],
     };
-    let relative = |r: &CaptureRecord| {
-        format!(
-            "{}/{}/{}in_{}.png",
-            path_component(&r.optics),
-            path_component(&r.eye),
-            r.distance_in,
-            r.trial
-        )
-    };
     let out = &args.out;
     let each = |r: &CaptureRecord, img: GreyImage| -> Result<(), ExperimentError> {
         let io = |e: CliError| ExperimentError::Eyes {
             path: out.clone(),
             reason: e.message(),
         };
-        let bytes = frame_bytes(&img, args.depth, adc_bits, &meta_of(r)).map_err(io)?;
+        let bytes = frame_bytes(&img, args.depth, adc_bits, &frame_meta(r)).map_err(io)?;
         let path = if single_file {
             out.clone()
         } else {
-            let p = out.join(relative(r));
+            let p = out.join(series_path(r));
             if let Some(parent) = p.parent() {
                 std::fs::create_dir_all(parent).map_err(|e| ExperimentError::Eyes {
                     path: parent.to_path_buf(),
@@ -395,7 +320,7 @@ pub fn capture(args: CaptureArgs) -> CliResult {
         frames: records
             .into_iter()
             .map(|record| ManifestFrame {
-                path: relative(&record),
+                path: series_path(&record),
                 record,
             })
             .collect(),

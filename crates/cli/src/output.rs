@@ -32,15 +32,6 @@ pub fn to_json<T: serde::Serialize>(value: &T) -> String {
     s
 }
 
-/// A CSV field (RFC 4180): quoted, with quotes doubled, when it holds a comma, a quote or a line break.
-pub fn csv_field(text: &str) -> String {
-    if text.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", text.replace('"', "\"\""))
-    } else {
-        text.to_string()
-    }
-}
-
 /// Creates the parent folder of `path` if needed.
 pub fn ensure_parent(path: &Path) -> CliResult {
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {

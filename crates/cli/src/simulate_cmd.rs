@@ -20,7 +20,7 @@ use wfiris_report::templates::render;
 use crate::error::{CliError, CliResult};
 use crate::iris_cmd::RecognitionArgs;
 use crate::optics_cmd::distances_mm;
-use crate::output::{bar, check_figure_path, csv_field, print, show, to_json, Format};
+use crate::output::{bar, check_figure_path, print, show, to_json, Format};
 
 #[derive(Args)]
 pub struct SimulateArgs {
@@ -204,32 +204,7 @@ pub fn run(args: SimulateArgs) -> CliResult {
         };
         return match args.format {
             Format::Json => print(&to_json(&report)),
-            Format::Csv => {
-                let mut out = String::from(
-                    "optics,decode,distance_in,genuine_mean,impostor_mean,threshold_at_fmr,fnmr_at_fmr,\
-                     fnmr_at_threshold,fmr_at_threshold,genuine_comparisons,impostor_comparisons,failed\n",
-                );
-                for c in &report.cameras {
-                    for r in &c.rows {
-                        out.push_str(&format!(
-                            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
-                            csv_field(&c.optics),
-                            c.decode.as_str(),
-                            r.distance_in,
-                            r.genuine_mean,
-                            r.impostor_mean,
-                            r.threshold_at_fmr,
-                            r.fnmr_at_fmr,
-                            r.fnmr_at_threshold,
-                            r.fmr_at_threshold,
-                            r.genuine_comparisons,
-                            r.impostor_comparisons,
-                            r.failed
-                        ));
-                    }
-                }
-                print(&out)
-            }
+            Format::Csv => print(&render("population.csv", &report)?),
             Format::Table => print(&render("population.txt", &report)?),
         };
     }
@@ -250,27 +225,7 @@ pub fn run(args: SimulateArgs) -> CliResult {
     let report = Report { cameras: results };
     match args.format {
         Format::Json => print(&to_json(&report)),
-        Format::Csv => {
-            let mut out = String::from(
-                "optics,decode,distance_in,enrolled_mean,enrolled_min,impostor_mean,impostor_max,failed\n",
-            );
-            for c in &report.cameras {
-                for r in &c.rows {
-                    out.push_str(&format!(
-                        "{},{},{},{},{},{},{},{}\n",
-                        csv_field(&c.optics),
-                        c.decode.as_str(),
-                        r.distance_in,
-                        r.enrolled_mean,
-                        r.enrolled_min,
-                        r.impostor_mean,
-                        r.impostor_max,
-                        r.failed
-                    ));
-                }
-            }
-            print(&out)
-        }
+        Format::Csv => print(&render("simulate.csv", &report)?),
         Format::Table => print(&render("simulate.txt", &report)?),
     }
 }

@@ -4,7 +4,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use wfiris_decode::DecodeMode;
-use wfiris_image::GreyImage;
+use wfiris_image::{FrameMeta, GreyImage};
 use wfiris_iris::Pipeline;
 use wfiris_optics::Camera;
 
@@ -98,4 +98,83 @@ pub fn capture_series(
         records.extend(per_distance.into_iter().flatten());
     }
     Ok(records)
+}
+
+/// The series' manifest (docs/formats.md): the frames of a capture series and what made each.
+#[derive(Serialize, Deserialize)]
+pub struct Manifest {
+    pub format: String,
+    pub version: u32,
+    pub seed: u64,
+    pub trials: usize,
+    pub adc_bits: u32,
+    pub depth: u32,
+    pub enrolled: String,
+    pub impostor: String,
+    /// The enrolment frame, relative to the manifest.
+    pub enrolment: String,
+    /// Ground truth, for checking estimators against: never read by wfiris's estimators.
+    pub truth_iris_diameter_mm: std::collections::BTreeMap<String, f64>,
+    pub frames: Vec<ManifestFrame>,
+}
+
+#[derive(Serialize, Deserialize)]
+pub struct ManifestFrame {
+    /// Relative to the manifest.
+    pub path: String,
+    #[serde(flatten)]
+    pub record: CaptureRecord,
+}
+
+/// The `tEXt` metadata of a series' frame: what made it (docs/formats.md, Camera frames).
+pub fn frame_meta(r: &CaptureRecord) -> FrameMeta {
+    let mut m = FrameMeta::new();
+    m.insert("optics".into(), r.optics.clone());
+    m.insert("eye".into(), r.eye.clone());
+    m.insert(
+        "role".into(),
+        match r.role {
+            Role::Enrolled => "enrolled".into(),
+            Role::Impostor => "impostor".into(),
+        },
+    );
+    m.insert("distance_in".into(), r.distance_in.to_string());
+    m.insert("distance_mm".into(), r.distance_mm.to_string());
+    m.insert("trial".into(), r.trial.to_string());
+    m.insert("seed".into(), r.seed.to_string());
+    m.insert(
+        "software".into(),
+        format!("wfiris {}", env!("CARGO_PKG_VERSION")),
+    );
+    m
+}
+
+/// A name (a camera's, an eye's) as one folder name inside the series: a name of `../x` or `a/b` must not write
+/// outside it.
+fn path_component(name: &str) -> String {
+    let safe: String = name
+        .chars()
+        .map(|c| {
+            if matches!(c, '/' | '\\' | ':') {
+                '_'
+            } else {
+                c
+            }
+        })
+        .collect();
+    match safe.as_str() {
+        "" | "." | ".." => "_".into(),
+        _ => safe,
+    }
+}
+
+/// Where a frame goes in a series, relative to its manifest: `OPTICS/EYE/<D>in_<T>.png`.
+pub fn series_path(r: &CaptureRecord) -> String {
+    format!(
+        "{}/{}/{}in_{}.png",
+        path_component(&r.optics),
+        path_component(&r.eye),
+        r.distance_in,
+        r.trial
+    )
 }

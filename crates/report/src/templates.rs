@@ -26,6 +26,14 @@ fn environment() -> Result<Environment<'static>> {
     env.add_filter("rpad", |v: minijinja::Value, width: usize| {
         format!("{:>width$}", v.to_string())
     });
+    // `s|csv`: a CSV field (RFC 4180): quoted, quotes doubled, when it holds a comma, a quote or a line break.
+    env.add_filter("csv", |s: String| {
+        if s.contains([',', '"', '\n', '\r']) {
+            format!("\"{}\"", s.replace('"', "\"\""))
+        } else {
+            s
+        }
+    });
     // `s|pad(n)`: left-aligned in n columns.
     env.add_filter("pad", |s: String, width: usize| format!("{s:<width$}"));
     // `[a, b]|range_in`: "a–b in", or "—" for none.
@@ -44,6 +52,11 @@ fn environment() -> Result<Environment<'static>> {
     )?;
     env.add_template("mtf.txt", include_str!("../templates/mtf.txt"))?;
     env.add_template("mtf.csv", include_str!("../templates/mtf.csv"))?;
+    env.add_template("simulate.csv", include_str!("../templates/simulate.csv"))?;
+    env.add_template(
+        "population.csv",
+        include_str!("../templates/population.csv"),
+    )?;
     Ok(env)
 }
 
