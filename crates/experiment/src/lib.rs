@@ -31,6 +31,7 @@
 pub mod captures;
 pub mod error;
 pub mod eyes;
+pub mod localisation;
 pub mod metrics;
 pub mod population;
 pub mod progress;

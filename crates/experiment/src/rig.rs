@@ -104,6 +104,11 @@ impl<'a> Rig<'a> {
         &self.decoder
     }
 
+    /// A raw frame of this rig's detector as recognition reads it (the pedestal off).
+    pub fn as_read(&self, raw: GreyImage) -> GreyImage {
+        as_read(raw, &self.detector)
+    }
+
     /// The PSF engine captures are made with (PSFs sampled at the pitch over the detector's sub-pixels).
     pub fn engine(&self) -> &PsfEngine {
         &self.engine

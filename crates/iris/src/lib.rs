@@ -44,7 +44,7 @@ pub use error::{IrisError, Result};
 pub use normalize::{normalize, NormalizeConfig, Texture};
 pub use pipeline::{Encoded, IrisConfig, Pipeline};
 pub use segment::{
-    iso_quality, segment, IsoQuality, Quality, QualityFailure, QualityPolicy, SegmentConfig,
-    Segmentation,
+    iso_quality, pupil_edge_blur_px, segment, IsoQuality, Quality, QualityFailure, QualityPolicy,
+    SegmentConfig, Segmentation,
 };
 pub use wfiris_image::{Circle, Eyelid, GreyImage};

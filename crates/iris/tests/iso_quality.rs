@@ -80,6 +80,7 @@ fn segmentation(w: usize, h: usize, pupil: Circle, limbus: Circle) -> Segmentati
             sharpness: 0.0,
             contrast: 0.0,
             iris_diameter_px: 2.0 * limbus.r,
+            edge_blur_px: None,
         },
     }
 }

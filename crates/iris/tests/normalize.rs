@@ -91,6 +91,7 @@ fn segmentation(width_px: usize, height_px: usize) -> Segmentation {
             sharpness: 1.0,
             contrast: 1.0,
             iris_diameter_px: 2.0 * limbus().r,
+            edge_blur_px: None,
         },
     }
 }

@@ -1,7 +1,9 @@
 //! The limbus: Hough on the lateral edges for a centre → the operator on two candidates at half resolution →
 //! full-resolution refinement, the circle made to enclose the pupil.
 
+use super::blur::{full_circle, SearchScale};
 use super::config::SegmentConfig;
+use super::contour::{fit_circle_robust, ray_edges};
 use super::hough::hough;
 use super::operator::{integro_differential, Arcs, CircleSearch};
 use super::working::Working;
@@ -9,18 +11,79 @@ use crate::error::{IrisError, Result};
 use wfiris_image::Circle;
 
 /// Finds the limbus around `pupil` (both in full-resolution px); refuses when no iris fits or its boundary is faint.
-pub(super) fn find(work: &Working, cfg: &SegmentConfig, pupil: Circle) -> Result<Circle> {
+pub(super) fn find(
+    work: &Working,
+    cfg: &SegmentConfig,
+    pupil: Circle,
+    scale: SearchScale,
+) -> Result<Circle> {
     let pupil_w = pupil.scaled(1.0 / work.scale);
     let radii_px = radius_range(work, cfg, pupil_w)?;
-    let hough_circle = hough_estimate(work, pupil_w, radii_px)?;
+    if let Some(blur_px) = scale.blurred_px() {
+        // Rays first; where they find no limbus (heavy lashes, a lid over most of it), the circle search below.
+        let radii_full = (radii_px.0 * work.scale, radii_px.1 * work.scale);
+        if let Ok(limbus) = blurred(work, pupil, radii_full, blur_px, scale) {
+            return Ok(limbus);
+        }
+    }
+    let hough_circle = match (hough_estimate(work, pupil_w, radii_px), scale.blurred_px()) {
+        (Ok(c), _) => c,
+        // A blurred limbus may give the Hough transform too few edges: the pupil centre is then the candidate.
+        (Err(_), Some(_)) => pupil_w,
+        (Err(e), None) => return Err(e),
+    };
     // The Hough peak gives the centre; the operator searches the whole radius range around it (texture edges
     // inside the iris can out-vote the limbus in the Hough space, not in the operator's arc averages), on a more
     // blurred image so that the texture averages out, then refines centre and radius together.
-    let coarse = coarse(work, hough_circle, pupil_w, radii_px);
-    let (limbus, step) = refine(work, cfg, pupil, coarse.scaled(work.half_scale));
+    let coarse = coarse(work, hough_circle, pupil_w, radii_px, scale);
+    let (limbus, step) = refine(work, cfg, pupil, coarse.scaled(work.half_scale), scale);
     let limbus = enclosing(limbus, pupil, cfg);
-    if step < 0.004 {
+    if scale.sharp_equivalent_step(step) < 0.004 {
         return Err(IrisError::refused("limbus (iris boundary) too faint"));
+    }
+    Ok(limbus)
+}
+
+/// A blurred limbus: edge points on rays from the pupil centre, found with the blur's smoothing beyond the pupil's
+/// blurred edge, and the circle most of them lie on ([`fit_circle_robust`]: where a blurred eyelid covers the
+/// boundary its rays find the lid, inside the circle, and drop out); then the rays again from the fitted centre.
+fn blurred(
+    work: &Working,
+    pupil: Circle,
+    radii_full: (f32, f32),
+    blur_px: f32,
+    scale: SearchScale,
+) -> Result<Circle> {
+    let dirs = full_circle(120);
+    let radii = (radii_full.0.max(pupil.r + 2.0 * blur_px), radii_full.1);
+    if radii.1 <= radii.0 {
+        return Err(IrisError::refused(
+            "pupil too large for an iris to fit around it",
+        ));
+    }
+    let faint = || IrisError::refused("limbus (iris boundary) too faint");
+    let mut centre = (pupil.x, pupil.y);
+    let mut limbus = None;
+    for _ in 0..2 {
+        let points = ray_edges(&work.full, centre, radii, &dirs, blur_px);
+        let c = fit_circle_robust(&points, 400, (0.3 * blur_px).max(2.0)).ok_or_else(faint)?;
+        let mut slopes: Vec<f32> = points.iter().map(|p| p.slope).collect();
+        slopes.sort_by(f32::total_cmp);
+        if scale.sharp_equivalent_step(slopes[slopes.len() / 2]) < 0.004 {
+            return Err(faint());
+        }
+        centre = (c.x, c.y);
+        limbus = Some(c);
+    }
+    let limbus = limbus.ok_or_else(faint)?;
+    let offset = ((limbus.x - pupil.x).powi(2) + (limbus.y - pupil.y).powi(2)).sqrt();
+    // The limbus holds the pupil with room for an iris, and nearly concentric with it: human pupils sit within
+    // about 0.5 mm of the limbus centre, under a tenth of its radius (Wilson et al., Invest. Ophthalmol. Vis. Sci.
+    // 33:1996, 1992) — a quarter is far beyond that, so a fit off by more found something else.
+    if offset + pupil.r * 1.3 > limbus.r || offset > 0.25 * limbus.r {
+        return Err(IrisError::refused(
+            "no limbus (iris boundary) around the pupil",
+        ));
     }
     Ok(limbus)
 }
@@ -58,18 +121,36 @@ fn hough_estimate(work: &Working, pupil_w: Circle, radii_px: (f32, f32)) -> Resu
 
 /// The operator on the lateral arcs over the whole radius range at half the working resolution, from two
 /// candidate centres; the stronger step wins (px of the half-resolution image).
-fn coarse(work: &Working, hough_circle: Circle, pupil_w: Circle, radii_px: (f32, f32)) -> Circle {
+fn coarse(
+    work: &Working,
+    hough_circle: Circle,
+    pupil_w: Circle,
+    radii_px: (f32, f32),
+    scale: SearchScale,
+) -> Circle {
     // Texture edges can pull the Hough centre away; the pupil centre is the other candidate (the limbus is nearly
     // concentric with it), and the operator's step decides between them.
     let pupil_h = pupil_w.scaled(0.5);
+    // A blurred edge is searched with the blur's smoothing (in px of the half image) and the range widened by the
+    // kernel's reach, so that the whole range stays searchable.
+    let sigma_h = scale.smoothing_px(work.half_scale) / work.half_scale;
+    let margin = if sigma_h > 1.0 {
+        2.0 * sigma_h + 1.0
+    } else {
+        0.0
+    };
     let search = CircleSearch {
         centre_reach_px: 2.0,
         centre_step_px: 1.0,
-        radii_px: (radii_px.0 / 2.0, radii_px.1 / 2.0),
+        radii_px: (
+            (radii_px.0 / 2.0 - margin).max(1.0),
+            radii_px.1 / 2.0 + margin,
+        ),
         arcs: Arcs::Lateral,
         enclose: Some(pupil_h),
         directions: 48,
-        dr_px: 1.0,
+        dr_px: (sigma_h / 4.0).max(1.0),
+        smoothing_px: sigma_h.max(1.0),
         sectors: 1,
         keep: 1,
     };
@@ -83,21 +164,42 @@ fn coarse(work: &Working, hough_circle: Circle, pupil_w: Circle, radii_px: (f32,
 
 /// The operator at full resolution around `start`, centres ±3 and radii ±4 working px, over 16 sectors of which the
 /// 11 strongest count (occluded sectors drop out). Returns the circle and its step.
-fn refine(work: &Working, cfg: &SegmentConfig, pupil: Circle, start: Circle) -> (Circle, f32) {
+fn refine(
+    work: &Working,
+    cfg: &SegmentConfig,
+    pupil: Circle,
+    start: Circle,
+    scale: SearchScale,
+) -> (Circle, f32) {
     let s = work.scale;
+    // A blurred eyelid's edge reaches into the iris and merges with the limbus above and below it: a blurred
+    // limbus is refined on the iris' sides only.
+    let (half, margin, dr_px, smoothing_px, arcs, sectors, keep) = match scale.blurred_px() {
+        None => (4.0 * s, 0.0, 0.5, 1.0, Arcs::Full, 16, 11),
+        Some(b) => (
+            (4.0 * s).max(1.0 * b),
+            2.25 * b,
+            (b / 4.0).max(0.5),
+            b,
+            Arcs::Lateral,
+            4,
+            4,
+        ),
+    };
     let search = CircleSearch {
         centre_reach_px: 3.0 * s,
         centre_step_px: 1.0,
         radii_px: (
-            (start.r - 4.0 * s).max(pupil.r * cfg.limbus_pupil_ratio.0),
-            start.r + 4.0 * s,
+            (start.r - half).max(pupil.r * cfg.limbus_pupil_ratio.0) - margin,
+            start.r + half + margin,
         ),
-        arcs: Arcs::Full,
+        arcs,
         enclose: Some(pupil),
         directions: 128,
-        dr_px: 0.5,
-        sectors: 16,
-        keep: 11,
+        dr_px,
+        smoothing_px,
+        sectors,
+        keep,
     };
     integro_differential(&work.full, start, &search)
 }

@@ -11,7 +11,9 @@
 //! [`QualityPolicy`] accepts or refuses it on those metrics (docs/quality.md).
 
 mod blob;
+mod blur;
 mod config;
+mod contour;
 mod eyelids;
 mod geometry;
 mod gradients;
@@ -39,6 +41,12 @@ pub use segmentation::{Quality, Segmentation, MASK_LASH, MASK_SPECULAR};
 pub use wfiris_image::{Circle, Eyelid};
 
 use crate::error::Result;
+
+/// The blur of the pupil's edge in `img` around `pupil`, as the σ of a Gaussian, px (the 25–75 % rise of the mean
+/// radial profile / 1.349); `None` where there is no dark disc with a rise around it.
+pub fn pupil_edge_blur_px(img: &GreyImage, pupil: Circle) -> Option<f32> {
+    blur::edge_sigma_px(img, pupil)
+}
 use stats::IrisStats;
 use wfiris_image::GreyImage;
 use working::Working;
@@ -48,8 +56,19 @@ use working::Working;
 pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
     working::check_input(img)?;
     let work = Working::new(img, cfg);
-    let pupil = pupil::find(&work, cfg)?;
-    let limbus = limbus::find(&work, cfg, pupil)?;
+    let estimate = pupil::estimate(&work, cfg)?;
+    // Coarse to fine: the pupil edge's blur, measured around the pupil found at the sharp scale (or, where that
+    // refuses it, around the estimate), sets the scale every boundary is then searched at.
+    let sharp = pupil::find(&work, estimate, blur::SearchScale::SHARP);
+    let scale = blur::SearchScale {
+        edge_blur_px: blur::edge_sigma_px(img, *sharp.as_ref().unwrap_or(&estimate)),
+    };
+    let pupil = match (sharp, scale.blurred_px()) {
+        (Ok(p), None) => p,
+        (Err(e), None) => return Err(e),
+        (_, Some(_)) => pupil::find(&work, estimate, scale)?,
+    };
+    let limbus = limbus::find(&work, cfg, pupil, scale)?;
     // Iris statistics over the annulus, for lid, lash and reflection thresholds.
     let stats = IrisStats::measure(img, &work.full, pupil, limbus);
     let (upper_lid, lower_lid) = eyelids::find(&work, pupil, limbus, stats.texture_step);
@@ -61,7 +80,7 @@ pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
         lower_lid,
         noise,
         width: img.width(),
-        quality: quality::of_boundaries(pupil, limbus, &stats),
+        quality: quality::of_boundaries(pupil, limbus, &stats, scale.edge_blur_px),
     };
     quality::measure_texture(img, &mut seg);
     quality::accept(&seg.quality, cfg)?;

@@ -48,6 +48,9 @@ pub(super) struct CircleSearch {
     pub directions: usize,
     /// Spacing of the radius samples, px.
     pub dr_px: f32,
+    /// σ of the Gaussian the radial derivative is smoothed with, px: 1 for a sharp image, the edge blur for a
+    /// blurred one (the matched filter of a Gaussian-blurred step).
+    pub smoothing_px: f32,
     /// Sectors the circle is split into, each differentiated on its own.
     pub sectors: usize,
     /// Sectors whose steps are averaged into the score: the strongest ones.
@@ -98,7 +101,9 @@ struct Operator {
     /// Directions per sector (fractional when they do not divide evenly).
     per_sector: f32,
     keep: usize,
-    /// Gaussian of σ = 1 px over ±4 radius samples, unnormalised, and its sum.
+    /// Half-width of the kernel, radius samples: 4, or two σ when that is more.
+    half: usize,
+    /// Gaussian of σ = `smoothing_px` over ±`half` radius samples, unnormalised, and its sum.
     kernel: Vec<f32>,
     ksum: f32,
     /// profile[s * nr + k]: mean intensity of sector s at radius k.
@@ -119,8 +124,9 @@ impl Operator {
         let sector_of: Vec<usize> = (0..dirs.len()).map(|i| i * sectors / dirs.len()).collect();
         let per_sector = dirs.len() as f32 / sectors as f32;
         let nr = ((radii.1 - radii.0) / dr).ceil().max(3.0) as usize + 1;
-        let sigma = 1.0 / dr; // 1 px, in radius samples
-        let kernel: Vec<f32> = (-4..=4)
+        let sigma = search.smoothing_px / dr; // in radius samples
+        let half = (2.0 * sigma).ceil().max(4.0) as isize;
+        let kernel: Vec<f32> = (-half..=half)
             .map(|i| (-(i * i) as f32 / (2.0 * sigma * sigma)).exp())
             .collect();
         let ksum: f32 = kernel.iter().sum();
@@ -132,6 +138,7 @@ impl Operator {
             sector_of,
             per_sector,
             keep,
+            half: half as usize,
             kernel,
             ksum,
             profile: vec![0.0f32; sectors * nr],
@@ -181,6 +188,7 @@ impl Operator {
         let Self {
             nr,
             dr_px,
+            half,
             kernel,
             ksum,
             profile,
@@ -188,21 +196,21 @@ impl Operator {
             scores,
             ..
         } = self;
-        let (nr, scale) = (*nr, 2.0 * *dr_px * *ksum);
+        let (nr, h, scale) = (*nr, *half, 2.0 * *dr_px * *ksum);
         for sec in 0..scores.len() {
             let p = &profile[sec * nr..(sec + 1) * nr];
             let out = &mut smoothed[sec * nr..(sec + 1) * nr];
-            // Gaussian-smoothed central difference: Σ_j g_j·(p[k+j−3] − p[k+j−5]) / 2dr.
+            // Gaussian-smoothed central difference: Σ_j g_j·(p[k+j−h+1] − p[k+j−h−1]) / 2dr.
             for (k, o) in out
                 .iter_mut()
                 .enumerate()
-                .take(nr.saturating_sub(5))
-                .skip(5)
+                .take(nr.saturating_sub(h + 1))
+                .skip(h + 1)
             {
                 let acc: f32 = kernel
                     .iter()
                     .enumerate()
-                    .map(|(j, &kv)| kv * (p[k + j - 3] - p[k + j - 5]))
+                    .map(|(j, &kv)| kv * (p[k + j + 1 - h] - p[k + j - 1 - h]))
                     .sum();
                 *o = acc / scale;
             }
@@ -211,9 +219,9 @@ impl Operator {
 
     /// The first radius not below `r_floor` with the best mean step of the `keep` strongest sectors, and that step.
     fn best_radius(&mut self, r_floor: f32) -> Option<(f32, f32)> {
-        let (nr, keep) = (self.nr, self.keep);
+        let (nr, keep, h) = (self.nr, self.keep, self.half);
         let mut best: Option<(f32, f32)> = None;
-        for k in 5..nr.saturating_sub(5) {
+        for k in h + 1..nr.saturating_sub(h + 1) {
             if self.radii_px.0 + (k as f32) * self.dr_px < r_floor {
                 continue;
             }

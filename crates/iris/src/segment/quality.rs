@@ -10,13 +10,19 @@ use wfiris_image::GreyImage;
 
 /// The quality known from the boundaries and the iris statistics; usable fraction and sharpness are left at 0 for
 /// [`measure_texture`].
-pub(super) fn of_boundaries(pupil: Circle, limbus: Circle, stats: &IrisStats) -> Quality {
+pub(super) fn of_boundaries(
+    pupil: Circle,
+    limbus: Circle,
+    stats: &IrisStats,
+    edge_blur_px: Option<f32>,
+) -> Quality {
     Quality {
         usable_iris_fraction: 0.0,
         pupil_iris_ratio: pupil.r / limbus.r,
         sharpness: 0.0,
         contrast: (stats.median - stats.pupil_level) / (stats.median + stats.pupil_level).max(1e-3),
         iris_diameter_px: 2.0 * limbus.r,
+        edge_blur_px,
     }
 }
 

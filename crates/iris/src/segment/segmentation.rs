@@ -15,6 +15,9 @@ pub struct Quality {
     /// Michelson contrast between iris and pupil.
     pub contrast: f32,
     pub iris_diameter_px: f32,
+    /// Blur of the pupil's edge, σ of the equivalent Gaussian, px ([`crate::pupil_edge_blur_px`]): the scale the
+    /// boundaries were searched at; `None` where it could not be measured.
+    pub edge_blur_px: Option<f32>,
 }
 
 /// Noise-mask flags per pixel.
