@@ -227,11 +227,31 @@ impl Pipeline {
     /// Segments, normalises and encodes one image; with a `[quality]` policy, refuses an image that fails it
     /// ([`IrisError::QualityRejected`], naming each metric, its value and the limit).
     pub fn encode(&self, img: &GreyImage) -> Result<Encoded> {
+        let segmentation = self.segment_checked(img)?;
+        Ok(self.finish(img, segmentation))
+    }
+
+    /// The first two stages of [`Pipeline::encode`] (segmentation, the `[quality]` policy, the rubber sheet)
+    /// without the encoder: the texture that [`Pipeline::encode_texture`] or another encoder turns into a code.
+    /// Segmentation is by far the costliest stage, so a search over encoder settings unwraps each image once.
+    pub fn normalized(&self, img: &GreyImage) -> Result<(Segmentation, Texture)> {
+        let segmentation = self.segment_checked(img)?;
+        let texture = normalize(img, &segmentation, &self.config.normalize);
+        Ok((segmentation, texture))
+    }
+
+    /// Encodes a texture with this pipeline's encoder (the last stage of [`Pipeline::encode`]). For other encoder
+    /// settings build that encoder once with [`EncoderConfig::build`] and call its `encode`.
+    pub fn encode_texture(&self, texture: &Texture) -> IrisCode {
+        self.encoder.encode(texture)
+    }
+
+    fn segment_checked(&self, img: &GreyImage) -> Result<Segmentation> {
         let segmentation = segment(img, &self.config.segment)?;
         if let Some(policy) = &self.config.quality {
             policy.accept(&iso_quality(img, &segmentation)?)?;
         }
-        Ok(self.finish(img, segmentation))
+        Ok(segmentation)
     }
 
     /// [`Pipeline::encode`] without the `[quality]` policy (for reporting quality rather than acting on it).

@@ -150,3 +150,21 @@ fn unreadable_files_are_errors_naming_the_file() {
     let e = assert_names_file(p.encode_file(&blank), &blank, "a blank image");
     assert!(matches!(e, IrisError::Refused { .. }), "{e:?}");
 }
+
+#[test]
+fn an_image_unwrapped_once_encodes_as_the_whole_chain_does_at_any_encoder_setting() {
+    let p = pipeline();
+    let (img, _) = capture(5, Side::Right, 1);
+    let whole = p.encode(&img).unwrap();
+    let (seg, texture) = p.normalized(&img).unwrap();
+    assert_eq!(seg, whole.segmentation);
+    assert_eq!(texture, whole.texture);
+    assert_eq!(p.encode_texture(&texture), whole.code);
+    // Another centre frequency: the texture encoded by that encoder is the code of a pipeline built with it.
+    let mut cfg = IrisConfig::default();
+    cfg.encoder.cycles_per_revolution = 22.0;
+    let other = Pipeline::new(cfg.clone()).unwrap();
+    let encoder = cfg.encoder.build(cfg.normalize.angular).unwrap();
+    assert_eq!(encoder.encode(&texture), other.encode(&img).unwrap().code);
+    assert_ne!(encoder.encode(&texture), whole.code);
+}
