@@ -7,7 +7,8 @@
 //!
 //! The segmentation stages live in [`segment`]'s modules (pupil, limbus, eyelids, noise, quality), the encoders one
 //! per file in [`encoder`]; [`evaluate`] runs the genuine/impostor protocol over a folder and [`metrics`] gives its
-//! error rates. [`iso_quality`] gives a frame's ISO/IEC 29794-6 quality ([`IsoQuality`]); an optional
+//! error rates; [`crossval`] runs it K-fold over identities, choosing the encoder and matching settings on the
+//! training folds only. [`iso_quality`] gives a frame's ISO/IEC 29794-6 quality ([`IsoQuality`]); an optional
 //! [`QualityPolicy`] (`[quality]` in the settings) makes [`Pipeline::encode`] refuse frames that fail it.
 //!
 //! ```
@@ -29,6 +30,7 @@
 //! ```
 
 pub mod code;
+pub mod crossval;
 pub mod encoder;
 pub mod error;
 pub mod evaluate;
