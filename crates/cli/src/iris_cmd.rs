@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 use serde::Serialize;
+use wfiris_iris::crossval;
 use wfiris_iris::evaluate::{enroll_all_with, evaluate, list_dataset};
 use wfiris_iris::{
     iso_quality, Circle, Eyelid, IrisConfig, IsoQuality, Pipeline, Quality, QualityFailure,
@@ -11,7 +12,7 @@ use wfiris_iris::{
 
 use crate::error::{CliError, CliResult};
 use crate::frames_cmd::{load_image, FrameArgs};
-use crate::output::{bar, check_writable_dir, print, to_json, Format};
+use crate::output::{bar, check_writable_dir, print, show, to_json, Format};
 use wfiris_report::templates::render;
 
 /// Options shared by every command that encodes irises.
@@ -183,6 +184,11 @@ pub struct EvaluateArgs {
     /// Write the DET curve and the score histograms here (PNG).
     #[arg(long)]
     plot_dir: Option<PathBuf>,
+    /// K-fold cross-validation over eyes (2 to the number of eyes; 1 = the plain evaluation): f₀, the fragile-bit
+    /// fraction, the rotation range and the threshold are chosen on K − 1 folds and the held-out fold is scored
+    /// with them (docs/recognition.md, "Cross-validated protocol").
+    #[arg(long)]
+    folds: Option<usize>,
 }
 
 pub fn run_evaluate(args: EvaluateArgs) -> CliResult {
@@ -197,6 +203,15 @@ pub fn run_evaluate(args: EvaluateArgs) -> CliResult {
     }
     let decoder = args.camera.decoder(&pipeline)?;
     let files = list_dataset(&args.dir)?;
+    if let Some(folds) = args.folds.filter(|&k| k != 1) {
+        if args.plot_dir.is_some() {
+            return Err(CliError::input(
+                "--plot-dir: the plots are of one evaluation, not of --folds",
+            ));
+        }
+        let load = |p: &std::path::Path| load_image(p, decoder.as_ref());
+        return run_cross_validation(&pipeline, &files, &load, folds, args.format);
+    }
     let bar = bar();
     bar.set_length(files.len() as u64);
     bar.set_message("encoding");
@@ -210,5 +225,35 @@ pub fn run_evaluate(args: EvaluateArgs) -> CliResult {
     match args.format {
         Format::Json => print(&to_json(&r)),
         _ => print(&render("evaluate.txt", serde_json::json!({ "r": r }))?),
+    }
+}
+
+/// `evaluate --folds K`: the folds checked before any image is read, each image segmented once, the grid searched
+/// per fold.
+fn run_cross_validation(
+    pipeline: &Pipeline,
+    files: &[(String, PathBuf)],
+    load: &(dyn Fn(&std::path::Path) -> Result<wfiris_iris::GreyImage, wfiris_iris::IrisError>
+          + Sync),
+    folds: usize,
+    format: Format,
+) -> CliResult {
+    let eyes: Vec<String> = files.iter().map(|(eye, _)| eye.clone()).collect();
+    crossval::partition(&eyes, folds).map_err(|e| CliError::from(e).prefixed("--"))?;
+    let bar = bar();
+    bar.set_length(files.len() as u64);
+    bar.set_message("segmenting");
+    let images = crossval::prepare_all_with(pipeline, files, load, &|| bar.inc(1));
+    let r = crossval::cross_validate(
+        pipeline.config(),
+        &images,
+        folds,
+        &crossval::Grid::default(),
+        &|p| show(&bar, p.stage, p.done, p.total),
+    )?;
+    bar.finish_and_clear();
+    match format {
+        Format::Json => print(&to_json(&r)),
+        _ => print(&render("crossval.txt", serde_json::json!({ "r": r }))?),
     }
 }

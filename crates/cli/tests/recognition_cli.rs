@@ -1,6 +1,7 @@
 //! Recognition end to end through the CLI: synthetic eyes enrol, verify and identify; bad input of every kind is a
-//! one-line error with exit code 2 and leaves the gallery as it was; and, where the data is present, the CASIA-IrisV1
-//! evaluation meets issue 3's figures.
+//! one-line error with exit code 2 and leaves the gallery as it was; `evaluate --folds` splits by eye and refuses a
+//! number of folds outside 2..=eyes; and, where the data is present, the CASIA-IrisV1 evaluation meets issue 3's
+//! figures (its 5-fold cross-validation, with CI=true, the held-out targets).
 
 mod common;
 
@@ -288,6 +289,118 @@ fn casia_iris_v1_evaluation_meets_the_targets() {
     assert!(eer <= 0.01, "EER {eer}");
     assert!(fnmr <= 0.03, "FNMR at FMR 1e-3: {fnmr}");
     assert!(fte <= 0.01, "failed to enroll {fte}");
+}
+
+#[test]
+fn evaluate_folds_are_checked_before_any_work_and_split_by_eye() {
+    let dir = scratch("folds");
+    // 2 people: 4 eyes of 2 images.
+    synth(&dir.join("eyes"), "2", "2");
+    let eyes = dir.join("eyes");
+    for k in ["0", "1000", "5"] {
+        assert_bad_input(
+            &wfiris(&["evaluate", s(&eyes), "--folds", k]),
+            &format!("--folds: must be in 2..=4 (the number of eyes), got {k}"),
+        );
+    }
+    assert_bad_input(&wfiris(&["evaluate", s(&eyes), "--folds=-2"]), "--folds");
+    assert_bad_input(
+        &wfiris(&[
+            "evaluate",
+            s(&eyes),
+            "--folds",
+            "2",
+            "--plot-dir",
+            s(&dir.join("plots")),
+        ]),
+        "--plot-dir",
+    );
+    // --folds 1 is the plain evaluation.
+    let json = |args: &[&str]| -> serde_json::Value {
+        let out = wfiris(args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let mut plain = json(&["evaluate", s(&eyes), "--format", "json"]);
+    let mut one = json(&["evaluate", s(&eyes), "--format", "json", "--folds", "1"]);
+    for r in [&mut plain, &mut one] {
+        r.as_object_mut().unwrap().remove("seconds_per_image");
+    }
+    assert_eq!(plain, one);
+    // Two folds of two eyes: each held-out fold has its 2 genuine pairs and the 4 pairs across its two eyes.
+    let r = json(&["evaluate", s(&eyes), "--format", "json", "--folds", "2"]);
+    assert_eq!(r["folds"], 2);
+    assert_eq!(r["eyes"], 4);
+    let folds = r["per_fold"].as_array().unwrap();
+    assert_eq!(folds[0]["eyes"], serde_json::json!(["001L", "001R"]));
+    assert_eq!(folds[1]["eyes"], serde_json::json!(["002L", "002R"]));
+    for f in folds {
+        assert_eq!(f["held_out"]["genuine_pairs"], 2, "{f}");
+        assert_eq!(f["held_out"]["impostor_pairs"], 4, "{f}");
+        assert_eq!(f["training"]["eyes"], 2, "{f}");
+        assert!(f["chosen"]["max_shift"].is_u64(), "{f}");
+    }
+    assert_eq!(r["pooled"]["impostor_pairs"], 8);
+    // The table names the folds' eyes and the note on resolution.
+    let out = wfiris(&["evaluate", s(&eyes), "--folds", "2"]);
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("001L–001R"), "{table}");
+    assert!(table.contains("4 impostor pairs"), "{table}");
+    std::fs::remove_dir_all(dir).ok();
+}
+
+/// Whether this is a CI run (`CI` set, and not to false or 0).
+fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "false" && v != "0")
+}
+
+#[test]
+fn casia_iris_v1_cross_validation_meets_the_targets() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/casia-iris-v1");
+    if !in_ci() {
+        println!(
+            "skipped: the 5-fold cross-validation of CASIA-IrisV1 runs with CI=true (about a minute on 2 cores)"
+        );
+        return;
+    }
+    assert!(
+        data.is_dir(),
+        "CI must have ../shared/data/casia-iris-v1 ({})",
+        data.display()
+    );
+    let start = std::time::Instant::now();
+    let out = wfiris(&["evaluate", s(&data), "--folds", "5", "--format", "json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(r["images"], 420);
+    let folds = r["per_fold"].as_array().unwrap();
+    assert_eq!(folds.len(), 5);
+    for f in folds {
+        // 12 eyes of 7 images: 12·C(7,2) genuine pairs and C(84,2) − 252 impostor pairs.
+        assert_eq!(f["eyes"].as_array().unwrap().len(), 12);
+        assert_eq!(f["held_out"]["genuine_pairs"], 252);
+        assert_eq!(f["held_out"]["impostor_pairs"], 3234);
+    }
+    let mean = |key: &str| r["mean"][key]["mean"].as_f64().unwrap();
+    let fnmr = |fmr: &str| r["mean"]["fnmr_at_fmr"][fmr]["mean"].as_f64().unwrap();
+    let (eer, fnmr3, fnmr4, fte) = (mean("eer"), fnmr("0.001"), fnmr("0.0001"), mean("fte"));
+    println!(
+        "CASIA-IrisV1, 5-fold held-out means: EER {eer:.4}, FNMR@1e-3 {fnmr3:.4}, FNMR@1e-4 {fnmr4:.4}, FTE {fte:.4} \
+         ({:.0} s)",
+        start.elapsed().as_secs_f64()
+    );
+    assert!(eer <= 0.007, "held-out mean EER {eer}");
+    assert!(fnmr3 <= 0.015, "held-out mean FNMR at FMR 1e-3: {fnmr3}");
+    assert!(fnmr4 <= 0.025, "held-out mean FNMR at FMR 1e-4: {fnmr4}");
+    assert!(fte <= 0.01, "held-out mean FTE {fte}");
 }
 
 #[test]

@@ -45,6 +45,7 @@ fn environment() -> Result<Environment<'static>> {
     env.add_template("design.html", include_str!("../templates/design.html"))?;
     env.add_template("design.txt", include_str!("../templates/design.txt"))?;
     env.add_template("evaluate.txt", include_str!("../templates/evaluate.txt"))?;
+    env.add_template("crossval.txt", include_str!("../templates/crossval.txt"))?;
     env.add_template("simulate.txt", include_str!("../templates/simulate.txt"))?;
     env.add_template(
         "population.txt",
