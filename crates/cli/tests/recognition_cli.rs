@@ -363,7 +363,7 @@ fn casia_iris_v1_cross_validation_meets_the_targets() {
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/casia-iris-v1");
     if !in_ci() {
         println!(
-            "skipped: the 5-fold cross-validation of CASIA-IrisV1 runs with CI=true (about a minute on 2 cores)"
+            "skipped: the 5-fold cross-validation of CASIA-IrisV1 (all 420 images, 60 grid points a fold) runs with CI=true"
         );
         return;
     }
