@@ -154,11 +154,12 @@ impl Default for Grid {
     }
 }
 
-fn insert_sorted<T: PartialOrd + Copy>(values: &mut Vec<T>, v: T) {
+/// Adds `v` to a candidate list, kept in order (a NaN sorts last and is refused when its point is validated).
+fn insert_sorted(values: &mut Vec<f64>, v: f64) {
     if !values.contains(&v) {
         values.push(v);
-        values.sort_by(|a, b| a.partial_cmp(b).expect("finite grid values"));
     }
+    values.sort_by(f64::total_cmp);
 }
 
 impl Grid {
@@ -167,7 +168,10 @@ impl Grid {
     pub fn including(mut self, base: &Params) -> Self {
         insert_sorted(&mut self.cycles_per_revolution, base.cycles_per_revolution);
         insert_sorted(&mut self.fragile_fraction, base.fragile_fraction);
-        insert_sorted(&mut self.max_shift, base.max_shift);
+        if !self.max_shift.contains(&base.max_shift) {
+            self.max_shift.push(base.max_shift);
+        }
+        self.max_shift.sort();
         self
     }
 
@@ -843,5 +847,45 @@ mod tests {
         assert_eq!(g.max_shift, vec![4, 8, 10, 12, 16]);
         assert_eq!(g.points().len(), 6 * 3 * 5);
         assert_eq!(Grid::default().points().len(), 60);
+    }
+
+    #[test]
+    fn a_grid_value_out_of_range_is_an_error_naming_the_setting() {
+        let images: Vec<PreparedImage> = ["a", "b"]
+            .iter()
+            .map(|e| PreparedImage {
+                eye: e.to_string(),
+                path: PathBuf::from(e),
+                texture: Err("not read".into()),
+            })
+            .collect();
+        for (grid, field) in [
+            (
+                Grid {
+                    cycles_per_revolution: vec![f64::NAN],
+                    ..Grid::default()
+                },
+                "encoder.cycles_per_revolution",
+            ),
+            (
+                Grid {
+                    fragile_fraction: vec![0.95],
+                    ..Grid::default()
+                },
+                "encoder.fragile_fraction",
+            ),
+            (
+                Grid {
+                    max_shift: vec![400],
+                    ..Grid::default()
+                },
+                "matching.max_shift",
+            ),
+        ] {
+            match cross_validate(&IrisConfig::default(), &images, 2, &grid, &|_| {}) {
+                Err(IrisError::Evaluation(m)) => assert!(m.contains(field), "{m}"),
+                other => panic!("{field}: {other:?}"),
+            }
+        }
     }
 }
