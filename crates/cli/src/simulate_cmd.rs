@@ -9,9 +9,9 @@ use wfiris_capture::Scene;
 use wfiris_decode::DecodeMode;
 use wfiris_experiment::captures::{score_series, Series};
 use wfiris_experiment::{
-    check_iris_diameter_mm, check_sources, real_pair, run_cameras, run_population_cameras,
-    synthetic_pair, CameraResult, Criteria, ExperimentError, EyeSource, Population,
-    PopulationResult, Settings,
+    check_enrol_captures, check_iris_diameter_mm, check_sources, real_pair, run_cameras,
+    run_population_cameras, synthetic_pair, CameraResult, Criteria, ExperimentError, EyeSource,
+    Population, PopulationResult, Settings,
 };
 use wfiris_iris::Pipeline;
 use wfiris_optics::Camera;
@@ -64,6 +64,11 @@ pub struct SimulateArgs {
     /// Population mode: the largest FNMR inside the reported range.
     #[arg(long, default_value_t = 0.01, requires = "population")]
     max_fnmr: f64,
+    /// Population mode: best-focus captures each eye is enrolled with (1–16); a probe scores the best over them.
+    /// Synthetic eyes draw them from images of their own, real eyes from their first image and then their other
+    /// sessions' images (never the probes), each capture with its own noise.
+    #[arg(long, default_value_t = 1, requires = "population")]
+    enrol_captures: usize,
     /// Score a capture series instead of simulating: a folder with manifest.json (written by `wfiris capture`, or by
     /// a camera on a rail; docs/formats.md). Distances and trials are the series'; --optics gives camera files for
     /// cameras of the series that are not presets.
@@ -204,8 +209,14 @@ pub fn run(args: SimulateArgs) -> CliResult {
             max_fnmr: args.max_fnmr,
         };
         criteria.validate().map_err(as_option)?;
+        check_enrol_captures(args.enrol_captures).map_err(as_option)?;
         let population = match spec.parse::<usize>() {
-            Ok(n) => Population::synthetic(n, args.pair.sources, args.pair.seed),
+            Ok(n) => Population::synthetic(
+                n,
+                args.pair.sources,
+                args.pair.seed,
+                args.enrol_captures as u32,
+            ),
             Err(_) => Population::from_folder(
                 &pipeline.config().segment,
                 Path::new(spec),
@@ -222,6 +233,7 @@ pub fn run(args: SimulateArgs) -> CliResult {
             &population,
             &settings,
             criteria,
+            args.enrol_captures,
             &progress,
         )
         .map_err(as_option)?;

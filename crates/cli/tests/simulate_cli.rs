@@ -83,9 +83,54 @@ fn population_run_reports_fnmr_per_distance_and_the_range() {
 }
 
 #[test]
+fn a_population_enrolled_with_three_captures_scores_each_probe_against_the_best_of_them() {
+    let run = |n: &str| {
+        json(&[
+            "simulate",
+            "--optics",
+            "traditional",
+            "--population",
+            "4",
+            "--trials",
+            "2",
+            "--distances-in",
+            "19:24:2.5",
+            "--enrol-captures",
+            n,
+            "--format",
+            "json",
+        ])
+    };
+    let (one, three) = (run("1"), run("3"));
+    assert_eq!(three["cameras"][0]["enrol_captures"], 3);
+    let rows = |v: &serde_json::Value| v["cameras"][0]["rows"].as_array().unwrap().clone();
+    for (a, b) in rows(&one).iter().zip(rows(&three).iter()) {
+        // The first of the three templates is the single enrolment's capture, and an identity's score is the best
+        // over its templates: no mean score can fall, and the others' captures raise them.
+        for key in ["genuine_mean", "impostor_mean"] {
+            let (x, y) = (a[key].as_f64().unwrap(), b[key].as_f64().unwrap());
+            assert!(
+                y > x,
+                "{key} at {}: {x} with one template, {y} with three",
+                a["distance_in"]
+            );
+        }
+        assert_eq!(a["genuine_comparisons"], b["genuine_comparisons"]);
+    }
+}
+
+#[test]
 fn bad_simulation_input_is_refused_with_one_line() {
     let dir = scratch("simulate-bad");
     assert_bad_input(&wfiris(&["simulate", "--trials", "0"]), "--trials");
+    assert_bad_input(
+        &wfiris(&["simulate", "--population", "4", "--enrol-captures", "0"]),
+        "--enrol-captures",
+    );
+    assert_bad_input(
+        &wfiris(&["simulate", "--population", "4", "--enrol-captures", "17"]),
+        "--enrol-captures",
+    );
     assert_bad_input(&wfiris(&["simulate", "--population", "1"]), "at least 2");
     assert_bad_input(
         &wfiris(&["simulate", "--population", "4", "--fmr", "0"]),

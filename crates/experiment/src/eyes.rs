@@ -13,6 +13,9 @@ use crate::error::ExperimentError;
 
 /// Most source images per synthetic eye.
 pub const MAX_SOURCES: u32 = 100;
+/// A synthetic eye's enrolment references beyond the first are its images from this number on, clear of the
+/// probes' 1..=[`MAX_SOURCES`].
+pub const ENROLMENT_IMAGE_BASE: u32 = 1000;
 /// Most eyes of a synthetic population.
 pub const MAX_POPULATION: usize = 10_000;
 /// Iris diameters an estimate may assume, mm: well beyond the human range (11.71 ± 0.42 mm; Rüfer, Schröder &
@@ -185,14 +188,26 @@ pub fn image_eye(
 /// One real eye: its first image is the enrolment reference and the probes cycle through the other images of its
 /// session (the paper's rig took its probes in one sitting), or the first image again if it has no others.
 pub fn real_eye(images: Vec<(PathBuf, Scene)>, name: &str, iris_mm: f64) -> (EyeSource, Scene) {
+    let (eye, mut references) = real_eye_references(images, name, iris_mm);
+    (eye, references.swap_remove(0))
+}
+
+/// [`real_eye`] with every enrolment reference it has: the first image, then the images of its other sessions
+/// (never probes), in name order — a multi-capture enrolment draws on them in turn.
+pub fn real_eye_references(
+    images: Vec<(PathBuf, Scene)>,
+    name: &str,
+    iris_mm: f64,
+) -> (EyeSource, Vec<Scene>) {
     let mut own = images;
     let (first_path, first) = own.remove(0);
     let session = session_of(&first_path);
-    let same: Vec<Scene> = own
+    let (same, other): (Vec<_>, Vec<_>) = own
         .into_iter()
-        .filter(|(p, _)| session.is_none() || session_of(p) == session)
-        .map(|(_, s)| s)
-        .collect();
+        .partition(|(p, _)| session.is_none() || session_of(p) == session);
+    let same: Vec<Scene> = same.into_iter().map(|(_, s)| s).collect();
+    let mut references = vec![first.clone()];
+    references.extend(other.into_iter().map(|(_, s)| s));
     let probes = if same.is_empty() {
         vec![first.clone()]
     } else {
@@ -204,7 +219,7 @@ pub fn real_eye(images: Vec<(PathBuf, Scene)>, name: &str, iris_mm: f64) -> (Eye
             scenes: probes,
             iris_diameter_mm: iris_mm,
         },
-        first,
+        references,
     )
 }
 
@@ -247,14 +262,21 @@ pub fn real_pair(
 /// A population: each eye with its enrolment reference, a description, and the images that could not be used.
 #[derive(Debug, Clone)]
 pub struct Population {
-    pub eyes: Vec<(EyeSource, Scene)>,
+    /// Each eye and its enrolment references (at least one; the first is the single-capture enrolment's).
+    pub eyes: Vec<(EyeSource, Vec<Scene>)>,
     pub description: String,
     pub skipped: usize,
 }
 
 impl Population {
-    /// `n` synthetic eyes: persons 1, 2, … both sides.
-    pub fn synthetic(n: usize, sources: u32, seed: u64) -> Result<Self, ExperimentError> {
+    /// `n` synthetic eyes: persons 1, 2, … both sides, each with `references` enrolment references (its image 0,
+    /// then images [`ENROLMENT_IMAGE_BASE`] + 1, + 2, …, never probes).
+    pub fn synthetic(
+        n: usize,
+        sources: u32,
+        seed: u64,
+        references: u32,
+    ) -> Result<Self, ExperimentError> {
         if !(2..=MAX_POPULATION).contains(&n) {
             return Err(ExperimentError::Invalid {
                 field: "population",
@@ -267,7 +289,13 @@ impl Population {
             .map(|i| {
                 let side = if i % 2 == 0 { Side::Left } else { Side::Right };
                 let id = EyeIdentity::new(seed, (i / 2 + 1) as u32, side);
-                synthetic_eye(&id, sources, &cfg)
+                let (eye, first) = synthetic_eye(&id, sources, &cfg);
+                let mut refs = vec![first];
+                refs.extend((1..references.max(1)).map(|k| Scene {
+                    image: wfiris_synth::render(&id, ENROLMENT_IMAGE_BASE + k, &cfg).0,
+                    mm_per_px: 1.0 / cfg.px_per_mm,
+                }));
+                (eye, refs)
             })
             .collect();
         Ok(Self {
@@ -297,7 +325,7 @@ impl Population {
             match load_eye(segment_cfg, folder, iris_mm) {
                 Ok((images, s)) => {
                     skipped += s;
-                    eyes.push(real_eye(images, &name, iris_mm));
+                    eyes.push(real_eye_references(images, &name, iris_mm));
                 }
                 Err(_) => skipped += 1,
             }

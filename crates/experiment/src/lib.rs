@@ -52,6 +52,9 @@ pub use population::{
 };
 pub use progress::Progress;
 pub use quality::QualityRow;
-pub use rig::{enroll, enrolment_capture, trial_seed, AtDistance, Capture, Rig};
+pub use rig::{
+    check_enrol_captures, enroll, enroll_captures, enrolment_capture, enrolment_seed, trial_seed,
+    AtDistance, Capture, Rig, MAX_ENROL_CAPTURES,
+};
 pub use settings::Settings;
 pub use sweep::{depth_of_field, run_camera, run_cameras, run_synthetic, CameraResult, Row};

@@ -14,7 +14,7 @@ use crate::error::ExperimentError;
 use crate::eyes::{EyeSource, Population};
 use crate::metrics::contiguous_range;
 use crate::progress::Progress;
-use crate::rig::{enroll, Rig};
+use crate::rig::{check_enrol_captures, enroll_captures, Rig};
 use crate::settings::Settings;
 use crate::sweep::{mean, round_in};
 
@@ -42,6 +42,8 @@ pub struct PopulationResult {
     pub optics: String,
     pub decode: DecodeMode,
     pub eyes: usize,
+    /// Templates each eye is enrolled with; a probe's score against an eye is the best over them.
+    pub enrol_captures: usize,
     pub fmr: f64,
     /// The largest FNMR allowed inside the range (default 1 %).
     pub max_fnmr: f64,
@@ -83,12 +85,13 @@ impl Criteria {
     }
 }
 
-/// Every eye enrolled (best-focus `traditional`, from `enrolled[i]`), then at every distance `trials` captures of
-/// every eye scored against every enrolment: genuine against its own, impostor against the others.
+/// Every eye enrolled (best-focus `traditional` captures, `enrolled[i]` its templates), then at every distance
+/// `trials` captures of every eye scored against every enrolment — the best over its templates ([`Rig::score_best`]):
+/// genuine against its own, impostor against the others.
 pub fn run_population(
     pipeline: &Pipeline,
     camera: &Camera,
-    enrolled: &[IrisCode],
+    enrolled: &[Vec<IrisCode>],
     eyes: &[EyeSource],
     settings: &Settings,
     criteria: Criteria,
@@ -108,7 +111,7 @@ pub fn run_population(
                 for probe in at.probe_codes(eye, i)? {
                     failed += probe.code.is_none() as usize;
                     for (j, e) in enrolled.iter().enumerate() {
-                        let s = rig.score(&probe.code, e);
+                        let s = rig.score_best(&probe.code, e);
                         if i == j {
                             genuine.push(s);
                         } else {
@@ -146,6 +149,7 @@ pub fn run_population(
         optics: camera.name().to_string(),
         decode: rig.decoder().mode(),
         eyes: eyes.len(),
+        enrol_captures: enrolled.iter().map(Vec::len).max().unwrap_or(0),
         fmr,
         max_fnmr,
         range_in,
@@ -154,17 +158,19 @@ pub fn run_population(
     })
 }
 
-/// Enrols every eye of `population` (on all cores) and runs every camera, reporting after each enrolment and each
-/// distance.
+/// Enrols every eye of `population` with `enrol_captures` templates ([`enroll_captures`], on all cores) and runs
+/// every camera, reporting after each enrolment and each distance.
 pub fn run_population_cameras(
     pipeline: &Pipeline,
     cameras: &[Camera],
     population: &Population,
     settings: &Settings,
     criteria: Criteria,
+    enrol_captures: usize,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Vec<PopulationResult>, ExperimentError> {
     criteria.validate()?;
+    check_enrol_captures(enrol_captures)?;
     let eyes = &population.eyes;
     settings.validate(cameras.len(), eyes.len(), eyes.len())?;
     let total = eyes.len() + cameras.len() * settings.distances_mm.len();
@@ -175,14 +181,10 @@ pub fn run_population_cameras(
     };
     let enrolled = eyes
         .par_iter()
-        .map(|(eye, first)| {
-            let source = EyeSource {
-                scenes: vec![first.clone()],
-                ..eye.clone()
-            };
-            let code = enroll(pipeline, &source, settings);
+        .map(|(eye, references)| {
+            let codes = enroll_captures(pipeline, &eye.name, references, enrol_captures, settings);
             tick("enrolling");
-            code
+            codes
         })
         .collect::<Result<Vec<_>, _>>()?;
     let probes: Vec<EyeSource> = eyes.iter().map(|(e, _)| e.clone()).collect();

@@ -20,13 +20,35 @@ pub fn enrolment_capture(
     reference: &Scene,
     settings: &Settings,
 ) -> Result<GreyImage, ExperimentError> {
+    enrolment_capture_seeded(reference, settings, settings.seed)
+}
+
+/// Most enrolment captures per eye.
+pub const MAX_ENROL_CAPTURES: usize = 16;
+
+/// The noise seed of enrolment capture `k` (from 0): capture 0 has the settings' seed ([`enrolment_capture`]), the
+/// others their own.
+pub fn enrolment_seed(seed: u64, k: usize) -> u64 {
+    if k == 0 {
+        seed
+    } else {
+        seed ^ (k as u64).wrapping_mul(0xA24B_AED4_963E_E407)
+    }
+}
+
+/// [`enrolment_capture`] with the noise of `seed`.
+fn enrolment_capture_seeded(
+    reference: &Scene,
+    settings: &Settings,
+    seed: u64,
+) -> Result<GreyImage, ExperimentError> {
     let camera = Camera::preset("traditional")?;
     let det = settings.detector.for_camera(&camera);
     let engine = capture_engine(&camera, &det)?;
     let d = camera.focus_distance_mm();
     let psf = engine.psf(&camera.pupil_phase(d)?);
     let clean = blur(&camera, &psf, reference, d, &det)?;
-    Ok(det.expose(&clean, camera.f_number(), settings.seed))
+    Ok(det.expose(&clean, camera.f_number(), seed))
 }
 
 /// A raw frame of `det` as recognition reads it: the pedestal taken off ([`subtract_black_level`], as a frame file
@@ -60,6 +82,55 @@ pub fn enroll(
             eye: eye.name.clone(),
             source,
         })
+}
+
+/// An eye's enrolment of `captures` templates (1..=[`MAX_ENROL_CAPTURES`]): best-focus, noisy captures through
+/// `traditional` of its enrolment references in turn (capture k of reference k mod their number, with the noise of
+/// [`enrolment_seed`]), each encoded. Capture 0 is the single-capture enrolment ([`enroll`]'s).
+pub fn enroll_captures(
+    pipeline: &Pipeline,
+    name: &str,
+    references: &[Scene],
+    captures: usize,
+    settings: &Settings,
+) -> Result<Vec<IrisCode>, ExperimentError> {
+    check_enrol_captures(captures)?;
+    if references.is_empty() {
+        return Err(ExperimentError::Invalid {
+            field: "enrolment",
+            reason: format!("eye {name} has no enrolment reference"),
+        });
+    }
+    let traditional = Camera::preset("traditional")?;
+    let det = settings.detector.for_camera(&traditional);
+    (0..captures)
+        .map(|k| {
+            let raw = enrolment_capture_seeded(
+                &references[k % references.len()],
+                settings,
+                enrolment_seed(settings.seed, k),
+            )?;
+            pipeline
+                .encode(&as_read(raw, &det))
+                .map(|e| e.code)
+                .map_err(|source| ExperimentError::Enrolment {
+                    eye: name.to_string(),
+                    source,
+                })
+        })
+        .collect()
+}
+
+/// Checks a number of enrolment captures per eye.
+pub fn check_enrol_captures(captures: usize) -> Result<(), ExperimentError> {
+    if (1..=MAX_ENROL_CAPTURES).contains(&captures) {
+        Ok(())
+    } else {
+        Err(ExperimentError::Invalid {
+            field: "enrol_captures",
+            reason: format!("must be in 1..={MAX_ENROL_CAPTURES}, got {captures}"),
+        })
+    }
 }
 
 /// A camera ready to capture: its detector (the settings', with the camera's ADC), its capture PSF engine and its
@@ -156,6 +227,20 @@ impl<'a> Rig<'a> {
                 quality: None,
             },
         })
+    }
+
+    /// The score of `probe` against an identity enrolled with several templates: the best over them (the gallery's
+    /// fusion rule, `wfiris_gallery::matching::verify`); 0 for a failed capture.
+    pub fn score_best(&self, probe: &Option<IrisCode>, templates: &[IrisCode]) -> f64 {
+        let best = templates
+            .iter()
+            .map(|t| self.score(probe, t))
+            .fold(f64::NEG_INFINITY, f64::max);
+        if best.is_finite() {
+            best
+        } else {
+            0.0
+        }
     }
 
     /// The score of `probe` against `enrolled` (0 for a failed capture or too few common bits).
