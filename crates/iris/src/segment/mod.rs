@@ -4,7 +4,9 @@
 //!
 //! [`segment`] runs the stages in order, one module each: `working` (the scaled images and gradients), `pupil`,
 //! `limbus`, `stats` (the iris annulus' levels), `eyelids`, `noise` (lashes and reflections) and `quality` (with the
-//! acceptance check). They share `gradients` (Sobel, percentiles), `hough`, `operator` (the integro-differential
+//! acceptance check). Coarse to fine: `blur` measures the pupil edge's blur once the pupil is first found, and above
+//! 3 px the pupil and the limbus are searched at that scale — edge points on rays and a robust circle through them
+//! (`contour`), the pupil's radius from the darkness its edge holds — instead of by the sharp-scale circle search. They share `gradients` (Sobel, percentiles), `hough`, `operator` (the integro-differential
 //! operator) and `blob` (the pupil's first estimate); `geometry`, `config` and `segmentation` hold the types.
 //!
 //! [`iso_quality`] measures a frame and its segmentation by ISO/IEC 29794-6:2015 ([`IsoQuality`]), and a
