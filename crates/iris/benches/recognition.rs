@@ -1,6 +1,7 @@
 //! Issue 3's speed figures: segment + normalise + encode one 320×280 image on one core (a synthetic eye, and a
-//! CASIA-IrisV1 image when ../shared is present), and 1:N matching of 2048-bit masked codes, without and with ±8
-//! shifts.
+//! CASIA-IrisV1 image when ../shared is present), the same from the image file (JPEG decoding included, the
+//! "Recognition that generalises" issue's end-to-end figure), and 1:N matching of 2048-bit masked codes, without and
+//! with ±8 shifts.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use wfiris_iris::code::compare_words;
@@ -19,6 +20,9 @@ fn pipeline(c: &mut Criterion) {
     if let Ok(img) = GreyImage::open(&casia) {
         c.bench_function("encode_320x280_casia_001_1_1", |b| {
             b.iter(|| black_box(p.encode(&img).unwrap()))
+        });
+        c.bench_function("file_to_code_casia_001_1_1", |b| {
+            b.iter(|| black_box(p.encode(&GreyImage::open(&casia).unwrap()).unwrap()))
         });
     }
 }
