@@ -77,9 +77,9 @@ fn blurred(
     }
     let limbus = limbus.ok_or_else(faint)?;
     let offset = ((limbus.x - pupil.x).powi(2) + (limbus.y - pupil.y).powi(2)).sqrt();
-    // The limbus holds the pupil with room for an iris, and nearly concentric with it: human pupils sit within
-    // about 0.5 mm of the limbus centre, under a tenth of its radius (Wilson et al., Invest. Ophthalmol. Vis. Sci.
-    // 33:1996, 1992) — a quarter is far beyond that, so a fit off by more found something else.
+    // The limbus holds the pupil with room for an iris, and nearly concentric with it: a pupil is decentred from the
+    // limbus by a few tenths of a millimetre, well under a tenth of its radius; a quarter (≈ 1.5 mm) is far beyond
+    // that, so a fit off by more found something else.
     if offset + pupil.r * 1.3 > limbus.r || offset > 0.25 * limbus.r {
         return Err(IrisError::refused(
             "no limbus (iris boundary) around the pupil",
@@ -163,7 +163,8 @@ fn coarse(
 }
 
 /// The operator at full resolution around `start`, centres ±3 and radii ±4 working px, over 16 sectors of which the
-/// 11 strongest count (occluded sectors drop out). Returns the circle and its step.
+/// 11 strongest count (occluded sectors drop out); for a blurred limbus (where the rays found none) radii ± the
+/// blur too, smoothed at its scale, on the iris' sides only. Returns the circle and its step.
 fn refine(
     work: &Working,
     cfg: &SegmentConfig,
