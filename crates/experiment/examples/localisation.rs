@@ -1,8 +1,9 @@
 //! Segmentation against ground truth through focus: synthetic eyes captured through a camera at each distance,
 //! decoded as the sweep decodes them, the share localised (centres within 3 px, radii within 5 %).
 //!
-//! `cargo run --release -p wfiris-experiment --example localisation -- [CAMERA] [EYES] [FROM:TO:STEP in]`
-//! (defaults: traditional, 12 eyes — the left and right eyes of 6 people, one image each — and 17:27:0.5 in).
+//! `cargo run --release -p wfiris-experiment --example localisation -- [CAMERA] [EYES] [FROM:TO:STEP in] [FIRST_PERSON]`
+//! (defaults: traditional, 12 eyes — the left and right eyes of 6 people from person 1, one image each — and
+//! 17:27:0.5 in; persons 1–6 are the eyes the blur-matched segmentation was developed on).
 //! `VERBOSE=1` prints every capture's circles beside the true ones.
 
 use wfiris_capture::Scene;
@@ -23,6 +24,7 @@ fn main() {
         .split(':')
         .map(|v| v.parse().expect("range"))
         .collect();
+    let first: u32 = args.get(3).map_or(1, |s| s.parse().expect("first person"));
     let steps = ((range[1] - range[0]) / range[2]).round() as usize;
     let distances_mm = (0..=steps)
         .map(|i| (range[0] + range[2] * i as f64) * MM_PER_IN)
@@ -33,7 +35,7 @@ fn main() {
         .map(|i| {
             let id = EyeIdentity::new(
                 settings.seed,
-                1 + i / 2,
+                first + i / 2,
                 if i % 2 == 0 { Side::Left } else { Side::Right },
             );
             let (image, truth) = render(&id, 1 + i % 3, &cfg);
