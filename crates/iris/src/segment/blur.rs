@@ -19,12 +19,7 @@ const DR_PX: f32 = 0.5;
 pub(super) fn edge_sigma_px(img: &GreyImage, pupil: Circle) -> Option<f32> {
     let r_max = 1.8 * pupil.r;
     let n = (r_max / DR_PX) as usize + 1;
-    let dirs: Vec<(f32, f32)> = (0..DIRECTIONS)
-        .map(|i| {
-            let t = (i as f32 + 0.5) / DIRECTIONS as f32 * std::f32::consts::TAU;
-            (t.cos(), t.sin())
-        })
-        .collect();
+    let dirs = full_circle(DIRECTIONS);
     let mut values = Vec::with_capacity(DIRECTIONS);
     let profile: Vec<f32> = (0..n)
         .map(|k| {
@@ -121,7 +116,7 @@ pub(super) fn area_radius_px(
     dirs: &[(f32, f32)],
     level_span_px: f32,
 ) -> Option<f32> {
-    let mean_at = |r: f32| -> Option<f32> {
+    let median_at = |r: f32| -> Option<f32> {
         let mut v: Vec<f32> = dirs
             .iter()
             .filter_map(|&(dx, dy)| img.sample(c.x + r * dx, c.y + r * dy))
@@ -139,7 +134,7 @@ pub(super) fn area_radius_px(
         let n = 4;
         let mut s = 0.0;
         for i in 0..n {
-            s += mean_at(from + (to - from) * (i as f32 + 0.5) / n as f32)?;
+            s += median_at(from + (to - from) * (i as f32 + 0.5) / n as f32)?;
         }
         Some(s / n as f32)
     };
@@ -153,7 +148,7 @@ pub(super) fn area_radius_px(
     let mut acc = 0.0f32;
     for i in 0..n {
         let r = r_a + (i as f32 + 0.5) * dr;
-        let m = ((mean_at(r)? - lo) / (hi - lo)).clamp(0.0, 1.0);
+        let m = ((median_at(r)? - lo) / (hi - lo)).clamp(0.0, 1.0);
         acc += (1.0 - m) * r * dr;
     }
     Some((r_a * r_a + 2.0 * acc).sqrt())
