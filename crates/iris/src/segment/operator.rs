@@ -70,6 +70,8 @@ pub(super) fn integro_differential(
     let mut op = Operator::new(search);
     let step = search.centre_step_px;
     let steps = (search.centre_reach_px / step).round() as isize;
+    // Whole-pixel centre steps move every sample by whole pixels: its bilinear weights are the same at every centre.
+    let taps = (step.fract() == 0.0 && step >= 1.0).then(|| Taps::new(&op, img, start));
     let mut best = (f32::NEG_INFINITY, start);
     for sy in -steps..=steps {
         for sx in -steps..=steps {
@@ -78,7 +80,11 @@ pub(super) fn integro_differential(
             let r_floor = search.enclose.map_or(f32::NEG_INFINITY, |p| {
                 ((cx - p.x).powi(2) + (cy - p.y).powi(2)).sqrt() + 1.3 * p.r
             });
-            op.sample_profiles(img, cx, cy);
+            let shift = (sx * step as isize, sy * step as isize);
+            match &taps {
+                Some(t) if t.inside(shift) => op.sample_taps(img, t, shift),
+                _ => op.sample_profiles(img, cx, cy),
+            }
             op.differentiate();
             if let Some((s, r)) = op.best_radius(r_floor) {
                 if s > best.0 {
@@ -88,6 +94,69 @@ pub(super) fn integro_differential(
         }
     }
     (best.1, best.0)
+}
+
+/// The operator's samples around one centre as pixel offsets and bilinear weights: moved by a whole-pixel centre
+/// shift, a sample keeps its weights and its offset moves by the shift, so the search reads them instead of
+/// recomputing every position (the same values as [`GreyImage::sample`], to rounding).
+struct Taps {
+    /// Per radius k and direction d (index k·dirs + d): the index of the top-left pixel at the start centre.
+    index: Vec<isize>,
+    /// The bilinear weights towards the right and the lower pixel.
+    fx: Vec<f32>,
+    fy: Vec<f32>,
+    /// The extent of the top-left pixels, px: (x_min, x_max, y_min, y_max).
+    extent: (isize, isize, isize, isize),
+    width: isize,
+    height: isize,
+}
+
+impl Taps {
+    /// The samples of `op`'s pattern around `start` in `img`.
+    fn new(op: &Operator, img: &GreyImage, start: Circle) -> Self {
+        let n = op.nr * op.dirs.len();
+        let (mut index, mut fx, mut fy) = (
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        );
+        let width = img.width() as isize;
+        let mut extent = (isize::MAX, isize::MIN, isize::MAX, isize::MIN);
+        for k in 0..op.nr {
+            let r = op.radii_px.0 + k as f32 * op.dr_px;
+            for &(c, s) in &op.dirs {
+                let (x, y) = (start.x + r * c, start.y + r * s);
+                let (x0, y0) = (x.floor(), y.floor());
+                let (ix, iy) = (x0 as isize, y0 as isize);
+                extent = (
+                    extent.0.min(ix),
+                    extent.1.max(ix),
+                    extent.2.min(iy),
+                    extent.3.max(iy),
+                );
+                index.push(iy * width + ix);
+                fx.push(x - x0);
+                fy.push(y - y0);
+            }
+        }
+        Self {
+            index,
+            fx,
+            fy,
+            extent,
+            width,
+            height: img.height() as isize,
+        }
+    }
+
+    /// Whether every sample, moved by `shift` px, has its four pixels inside the image.
+    fn inside(&self, shift: (isize, isize)) -> bool {
+        let (x0, x1, y0, y1) = self.extent;
+        x0 + shift.0 >= 0
+            && x1 + shift.0 + 1 < self.width
+            && y0 + shift.1 >= 0
+            && y1 + shift.1 + 1 < self.height
+    }
 }
 
 /// The operator's sampling pattern and its buffers, reused over the centres searched.
@@ -183,6 +252,39 @@ impl Operator {
         }
     }
 
+    /// [`Operator::sample_profiles`] around the start centre of `taps` moved by `shift` px, every sample inside the
+    /// image ([`Taps::inside`]).
+    fn sample_taps(&mut self, img: &GreyImage, taps: &Taps, shift: (isize, isize)) {
+        let (nr, dirs) = (self.nr, self.dirs.len());
+        let data = img.data();
+        let w = taps.width as usize;
+        let offset = shift.1 * taps.width + shift.0;
+        let sectors = self.sums.len();
+        for k in 0..nr {
+            let row = k * dirs;
+            let mut d = 0;
+            for sec in 0..sectors {
+                let (mut sum, mut n) = (0.0f32, 0u32);
+                while d < dirs && self.sector_of[d] == sec {
+                    let t = row + d;
+                    let i = (taps.index[t] + offset) as usize;
+                    let (top_row, bottom_row) = (&data[i..i + 2], &data[i + w..i + w + 2]);
+                    let fx = taps.fx[t];
+                    let top = top_row[0] + (top_row[1] - top_row[0]) * fx;
+                    let bottom = bottom_row[0] + (bottom_row[1] - bottom_row[0]) * fx;
+                    sum += top + (bottom - top) * taps.fy[t];
+                    n += 1;
+                    d += 1;
+                }
+                self.profile[sec * nr + k] = if n as f32 >= 0.9 * self.per_sector {
+                    sum / n as f32
+                } else {
+                    f32::NAN
+                };
+            }
+        }
+    }
+
     /// The Gaussian-smoothed radial derivative of every sector's profile, away from the ends of the radius range.
     fn differentiate(&mut self) {
         let Self {
@@ -236,5 +338,114 @@ impl Operator {
             }
         }
         best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A smooth, non-symmetric test image: every bilinear weight matters.
+    fn texture(w: usize, h: usize) -> GreyImage {
+        let data = (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as f32, (i / w) as f32);
+                0.5 + 0.3 * (0.37 * x + 0.11 * y).sin() * (0.23 * y - 0.05 * x).cos()
+            })
+            .collect();
+        GreyImage::new(w, h, data).unwrap()
+    }
+
+    fn search(sectors: usize, keep: usize) -> CircleSearch {
+        CircleSearch {
+            centre_reach_px: 3.0,
+            centre_step_px: 1.0,
+            radii_px: (20.0, 31.0),
+            arcs: Arcs::Full,
+            enclose: None,
+            directions: 100,
+            dr_px: 0.5,
+            smoothing_px: 1.0,
+            sectors,
+            keep,
+        }
+    }
+
+    #[test]
+    fn the_precomputed_samples_equal_bilinear_sampling_at_every_shift() {
+        let img = texture(90, 80);
+        let start = Circle {
+            x: 44.3,
+            y: 39.7,
+            r: 25.0,
+        };
+        for (sectors, keep) in [(1, 1), (16, 11), (7, 3)] {
+            let mut op = Operator::new(&search(sectors, keep));
+            let taps = Taps::new(&op, &img, start);
+            for shift in [(0, 0), (3, -2), (-3, 3)] {
+                assert!(taps.inside(shift));
+                op.sample_taps(&img, &taps, shift);
+                let fast = op.profile.clone();
+                op.sample_profiles(&img, start.x + shift.0 as f32, start.y + shift.1 as f32);
+                for (a, b) in fast.iter().zip(&op.profile) {
+                    assert!((a - b).abs() < 1e-5, "{a} against {b}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn samples_that_would_leave_the_image_are_not_taken_from_the_taps() {
+        let img = texture(60, 60);
+        let op = Operator::new(&search(1, 1));
+        let taps = Taps::new(
+            &op,
+            &img,
+            Circle {
+                x: 30.0,
+                y: 30.0,
+                r: 25.0,
+            },
+        );
+        // Radii up to 31 px around (30, 30): inside 60 × 60 only without a shift.
+        assert!(!taps.inside((0, 0)));
+        let img = texture(70, 70);
+        let taps = Taps::new(
+            &op,
+            &img,
+            Circle {
+                x: 35.0,
+                y: 35.0,
+                r: 25.0,
+            },
+        );
+        assert!(taps.inside((0, 0)) && taps.inside((1, 1)) && !taps.inside((4, 0)));
+    }
+
+    #[test]
+    fn finds_a_dark_disk_near_the_edge_and_in_the_middle() {
+        for (cx, cy) in [(60.4, 55.2), (30.6, 29.0)] {
+            let (w, h) = (120, 110);
+            let data = (0..w * h)
+                .map(|i| {
+                    let (x, y) = ((i % w) as f32 - cx, (i / w) as f32 - cy);
+                    if (x * x + y * y).sqrt() < 24.5 {
+                        0.1
+                    } else {
+                        0.7
+                    }
+                })
+                .collect();
+            let img = GreyImage::new(w, h, data).unwrap().blurred(1.0);
+            let start = Circle {
+                x: cx.round() + 2.0,
+                y: cy.round() - 1.0,
+                r: 26.0,
+            };
+            let (c, step) = integro_differential(&img, start, &search(16, 11));
+            assert!(step > 0.1, "step {step}");
+            assert!((c.x - cx).abs() <= 1.0 && (c.y - cy).abs() <= 1.0, "{c:?}");
+            assert!((c.r - 24.5).abs() <= 1.0, "{c:?}");
+        }
     }
 }
