@@ -90,6 +90,11 @@ impl Accumulator {
         let (ax, ay) = b.around;
         let (window, r_min) = (b.centre_window_px, b.radii_px.0);
         let reach = b.radii_px.1 + window;
+        // Cell (ix, iy) holds centres within half a cell of (ix − win, iy − win): offsets from `around` in
+        // [−win − ½, win + ½).
+        let half_cells = b.win as f32 + 0.5;
+        let reach_cells = half_cells + 1.0;
+        let inv_r: Vec<f32> = (0..b.nr).map(|k| 1.0 / b.radius_px(k).max(1.0)).collect();
         let x0 = (ax - reach).floor().max(1.0) as usize;
         let x1 = ((ax + reach).ceil() as usize).min(grad.w - 2);
         let y0 = (ay - reach).floor().max(1.0) as usize;
@@ -105,24 +110,33 @@ impl Accumulator {
                 if !accept(x as f32, y as f32, ux, uy) {
                     continue;
                 }
-                // Only radii within the centre window's reach of this pixel's distance can vote inside the window.
-                let dist = ((x as f32 - ax).powi(2) + (y as f32 - ay).powi(2)).sqrt();
-                let k0 = (((dist - 1.5 * window - r_min) / b.r_step_px)
-                    .floor()
-                    .max(0.0)) as usize;
-                let k1 =
-                    ((((dist + 1.5 * window - r_min) / b.r_step_px).ceil()) as usize + 1).min(b.nr);
-                for k in k0..k1 {
+                // Only radii whose centre p − r·ĝ falls inside the centre window can vote: the radius interval where
+                // the line crosses the window (half a cell wider, and one more px for rounding, than the cells).
+                let (px, py) = (x as f32 - ax, y as f32 - ay);
+                let Some((r_lo, r_hi)) = crossing(px, ux, reach_cells).and_then(|(lo, hi)| {
+                    let (lo2, hi2) = crossing(py, uy, reach_cells)?;
+                    Some((lo.max(lo2), hi.min(hi2)))
+                }) else {
+                    continue;
+                };
+                // And radii within 1.5 windows of this pixel's distance.
+                let dist = (px * px + py * py).sqrt();
+                let (r_lo, r_hi) = (r_lo.max(dist - 1.5 * window), r_hi.min(dist + 1.5 * window));
+                let k0 = ((r_lo - r_min) / b.r_step_px).floor().max(0.0) as usize;
+                let k1 = (((r_hi - r_min) / b.r_step_px).ceil().max(-1.0) + 1.0) as usize;
+                for k in k0..k1.min(b.nr) {
                     let r = b.radius_px(k);
-                    let cx = x as f32 - r * ux - ax;
-                    let cy = y as f32 - r * uy - ay;
-                    let (ix, iy) = (cx.round() as isize + b.win, cy.round() as isize + b.win);
-                    let side = b.side as isize;
-                    if ix < 0 || iy < 0 || ix >= side || iy >= side {
+                    // The nearest cell, rounding halves up (cells ≥ 0 here, so truncation is the floor).
+                    let (fx, fy) = (px - r * ux + half_cells, py - r * uy + half_cells);
+                    if fx < 0.0 || fy < 0.0 {
+                        continue;
+                    }
+                    let (ix, iy) = (fx as i32 as usize, fy as i32 as usize);
+                    if ix >= b.side || iy >= b.side {
                         continue;
                     }
                     // Normalise by r so that large circles do not win by their length alone.
-                    votes[b.idx(ix as usize, iy as usize, k)] += m / r.max(1.0);
+                    votes[b.idx(ix, iy, k)] += m * inv_r[k];
                 }
             }
         }
@@ -179,5 +193,108 @@ impl Accumulator {
             },
             best.0,
         ))
+    }
+}
+
+/// The radii r for which the offset p − r·u lies within ±`half_width`: an interval, everything when u = 0 and p is
+/// within reach, `None` when it never is.
+fn crossing(p: f32, u: f32, half_width: f32) -> Option<(f32, f32)> {
+    if u.abs() < 1e-6 {
+        return (p.abs() <= half_width).then_some((f32::NEG_INFINITY, f32::INFINITY));
+    }
+    let (a, b) = ((p - half_width) / u, (p + half_width) / u);
+    Some((a.min(b), a.max(b)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::gradients::sobel;
+    use super::*;
+    use wfiris_image::GreyImage;
+
+    /// A dark disk of radius `r` at (cx, cy) on a textured background, blurred like the working image.
+    fn disk(w: usize, h: usize, (cx, cy, r): (f32, f32, f32)) -> GreyImage {
+        let data = (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as f32, (i / w) as f32);
+                let inside = ((x - cx).powi(2) + (y - cy).powi(2)).sqrt() < r;
+                let texture = 0.1 * (0.9 * x + 0.4 * y).sin() * (0.7 * y).cos();
+                if inside {
+                    0.1
+                } else {
+                    0.6 + texture
+                }
+            })
+            .collect();
+        GreyImage::new(w, h, data).unwrap().blurred(1.5)
+    }
+
+    /// Every edge pixel votes at every radius, the cell checked afterwards: what the clipped loop must equal.
+    fn brute_force(acc: &mut Accumulator, grad: &Gradients, edge_threshold: f32) {
+        let b = acc.bins;
+        for y in 1..grad.h - 1 {
+            for x in 1..grad.w - 1 {
+                let i = y * grad.w + x;
+                let m = grad.mag[i];
+                if m < edge_threshold {
+                    continue;
+                }
+                let (ux, uy) = (grad.gx[i] / m, grad.gy[i] / m);
+                let (px, py) = (x as f32 - b.around.0, y as f32 - b.around.1);
+                let dist = (px * px + py * py).sqrt();
+                for k in 0..b.nr {
+                    let r = b.radius_px(k);
+                    if (r - dist).abs() > 1.5 * b.centre_window_px + b.r_step_px {
+                        continue;
+                    }
+                    let (fx, fy) = (
+                        px - r * ux + b.win as f32 + 0.5,
+                        py - r * uy + b.win as f32 + 0.5,
+                    );
+                    if fx < 0.0 || fy < 0.0 || fx as usize >= b.side || fy as usize >= b.side {
+                        continue;
+                    }
+                    acc.votes[b.idx(fx as usize, fy as usize, k)] += m / r.max(1.0);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_clipped_votes_equal_voting_at_every_radius() {
+        let img = disk(120, 100, (57.3, 48.6, 21.0));
+        let grad = sobel(&img);
+        let threshold = grad.edge_threshold();
+        for (around, window) in [((60.0, 50.0), 6.0), ((52.0, 45.0), 9.5)] {
+            let mut clipped = Accumulator::new(around, window, (12.0, 34.0));
+            clipped.vote(&grad, threshold, |_, _, _, _| true);
+            let mut all = Accumulator::new(around, window, (12.0, 34.0));
+            brute_force(&mut all, &grad, threshold);
+            let total: f32 = all.votes.iter().sum();
+            assert!(total > 0.0);
+            for (a, b) in clipped.votes.iter().zip(&all.votes) {
+                assert!((a - b).abs() <= 1e-4 * total, "{a} against {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn finds_a_blurred_disk() {
+        let img = disk(120, 100, (57.3, 48.6, 21.0));
+        let grad = sobel(&img);
+        let (c, _) = hough(
+            &grad,
+            (61.0, 45.0),
+            8.0,
+            (12.0, 34.0),
+            grad.edge_threshold(),
+            |_, _, _, _| true,
+        )
+        .unwrap();
+        assert!(
+            (c.x - 57.3).abs() <= 1.0 && (c.y - 48.6).abs() <= 1.0,
+            "{c:?}"
+        );
+        assert!((c.r - 21.0).abs() <= 1.5, "{c:?}");
     }
 }

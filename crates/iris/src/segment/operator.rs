@@ -82,8 +82,8 @@ pub(super) fn integro_differential(
             });
             let shift = (sx * step as isize, sy * step as isize);
             match &taps {
-                Some(t) if t.inside(shift) => op.sample_taps(img, t, shift),
-                _ => op.sample_profiles(img, cx, cy),
+                Some(t) => op.sample_taps(img, t, shift),
+                None => op.sample_profiles(img, cx, cy),
             }
             op.differentiate();
             if let Some((s, r)) = op.best_radius(r_floor) {
@@ -102,6 +102,9 @@ pub(super) fn integro_differential(
 struct Taps {
     /// Per radius k and direction d (index k·dirs + d): the index of the top-left pixel at the start centre.
     index: Vec<isize>,
+    /// That pixel's column and row.
+    column: Vec<i32>,
+    row: Vec<i32>,
     /// The bilinear weights towards the right and the lower pixel.
     fx: Vec<f32>,
     fy: Vec<f32>,
@@ -115,7 +118,9 @@ impl Taps {
     /// The samples of `op`'s pattern around `start` in `img`.
     fn new(op: &Operator, img: &GreyImage, start: Circle) -> Self {
         let n = op.nr * op.dirs.len();
-        let (mut index, mut fx, mut fy) = (
+        let (mut index, mut column, mut row, mut fx, mut fy) = (
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
             Vec::with_capacity(n),
             Vec::with_capacity(n),
             Vec::with_capacity(n),
@@ -135,12 +140,16 @@ impl Taps {
                     extent.3.max(iy),
                 );
                 index.push(iy * width + ix);
+                column.push(ix as i32);
+                row.push(iy as i32);
                 fx.push(x - x0);
                 fy.push(y - y0);
             }
         }
         Self {
             index,
+            column,
+            row,
             fx,
             fy,
             extent,
@@ -252,13 +261,19 @@ impl Operator {
         }
     }
 
-    /// [`Operator::sample_profiles`] around the start centre of `taps` moved by `shift` px, every sample inside the
-    /// image ([`Taps::inside`]).
+    /// [`Operator::sample_profiles`] around the start centre of `taps` moved by `shift` px: samples whose pixels
+    /// leave the image are dropped, as there (checked one by one only when the pattern does not fit).
     fn sample_taps(&mut self, img: &GreyImage, taps: &Taps, shift: (isize, isize)) {
         let (nr, dirs) = (self.nr, self.dirs.len());
         let data = img.data();
         let w = taps.width as usize;
         let offset = shift.1 * taps.width + shift.0;
+        let check = !taps.inside(shift);
+        // Top-left pixels (at the start centre) whose 2 × 2 block, moved by the shift, lies inside the image.
+        let (columns, rows) = (
+            (-shift.0) as i32..(taps.width - 1 - shift.0) as i32,
+            (-shift.1) as i32..(taps.height - 1 - shift.1) as i32,
+        );
         let sectors = self.sums.len();
         for k in 0..nr {
             let row = k * dirs;
@@ -267,6 +282,11 @@ impl Operator {
                 let (mut sum, mut n) = (0.0f32, 0u32);
                 while d < dirs && self.sector_of[d] == sec {
                     let t = row + d;
+                    d += 1;
+                    if check && !(columns.contains(&taps.column[t]) && rows.contains(&taps.row[t]))
+                    {
+                        continue;
+                    }
                     let i = (taps.index[t] + offset) as usize;
                     let (top_row, bottom_row) = (&data[i..i + 2], &data[i + w..i + w + 2]);
                     let fx = taps.fx[t];
@@ -274,7 +294,6 @@ impl Operator {
                     let bottom = bottom_row[0] + (bottom_row[1] - bottom_row[0]) * fx;
                     sum += top + (bottom - top) * taps.fy[t];
                     n += 1;
-                    d += 1;
                 }
                 self.profile[sec * nr + k] = if n as f32 >= 0.9 * self.per_sector {
                     sum / n as f32
@@ -382,14 +401,21 @@ mod tests {
         for (sectors, keep) in [(1, 1), (16, 11), (7, 3)] {
             let mut op = Operator::new(&search(sectors, keep));
             let taps = Taps::new(&op, &img, start);
-            for shift in [(0, 0), (3, -2), (-3, 3)] {
-                assert!(taps.inside(shift));
+            for shift in [(0, 0), (3, -2), (-3, 3), (-25, 0), (0, 20), (22, -20)] {
                 op.sample_taps(&img, &taps, shift);
                 let fast = op.profile.clone();
                 op.sample_profiles(&img, start.x + shift.0 as f32, start.y + shift.1 as f32);
+                let mut dropped = 0;
                 for (a, b) in fast.iter().zip(&op.profile) {
-                    assert!((a - b).abs() < 1e-5, "{a} against {b}");
+                    dropped += usize::from(b.is_nan());
+                    assert!(
+                        (a - b).abs() < 1e-5 || (a.is_nan() && b.is_nan()),
+                        "{a} against {b}"
+                    );
                 }
+                // Only shifts that leave the image drop sectors' radii, and the far ones do.
+                assert!(dropped == 0 || !taps.inside(shift));
+                assert!(dropped > 0 || shift.0.abs().max(shift.1.abs()) < 20);
             }
         }
     }
