@@ -101,6 +101,12 @@ fn run(cli: Cli) -> CliResult<Decision> {
     }
 }
 
+/// mimalloc instead of the system allocator: the pipeline allocates and frees image-sized buffers for every eye, and
+/// glibc's returns those pages to the kernel and faults them in again each time (≈ 10 % of one core's time in
+/// `evaluate`, docs/benchmarks.md).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,

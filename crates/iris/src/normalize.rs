@@ -63,15 +63,25 @@ pub fn normalize(img: &GreyImage, seg: &Segmentation, cfg: &NormalizeConfig) -> 
     let mut values = vec![0.0f32; na * nr];
     let mut valid = vec![false; na * nr];
     let (r0, r1) = cfg.radial_range;
-    for j in 0..na {
-        let t = std::f32::consts::TAU * j as f32 / na as f32;
-        let (c, s) = (t.cos(), t.sin());
-        for i in 0..nr {
-            let r = r0 + (r1 - r0) * i as f32 / (nr - 1) as f32;
+    let directions: Vec<(f32, f32)> = (0..na)
+        .map(|j| {
+            let t = std::f32::consts::TAU * j as f32 / na as f32;
+            (t.cos(), t.sin())
+        })
+        .collect();
+    // Row by row, so that both outputs are written in order.
+    for i in 0..nr {
+        let r = r0 + (r1 - r0) * i as f32 / (nr - 1) as f32;
+        let row = i * na..(i + 1) * na;
+        for ((&(c, s), v), ok) in directions
+            .iter()
+            .zip(&mut values[row.clone()])
+            .zip(&mut valid[row])
+        {
             let (x, y) = rubber_sheet_point(seg.pupil, seg.limbus, c, s, r);
-            if let Some(v) = img.sample(x, y) {
-                values[i * na + j] = v;
-                valid[i * na + j] = seg.usable(x, y);
+            if let Some(sample) = img.sample(x, y) {
+                *v = sample;
+                *ok = seg.usable(x, y);
             }
         }
     }

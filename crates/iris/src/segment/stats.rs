@@ -40,13 +40,13 @@ impl IrisStats {
                 pupil_vals.push(v);
             }
         }
-        let median = percentile(&mut iris_vals.clone(), 0.5);
-        let mut dev: Vec<f32> = iris_vals.iter().map(|v| (v - median).abs()).collect();
+        let median = percentile(&iris_vals, 0.5);
+        let dev: Vec<f32> = iris_vals.iter().map(|v| (v - median).abs()).collect();
         Self {
             median,
-            sigma: (1.4826 * percentile(&mut dev, 0.5)).max(0.01),
-            texture_step: percentile(&mut steps, 0.5),
-            pupil_level: percentile(&mut pupil_vals, 0.5),
+            sigma: (1.4826 * percentile(&dev, 0.5)).max(0.01),
+            texture_step: percentile(&steps, 0.5),
+            pupil_level: percentile(&pupil_vals, 0.5),
         }
     }
 }

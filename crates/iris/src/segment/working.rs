@@ -14,8 +14,8 @@ pub(super) fn check_input(img: &GreyImage) -> Result<()> {
             "image is too small ({w}×{h} px)"
         )));
     }
-    let mut sample: Vec<f32> = img.data().iter().step_by(7).copied().collect();
-    let (p05, p95) = (percentile(&mut sample, 0.05), percentile(&mut sample, 0.95));
+    let sample: Vec<f32> = img.data().iter().step_by(7).copied().collect();
+    let (p05, p95) = (percentile(&sample, 0.05), percentile(&sample, 0.95));
     if p95 - p05 < 0.02 {
         return Err(IrisError::refused("blank image (no contrast)"));
     }
