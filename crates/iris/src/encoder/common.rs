@@ -138,15 +138,21 @@ pub(crate) fn valid_fraction_map(texture: &Texture, r0: usize, r1: usize, half: 
         }
     }
     let rows = (r1.min(texture.radial) - r0).max(1) as f32;
-    let width = (2 * half + 1) as f32;
-    (0..n)
-        .map(|j| {
-            let s: u32 = (0..=2 * half)
-                .map(|d| col_counts[(j + n + d - half) % n])
-                .sum();
-            s as f32 / (rows * width)
-        })
-        .collect()
+    let width = 2 * half + 1;
+    let scale = 1.0 / (rows * width as f32);
+    // A sliding window over the columns, wrapping around: each step adds the column entering it and drops the one
+    // leaving it (a window wider than the ring counts columns more than once, as the direct sum does).
+    let col = |k: usize| col_counts[k % n];
+    let mut s: u32 = (0..width).map(|d| col(d + n * (half / n + 1) - half)).sum();
+    let mut out = Vec::with_capacity(n);
+    for j in 0..n {
+        if j > 0 {
+            let base = j + n * (half / n + 1);
+            s = s + col(base + half) - col(base - half - 1);
+        }
+        out.push(s as f32 * scale);
+    }
+    out
 }
 
 /// The value below which the weakest `fraction` of `values` lie.
@@ -223,6 +229,40 @@ pub(crate) fn quadrant_bits(
             let ok = valid(f);
             code.set(first_row + r, c, 0, z.re > 0.0, ok && z.re.abs() > tre);
             code.set(first_row + r, c, 1, z.im > 0.0, ok && z.im.abs() > tim);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sliding_valid_fraction_equals_the_direct_window_sum() {
+        let (angular, radial) = (37, 6);
+        let valid: Vec<bool> = (0..angular * radial)
+            .map(|i| (i * 7 + i / 5) % 3 != 0)
+            .collect();
+        let texture = Texture {
+            angular,
+            radial,
+            values: vec![0.0; angular * radial],
+            valid,
+        };
+        for (r0, r1, half) in [(0, 6, 0), (1, 4, 3), (2, 9, 18), (0, 2, 36)] {
+            let map = valid_fraction_map(&texture, r0, r1, half);
+            let rows = r1.min(radial) - r0;
+            for (j, &got) in map.iter().enumerate() {
+                let mut count = 0;
+                for d in 0..=2 * half {
+                    let col = (j + 2 * angular + d - half) % angular;
+                    for row in r0..r1.min(radial) {
+                        count += usize::from(texture.valid[row * angular + col]);
+                    }
+                }
+                let want = count as f32 / (rows * (2 * half + 1)) as f32;
+                assert!((got - want).abs() < 1e-6, "j {j}: {got} against {want}");
+            }
         }
     }
 }

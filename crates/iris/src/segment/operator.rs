@@ -100,27 +100,31 @@ pub(super) fn integro_differential(
 /// shift, a sample keeps its weights and its offset moves by the shift, so the search reads them instead of
 /// recomputing every position (the same values as [`GreyImage::sample`], to rounding).
 struct Taps {
-    /// Per radius k and direction d (index k·dirs + d): the index of the top-left pixel at the start centre.
-    index: Vec<isize>,
-    /// That pixel's column and row.
+    /// Per radius k and direction d (index k·dirs + d).
+    taps: Vec<Tap>,
+    /// The top-left pixel's column and row, per tap.
     column: Vec<i32>,
     row: Vec<i32>,
-    /// The bilinear weights towards the right and the lower pixel.
-    fx: Vec<f32>,
-    fy: Vec<f32>,
     /// The extent of the top-left pixels, px: (x_min, x_max, y_min, y_max).
     extent: (isize, isize, isize, isize),
     width: isize,
     height: isize,
 }
 
+/// One sample: the index of its top-left pixel at the start centre, and the bilinear weights towards the right and the
+/// lower pixel.
+#[derive(Clone, Copy)]
+struct Tap {
+    index: isize,
+    fx: f32,
+    fy: f32,
+}
+
 impl Taps {
     /// The samples of `op`'s pattern around `start` in `img`.
     fn new(op: &Operator, img: &GreyImage, start: Circle) -> Self {
         let n = op.nr * op.dirs.len();
-        let (mut index, mut column, mut row, mut fx, mut fy) = (
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
+        let (mut taps, mut column, mut row) = (
             Vec::with_capacity(n),
             Vec::with_capacity(n),
             Vec::with_capacity(n),
@@ -139,19 +143,19 @@ impl Taps {
                     extent.2.min(iy),
                     extent.3.max(iy),
                 );
-                index.push(iy * width + ix);
+                taps.push(Tap {
+                    index: iy * width + ix,
+                    fx: x - x0,
+                    fy: y - y0,
+                });
                 column.push(ix as i32);
                 row.push(iy as i32);
-                fx.push(x - x0);
-                fy.push(y - y0);
             }
         }
         Self {
-            index,
+            taps,
             column,
             row,
-            fx,
-            fy,
             extent,
             width,
             height: img.height() as isize,
@@ -176,6 +180,8 @@ struct Operator {
     nr: usize,
     dirs: Vec<(f32, f32)>,
     sector_of: Vec<usize>,
+    /// The directions of each sector, a contiguous range.
+    sector_dirs: Vec<std::ops::Range<usize>>,
     /// Directions per sector (fractional when they do not divide evenly).
     per_sector: f32,
     keep: usize,
@@ -201,6 +207,13 @@ impl Operator {
         let keep = search.keep.clamp(1, sectors);
         let sector_of: Vec<usize> = (0..dirs.len()).map(|i| i * sectors / dirs.len()).collect();
         let per_sector = dirs.len() as f32 / sectors as f32;
+        let sector_dirs = (0..sectors)
+            .map(|sec| {
+                let first = sector_of.iter().position(|&s| s == sec).unwrap_or(0);
+                let count = sector_of.iter().filter(|&&s| s == sec).count();
+                first..first + count
+            })
+            .collect();
         let nr = ((radii.1 - radii.0) / dr).ceil().max(3.0) as usize + 1;
         let sigma = search.smoothing_px / dr; // in radius samples
         let half = (2.0 * sigma).ceil().max(4.0) as isize;
@@ -214,6 +227,7 @@ impl Operator {
             nr,
             dirs,
             sector_of,
+            sector_dirs,
             per_sector,
             keep,
             half: half as usize,
@@ -274,27 +288,40 @@ impl Operator {
             (-shift.0) as i32..(taps.width - 1 - shift.0) as i32,
             (-shift.1) as i32..(taps.height - 1 - shift.1) as i32,
         );
-        let sectors = self.sums.len();
         for k in 0..nr {
-            let row = k * dirs;
-            let mut d = 0;
-            for sec in 0..sectors {
-                let (mut sum, mut n) = (0.0f32, 0u32);
-                while d < dirs && self.sector_of[d] == sec {
-                    let t = row + d;
-                    d += 1;
-                    if check && !(columns.contains(&taps.column[t]) && rows.contains(&taps.row[t]))
-                    {
-                        continue;
+            let row = &taps.taps[k * dirs..(k + 1) * dirs];
+            for (sec, range) in self.sector_dirs.iter().enumerate() {
+                let sector = &row[range.clone()];
+                let (sum, n) = if check {
+                    let first = k * dirs + range.start;
+                    let inside = |t: &usize| {
+                        columns.contains(&taps.column[first + t])
+                            && rows.contains(&taps.row[first + t])
+                    };
+                    (0..sector.len())
+                        .filter(inside)
+                        .fold((0.0f32, 0u32), |(sum, n), t| {
+                            (sum + bilinear(data, w, sector[t], offset), n + 1)
+                        })
+                } else {
+                    // Four partial sums: the additions do not wait on each other.
+                    let mut sums = [0.0f32; 4];
+                    let mut chunks = sector.chunks_exact(4);
+                    for chunk in &mut chunks {
+                        for (acc, &tap) in sums.iter_mut().zip(chunk) {
+                            *acc += bilinear(data, w, tap, offset);
+                        }
                     }
-                    let i = (taps.index[t] + offset) as usize;
-                    let (top_row, bottom_row) = (&data[i..i + 2], &data[i + w..i + w + 2]);
-                    let fx = taps.fx[t];
-                    let top = top_row[0] + (top_row[1] - top_row[0]) * fx;
-                    let bottom = bottom_row[0] + (bottom_row[1] - bottom_row[0]) * fx;
-                    sum += top + (bottom - top) * taps.fy[t];
-                    n += 1;
-                }
+                    let rest: f32 = chunks
+                        .remainder()
+                        .iter()
+                        .map(|&tap| bilinear(data, w, tap, offset))
+                        .sum();
+                    (
+                        (sums[0] + sums[1]) + (sums[2] + sums[3]) + rest,
+                        sector.len() as u32,
+                    )
+                };
                 self.profile[sec * nr + k] = if n as f32 >= 0.9 * self.per_sector {
                     sum / n as f32
                 } else {
@@ -358,6 +385,16 @@ impl Operator {
         }
         best
     }
+}
+
+/// The bilinear sample of `tap` moved by `offset` pixels in `data`, rows of `w`.
+#[inline(always)]
+fn bilinear(data: &[f32], w: usize, tap: Tap, offset: isize) -> f32 {
+    let i = (tap.index + offset) as usize;
+    let (top, bottom) = (&data[i..i + 2], &data[i + w..i + w + 2]);
+    let t = top[0] + (top[1] - top[0]) * tap.fx;
+    let b = bottom[0] + (bottom[1] - bottom[0]) * tap.fx;
+    t + (b - t) * tap.fy
 }
 
 #[cfg(test)]
