@@ -8,6 +8,10 @@ use wfiris_iris::code::compare_words;
 use wfiris_iris::{GreyImage, IrisCode, IrisConfig, MatchConfig, Pipeline, Probe};
 use wfiris_synth::{render, EyeIdentity, SceneConfig, Side};
 
+/// The CLI's allocator, so that the figures are what `wfiris` runs.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn pipeline(c: &mut Criterion) {
     let p = Pipeline::new(IrisConfig::default()).unwrap();
     let scene = SceneConfig::default();
