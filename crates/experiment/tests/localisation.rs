@@ -50,8 +50,22 @@ fn defocused_eyes_through_the_plain_lens_are_localised_not_refused() {
     // Best focus is 21.5 in. At 20 and 23 in the pupil's edge is blurred by σ ≈ 6 px (W020 ≈ 4 waves): the circle
     // search at the sharp scale refused or misplaced the limbus by up to 12 px there; at 19.5 and 24 in (σ ≈ 8–9 px)
     // it refused every capture.
-    let rows = run("traditional", &[19.5, 20.0, 23.0, 24.0], (18.0, 28.0));
-    for (d, at_least) in [(20.0, 11), (23.0, 11), (19.5, 9), (24.0, 9)] {
+    // Near the ends of the range (σ ≈ 12–13 px) both blurred lids cross the limbus: with rays all round it
+    // its centre was pulled 4–9 px vertically (8 of 12 localised at 18.5 and at 25.0 in); the iris' sides alone
+    // hold it.
+    let rows = run(
+        "traditional",
+        &[18.5, 19.5, 20.0, 23.0, 24.0, 25.0],
+        (18.0, 28.0),
+    );
+    for (d, at_least) in [
+        (20.0, 11),
+        (23.0, 11),
+        (19.5, 11),
+        (24.0, 11),
+        (18.5, 11),
+        (25.0, 10),
+    ] {
         let n = localised(&rows, d);
         assert!(n >= at_least, "{d} in: {n} of 12 localised");
     }

@@ -44,9 +44,10 @@ pub(super) fn find(
     Ok(limbus)
 }
 
-/// A blurred limbus: edge points on rays from the pupil centre, found with the blur's smoothing beyond the pupil's
-/// blurred edge, and the circle most of them lie on ([`fit_circle_robust`]: where a blurred eyelid covers the
-/// boundary its rays find the lid, inside the circle, and drop out); then the rays again from the fitted centre.
+/// A blurred limbus: edge points on the iris' sides ([`lateral_rays`]) from the pupil centre, found with the blur's
+/// smoothing beyond the pupil's blurred edge, and the circle most of them lie on ([`fit_circle_robust`]: where a
+/// blurred eyelid still covers the boundary its rays find the lid, inside the circle, and drop out); then the rays
+/// again from the fitted centre.
 fn blurred(
     work: &Working,
     pupil: Circle,
@@ -54,7 +55,7 @@ fn blurred(
     blur_px: f32,
     scale: SearchScale,
 ) -> Result<Circle> {
-    let dirs = full_circle(120);
+    let dirs = lateral_rays();
     let radii = (radii_full.0.max(pupil.r + 2.0 * blur_px), radii_full.1);
     if radii.1 <= radii.0 {
         return Err(IrisError::refused(
@@ -86,6 +87,28 @@ fn blurred(
         ));
     }
     Ok(limbus)
+}
+
+/// How far from horizontal the blurred limbus' rays reach below the centre and above it, degrees. Where a blurred lid
+/// crosses the limbus its edge merges with the limbus' over a blur's width, so the rays near the crossing find edges
+/// that are displaced without being outliers and pull the centre vertically; the upper lid covers more of the iris
+/// than the lower one, hence the smaller reach above (the operator's lateral arcs are asymmetric the same way).
+/// Chosen on synthetic persons 1–6 through `traditional` (152 → 176 of 180 captures localised over 18.5–25.5 in;
+/// 60°/35° gave 177, 45°/45° 166, 90° 152) and checked on persons 7–18 (docs/recognition.md).
+const LIMBUS_RAYS_BELOW_DEG: f32 = 60.0;
+const LIMBUS_RAYS_ABOVE_DEG: f32 = 45.0;
+
+/// The blurred limbus' ray directions: of 120 over the circle, those within [`LIMBUS_RAYS_BELOW_DEG`] of horizontal
+/// below the centre (image y down) and [`LIMBUS_RAYS_ABOVE_DEG`] above it.
+fn lateral_rays() -> Vec<(f32, f32)> {
+    let (below, above) = (
+        LIMBUS_RAYS_BELOW_DEG.to_radians().sin(),
+        LIMBUS_RAYS_ABOVE_DEG.to_radians().sin(),
+    );
+    full_circle(120)
+        .into_iter()
+        .filter(|&(_, sin)| sin <= below + 1e-6 && -sin <= above + 1e-6)
+        .collect()
 }
 
 /// The limbus radii searched around the pupil `pupil_w` (working px), by the limbus/pupil ratio and the image size.
