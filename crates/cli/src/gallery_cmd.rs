@@ -3,7 +3,9 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
-use wfiris_gallery::{matching, EnrolPolicy, Eye, Gallery, Provenance};
+use wfiris_gallery::{
+    matching, EnrolPolicy, Eye, Gallery, Provenance, RECOMMENDED_TEMPLATES_PER_EYE,
+};
 use wfiris_iris::{Pipeline, Probe};
 
 use crate::error::{CliError, CliResult};
@@ -58,8 +60,19 @@ pub fn enroll(args: EnrollArgs) -> CliResult {
         &load,
         &provenance,
     )?;
+    let held = Gallery::open_read_only(&args.db)?
+        .templates(Some(&args.id), Some(eye))?
+        .len();
+    let advice = if held < RECOMMENDED_TEMPLATES_PER_EYE {
+        format!(
+            "; it holds {held}: enrol at least {RECOMMENDED_TEMPLATES_PER_EYE} images of an eye \
+             (--append adds them; docs/recognition.md)"
+        )
+    } else {
+        String::new()
+    };
     eprintln!(
-        "enrolled {} template(s) of {} ({})",
+        "enrolled {} template(s) of {} ({}){advice}",
         ids.len(),
         args.id,
         eye.as_str()

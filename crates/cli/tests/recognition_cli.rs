@@ -53,7 +53,7 @@ fn gallery_subjects(db: &Path) -> usize {
 #[test]
 fn enrol_verify_identify_on_synthetic_eyes() {
     let dir = scratch("flow");
-    synth(&dir.join("eyes"), "3", "3");
+    synth(&dir.join("eyes"), "3", "4");
     let db = dir.join("g.db");
     let img = |eye: &str, k: u32| dir.join("eyes").join(eye).join(format!("{eye}_{k}.png"));
     for (id, eye, folder) in [
@@ -77,7 +77,25 @@ fn enrol_verify_identify_on_synthetic_eyes() {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
+        // Two templates are stored as given, with the advice to enrol three.
+        let said = String::from_utf8_lossy(&out.stderr);
+        assert!(said.contains("it holds 2: enrol at least 3"), "{said}");
     }
+    // A third, appended, meets the recommendation: no advice.
+    let out = wfiris(&[
+        "enroll",
+        "--db",
+        s(&db),
+        "--id",
+        "p1",
+        "--eye",
+        "left",
+        "--append",
+        s(&img("001L", 4)),
+    ]);
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{said}");
+    assert_eq!(said.trim(), "enrolled 1 template(s) of p1 (left)");
     let verify = |id: &str, probe: &Path| -> serde_json::Value {
         let out = wfiris(&["verify", "--db", s(&db), "--id", id, s(probe)]);
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();

@@ -44,6 +44,11 @@ const SCHEMA_VERSION: i32 = 2;
 /// Largest stored template read, bytes: a template's code and mask are at most 2 × 65,536 words (docs/formats.md).
 pub const MAX_TEMPLATE_BYTES: i64 = 2 << 20;
 
+/// Templates an eye should hold: probes are scored against the best of them, and on the 60 CASIA-IrisV1 eyes through
+/// `traditional` at focus one capture left FNMR 4.2 % at FMR 1e-3 where three gave 0 of 240 (docs/simulation.md,
+/// Populations). Fewer are stored as given; `wfiris enroll` says so.
+pub const RECOMMENDED_TEMPLATES_PER_EYE: usize = 3;
+
 #[derive(Debug, thiserror::Error)]
 pub enum GalleryError {
     #[error("{0}: the gallery is locked by another process (try again when it has finished)")]
