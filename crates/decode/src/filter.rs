@@ -16,9 +16,12 @@ use crate::wiener::Wiener;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FilterDesign {
-    /// Side of the spatial kernel applied to images, pixels (odd).
+    /// Side of the spatial kernel applied to images, pixels (odd). 255 by default: the MMSE filter of the
+    /// off-the-shelf cubic near focus reaches beyond ±63 px, and a 127-px kernel cut from it missed its response by
+    /// up to 0.18 and cost 0.08 of genuine score at focus on CASIA-IrisV1 (docs/simulation.md, the dip at focus).
     pub kernel_px: usize,
-    /// Side of the frequency grid the filter is designed on, pixels.
+    /// Side of the frequency grid the filter is designed on, pixels (twice the kernel, so that the kernel is not
+    /// wrapped around the grid).
     pub design_px: usize,
     /// Standard deviation of the iris texture (white = 1).
     pub texture_sigma: f64,
@@ -33,8 +36,8 @@ pub struct FilterDesign {
 impl Default for FilterDesign {
     fn default() -> Self {
         Self {
-            kernel_px: 127,
-            design_px: 256,
+            kernel_px: 255,
+            design_px: 512,
             texture_sigma: 0.08,
             texture_corner_cpp: 0.05,
             texture_exponent: 1.0,

@@ -137,23 +137,40 @@ fn decoding_restores_the_cubic_cameras_mid_frequency_modulation() {
     let det = Detector::default();
     let engine = capture_engine(&camera, &det).unwrap();
     let d = camera.focus_distance_mm();
-    let filter = design(&camera, &engine, &[d], &det, &FilterDesign::default()).unwrap();
+    let cfg = FilterDesign::default();
+    let filter = design(&camera, &engine, &[d], &det, &cfg).unwrap();
     let psf = engine.psf(&camera.pupil_phase(d).unwrap());
-    // Where the iris texture carries power above the noise; further out the MMSE filter holds back — beyond
-    // ≈ 60 lp/mm with a scene white of 20,000 e⁻ at focus (the photon budget before the camera equation), beyond
-    // ≈ 35 lp/mm with the default light's 7,644 e⁻ (at 40 lp/mm the filter's gain is 1.02).
-    let freqs = [0.0, 10.0, 20.0, 30.0];
+    let freqs = [0.0, 5.0, 10.0, 20.0, 30.0, 40.0, 60.0];
     let before = decoded_otf_x(&camera, &psf, None, &freqs);
     let after = decoded_otf_x(&camera, &psf, Some(&filter), &freqs);
     assert!((after[0].norm() - 1.0).abs() < 1e-3, "unit DC gain");
+    // The MMSE filter's own promise, from the optics alone: the decoded system's response |H|²S / (|H|²S + N)
+    // (H the optics × pixel, S the texture spectrum, N the noise at this light), scaled to unit DC gain as the
+    // kernel is. A kernel cut too short to hold the filter (the 127-px kernel at this camera's focus) misses it.
+    let pitch_mm = camera.sensor().pitch_um * 1e-3;
+    let noise = cfg
+        .noise_sigma(&det, &wfiris_capture::Exposure::of(&camera, d))
+        .powi(2);
+    let response = |h: f64, f: f64| {
+        let s = cfg.texture_power((f * pitch_mm).powi(2));
+        h * h * s / (h * h * s + noise)
+    };
     for i in 1..freqs.len() {
+        let ideal = response(before[i].norm(), freqs[i]) / response(1.0, 0.0);
         assert!(
-            after[i].norm() > 1.5 * before[i].norm(),
-            "{} lp/mm: {} vs {}",
+            (after[i].norm() - ideal).abs() < 0.02 + 0.05 * ideal,
+            "{} lp/mm: decoded {:.4}, the MMSE response {ideal:.4}",
             freqs[i],
-            after[i].norm(),
-            before[i].norm()
+            after[i].norm()
         );
+        // Up to 20 lp/mm the texture stands well above the noise: decoding at least doubles the modulation.
+        if freqs[i] <= 20.0 {
+            assert!(
+                after[i].norm() > 2.0 * before[i].norm(),
+                "{} lp/mm",
+                freqs[i]
+            );
+        }
         // Before decoding: optics × pixel, as the optics model gives them.
         let optics = psf.mtf_x(&[freqs[i]])[0] * camera.pixel_mtf(freqs[i]);
         assert!((before[i].norm() - optics).abs() < 1e-9);
