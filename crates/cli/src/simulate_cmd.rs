@@ -149,7 +149,8 @@ pub struct PairArgs {
     /// With --eyes: the impostor eye's folder name.
     #[arg(long, requires = "eyes")]
     pub impostor: Option<String>,
-    /// Iris diameter assumed for real eyes' scale and for the distance estimate, mm.
+    /// Iris diameter the distance estimate assumes for real eyes, mm; each real eye's own (which sets its scale) is
+    /// modelled as this × the adult spread (±3.6 % SD), fixed by the eye's name.
     #[arg(long, default_value_t = 11.0)]
     pub iris_diameter_mm: f64,
 }

@@ -68,10 +68,12 @@ pub struct EyeSource {
     pub name: String,
     pub scenes: Vec<Scene>,
     /// The iris diameter the distance estimate assumes, mm: for synthetic eyes the human mean
-    /// ([`NOMINAL_IRIS_DIAMETER_MM`]), whatever the eye's own; for real eyes the diameter their scale was set from.
+    /// ([`NOMINAL_IRIS_DIAMETER_MM`]), whatever the eye's own; for real eyes of a folder the diameter asked for
+    /// (`--iris-diameter-mm`), whatever their modelled own.
     pub iris_diameter_mm: f64,
-    /// The eye's true iris diameter, mm, where it is known (synthetic eyes): ground truth for reports, never read by
-    /// an estimator.
+    /// The eye's own iris diameter, mm, where the simulation knows it: drawn for synthetic eyes, modelled for the real
+    /// eyes of a folder ([`modelled_iris_diameter_mm`], which set their scale); ground truth for reports, never read
+    /// by an estimator.
     pub true_iris_diameter_mm: Option<f64>,
 }
 
@@ -79,6 +81,25 @@ pub struct EyeSource {
 /// ([`wfiris_synth::HUMAN_IRIS_DIAMETER_MM`]). A synthetic eye's own diameter is drawn from that distribution, so
 /// the estimate is wrong by the eye's deviation from the mean (SD 0.42 mm, 3.6 %).
 pub const NOMINAL_IRIS_DIAMETER_MM: f64 = wfiris_synth::HUMAN_IRIS_DIAMETER_MM.0;
+
+/// A real eye's own iris diameter as the simulation models it, mm: `assumed_mm` × the adult distribution's
+/// relative spread ([`wfiris_synth::HUMAN_IRIS_DIAMETER_MM`]: 11.71 ± 0.42 mm, 3.6 %, held within its central
+/// 99 %), at a quantile fixed by the eye's name. A real image does not say how large its iris is: its scale is set
+/// from this diameter, while the distance estimate assumes `assumed_mm`, so the estimate errs by the eye's deviation
+/// as it would for a person of that iris size (the synthetic eyes draw theirs from the same distribution).
+pub fn modelled_iris_diameter_mm(assumed_mm: f64, name: &str) -> f64 {
+    // FNV-1a of the name, mixed by SplitMix64's finaliser (FNV alone leaves similar short names' high bits close) →
+    // a quantile in (0, 1).
+    let fnv = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    let mut h = fnv.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    h = (h ^ (h >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    h = (h ^ (h >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    h ^= h >> 31;
+    let u = ((h >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
+    assumed_mm * wfiris_synth::human_iris_diameter_mm(u) / wfiris_synth::HUMAN_IRIS_DIAMETER_MM.0
+}
 
 /// The synthetic scenes: 700×620 at 40 px/mm, finer than the sensor's sampling at every distance.
 pub fn synthetic_scene(seed: u64) -> SceneConfig {
@@ -251,9 +272,14 @@ pub fn real_pair(
             reason: format!("'{impostor}' is the enrolled eye: an eye cannot be its own impostor"),
         });
     }
-    let (own, _) = load_eye(segment_cfg, &eye_folder(dir, enrolled)?, iris_mm)?;
-    let (eye, first) = real_eye(own, enrolled, iris_mm);
-    let (other, _) = load_eye(segment_cfg, &eye_folder(dir, impostor)?, iris_mm)?;
+    let (own_mm, other_mm) = (
+        modelled_iris_diameter_mm(iris_mm, enrolled),
+        modelled_iris_diameter_mm(iris_mm, impostor),
+    );
+    let (own, _) = load_eye(segment_cfg, &eye_folder(dir, enrolled)?, own_mm)?;
+    let (mut eye, first) = real_eye(own, enrolled, iris_mm);
+    eye.true_iris_diameter_mm = Some(own_mm);
+    let (other, _) = load_eye(segment_cfg, &eye_folder(dir, impostor)?, other_mm)?;
     let other_session = session_of(&other[0].0);
     let other_scenes: Vec<Scene> = other
         .into_iter()
@@ -266,7 +292,7 @@ pub fn real_pair(
             name: impostor.to_string(),
             scenes: other_scenes,
             iris_diameter_mm: iris_mm,
-            true_iris_diameter_mm: None,
+            true_iris_diameter_mm: Some(other_mm),
         },
         first,
     ))
@@ -335,10 +361,13 @@ impl Population {
             let name = folder
                 .file_name()
                 .map_or(String::new(), |n| n.to_string_lossy().to_string());
-            match load_eye(segment_cfg, folder, iris_mm) {
+            let own_mm = modelled_iris_diameter_mm(iris_mm, &name);
+            match load_eye(segment_cfg, folder, own_mm) {
                 Ok((images, s)) => {
                     skipped += s;
-                    eyes.push(real_eye_references(images, &name, iris_mm));
+                    let (mut eye, references) = real_eye_references(images, &name, iris_mm);
+                    eye.true_iris_diameter_mm = Some(own_mm);
+                    eyes.push((eye, references));
                 }
                 Err(_) => skipped += 1,
             }
@@ -391,4 +420,31 @@ pub fn evaluate_synthetic(
     };
     evaluate(pipeline, &enroll_all_with(pipeline, &files, &load, &|| {}))
         .map_err(ExperimentError::EyeImage)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn real_eyes_modelled_diameters_follow_the_adult_spread_around_the_assumed_one() {
+        let names: Vec<String> = (1..=2000).map(|i| format!("{i:03}")).collect();
+        let d: Vec<f64> = names
+            .iter()
+            .map(|n| modelled_iris_diameter_mm(11.0, n))
+            .collect();
+        // Fixed by the name: the same eye gets the same diameter in every run.
+        assert_eq!(d[6], modelled_iris_diameter_mm(11.0, "007"));
+        let mean = d.iter().sum::<f64>() / d.len() as f64;
+        let sd = (d.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (d.len() - 1) as f64).sqrt();
+        // Rüfer et al. 2005: SD 0.42 of 11.71 mm (3.59 %); the outer 1 % held at the central 99 %'s bounds (SD ×0.995).
+        assert!((mean / 11.0 - 1.0).abs() < 0.003, "mean {mean}");
+        assert!((sd / 11.0 - 0.0359 * 0.995).abs() < 0.002, "sd {sd}");
+        // The central 99 %: 11.71 ± 2.576 × 0.42 mm, scaled to the assumed 11 mm.
+        let (lo, hi) = (
+            (11.71 - 2.5758 * 0.42) / 11.71 * 11.0,
+            (11.71 + 2.5758 * 0.42) / 11.71 * 11.0,
+        );
+        assert!(d.iter().all(|&v| v >= lo - 1e-4 && v <= hi + 1e-4));
+    }
 }
