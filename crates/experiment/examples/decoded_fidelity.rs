@@ -46,7 +46,7 @@ fn main() {
     let cfg = synthetic_scene(2005);
     let (image, _) = render(&EyeIdentity::new(2005, 1, Side::Left), 1, &cfg);
     let scene = Scene {
-        image: image.clone(),
+        image,
         mm_per_px: 1.0 / cfg.px_per_mm,
     };
     println!(
