@@ -20,6 +20,7 @@ use num_complex::Complex64;
 use wfiris_capture::{blur, capture_engine_over, Detector, Scene};
 use wfiris_decode::{decoded_otf_x, design, FilterDesign};
 use wfiris_experiment::synthetic_scene;
+use wfiris_experiment::texture::patch_dft;
 use wfiris_image::GreyImage;
 use wfiris_optics::{units::MM_PER_IN, Camera};
 use wfiris_synth::{render, EyeIdentity, Side};
@@ -145,37 +146,11 @@ fn main() {
     }
 }
 
-/// The central square of `img` (half its shorter side), its mean removed, optionally under a Hann window, and its
-/// 2-D DFT (direct: the square is small), row-major with frequency index k at k/n cycles/px (k > n/2: negative).
+/// The DFT of `img`'s central square of side `n` ([`patch_dft`]: mean removed, Hann-windowed with `hann`; index
+/// kx·n + ky).
 fn centre_dft(img: &GreyImage, n: usize, hann: bool) -> Vec<Complex64> {
     let (x0, y0) = ((img.width() - n) / 2, (img.height() - n) / 2);
-    let tau = std::f64::consts::TAU;
-    let weight = |i: usize| {
-        if hann {
-            0.5 - 0.5 * (tau * (i as f64 + 0.5) / n as f64).cos()
-        } else {
-            1.0
-        }
-    };
-    let at = |i: usize| img.at(x0 + i % n, y0 + i / n) as f64;
-    let mean = (0..n * n).map(at).sum::<f64>() / (n * n) as f64;
-    let v: Vec<f64> = (0..n * n)
-        .map(|i| (at(i) - mean) * weight(i % n) * weight(i / n))
-        .collect();
-    let twiddle =
-        |k: usize, x: usize| Complex64::from_polar(1.0, -tau * (k * x % n) as f64 / n as f64);
-    let rows: Vec<Complex64> = (0..n * n)
-        .map(|i| {
-            let (k, y) = (i % n, i / n);
-            (0..n).map(|x| v[y * n + x] * twiddle(k, x)).sum()
-        })
-        .collect();
-    (0..n * n)
-        .map(|i| {
-            let (kx, ky) = (i % n, i / n);
-            (0..n).map(|y| rows[y * n + kx] * twiddle(ky, y)).sum()
-        })
-        .collect()
+    patch_dft(n, &|x, y| img.at(x0 + x, y0 + y) as f64, hann)
 }
 
 /// The signed frequency of DFT index `k` of `n`, cycles/px.
@@ -196,7 +171,7 @@ fn relative_rms(a: &GreyImage, b: &GreyImage) -> (f64, f64, f64) {
     for (i, (za, zb)) in da.iter().zip(&db).enumerate() {
         let p = (za - zb).norm_sqr();
         reference += zb.norm_sqr();
-        if freq(i % n, n).hypot(freq(i / n, n)) < 0.25 {
+        if freq(i / n, n).hypot(freq(i % n, n)) < 0.25 {
             low += p;
         } else {
             high += p;
@@ -214,7 +189,7 @@ fn transfer_by_angle(a: &GreyImage, b: &GreyImage) -> String {
     let (da, db) = (centre_dft(a, n, true), centre_dft(b, n, true));
     let (mut num, mut den) = ([0.0f64; 4], [0.0f64; 4]);
     for (i, (za, zb)) in da.iter().zip(&db).enumerate() {
-        let (fx, fy) = (freq(i % n, n), freq(i / n, n));
+        let (fx, fy) = (freq(i / n, n), freq(i % n, n));
         if !(0.08..=0.16).contains(&fx.hypot(fy)) {
             continue;
         }

@@ -43,16 +43,17 @@ pub struct TextureSpectrum {
     pub fit: SpectrumFit,
 }
 
-/// Radially averaged PSD of two `PATCH_PX` patches either side of the pupil, halfway to the limbus, Hann-windowed,
-/// in bins of 1/PATCH_PX cycles per pixel; normalised so that its mean over all bins is the patch variance. `None`
-/// if the capture does not segment.
-fn patch_psd(img: &GreyImage) -> Option<Vec<f64>> {
-    let seg = segment(img, &SegmentConfig::default()).ok()?;
-    let n = PATCH_PX;
-    let hann = |i: usize| 0.5 - 0.5 * (std::f64::consts::TAU * (i as f64 + 0.5) / n as f64).cos();
-    let norm: f64 = (0..n).map(|i| hann(i).powi(2)).sum::<f64>().powi(2);
-    // A 48-point DFT by its matrix: the patches are tiny, and rustfft's planner instantiated for f64 here would
-    // cost CI's build more than the transforms cost at run time.
+/// The 2-D DFT of the `n` × `n` patch `px(x, y)`, its mean removed and, with `hann`, under a Hann window along both
+/// axes; returned transposed (index kx·n + ky, bin k at k/n cycles per pixel). By its DFT matrix: the patches are
+/// small, and rustfft's planner instantiated for f64 here would cost CI's build more than the transforms cost.
+pub fn patch_dft(n: usize, px: &dyn Fn(usize, usize) -> f64, hann: bool) -> Vec<Complex64> {
+    let window = |i: usize| {
+        if hann {
+            0.5 - 0.5 * (std::f64::consts::TAU * (i as f64 + 0.5) / n as f64).cos()
+        } else {
+            1.0
+        }
+    };
     let twiddle: Vec<Complex64> = (0..n * n)
         .map(|jk| {
             Complex64::cis(-std::f64::consts::TAU * ((jk / n) * (jk % n) % n) as f64 / n as f64)
@@ -64,6 +65,33 @@ fn patch_psd(img: &GreyImage) -> Option<Vec<f64>> {
             .collect();
         row.copy_from_slice(&out);
     };
+    let mean = (0..n * n).map(|i| px(i % n, i / n)).sum::<f64>() / (n * n) as f64;
+    let mut a: Vec<Complex64> = (0..n * n)
+        .map(|i| {
+            Complex64::new(
+                (px(i % n, i / n) - mean) * window(i % n) * window(i / n),
+                0.0,
+            )
+        })
+        .collect();
+    for row in a.chunks_exact_mut(n) {
+        dft(row);
+    }
+    let mut t: Vec<Complex64> = (0..n * n).map(|i| a[(i % n) * n + i / n]).collect();
+    for row in t.chunks_exact_mut(n) {
+        dft(row);
+    }
+    t
+}
+
+/// Radially averaged PSD of two `PATCH_PX` patches either side of the pupil, halfway to the limbus, Hann-windowed,
+/// in bins of 1/PATCH_PX cycles per pixel; normalised so that its mean over all bins is the patch variance. `None`
+/// if the capture does not segment.
+fn patch_psd(img: &GreyImage) -> Option<Vec<f64>> {
+    let seg = segment(img, &SegmentConfig::default()).ok()?;
+    let n = PATCH_PX;
+    let hann = |i: usize| 0.5 - 0.5 * (std::f64::consts::TAU * (i as f64 + 0.5) / n as f64).cos();
+    let norm: f64 = (0..n).map(|i| hann(i).powi(2)).sum::<f64>().powi(2);
     let (mut acc, mut cnt) = (vec![0.0f64; n / 2 + 1], vec![0usize; n / 2 + 1]);
     let rmid = 0.5 * (seg.pupil.r + seg.limbus.r) as f64;
     for side in [-1.0, 1.0] {
@@ -75,17 +103,7 @@ fn patch_psd(img: &GreyImage) -> Option<Vec<f64>> {
                 (y0 + y).min(img.height() - 1),
             ) as f64
         };
-        let mean = (0..n * n).map(|i| px(i % n, i / n)).sum::<f64>() / (n * n) as f64;
-        let mut a: Vec<Complex64> = (0..n * n)
-            .map(|i| Complex64::new((px(i % n, i / n) - mean) * hann(i % n) * hann(i / n), 0.0))
-            .collect();
-        for row in a.chunks_exact_mut(n) {
-            dft(row);
-        }
-        let mut t: Vec<Complex64> = (0..n * n).map(|i| a[(i % n) * n + i / n]).collect();
-        for row in t.chunks_exact_mut(n) {
-            dft(row);
-        }
+        let t = patch_dft(n, &px, true);
         for (i, v) in t.iter().enumerate() {
             let fold = |k: usize| k.min(n - k) as f64;
             let r = (fold(i % n).hypot(fold(i / n)).round() as usize).min(n / 2);
