@@ -17,8 +17,9 @@ use crate::wiener::Wiener;
 #[serde(default, deny_unknown_fields)]
 pub struct FilterDesign {
     /// Side of the spatial kernel applied to images, pixels (odd). 255 by default: the MMSE filter of the
-    /// off-the-shelf cubic near focus reaches beyond ±63 px, and a 127-px kernel cut from it missed its response by
-    /// up to 0.18 and cost 0.08 of genuine score at focus on CASIA-IrisV1 (docs/simulation.md, the dip at focus).
+    /// off-the-shelf cubic near focus needs more than ±63 px, and a 127-px kernel cut from it missed its response
+    /// (1.10 against 0.92 at 5 lp/mm) and cost 0.08 of genuine score at focus on CASIA-IrisV1 (docs/simulation.md,
+    /// the dip at focus).
     pub kernel_px: usize,
     /// Side of the frequency grid the filter is designed on, pixels (twice the kernel, so that the kernel is not
     /// wrapped around the grid).
