@@ -70,8 +70,25 @@ pub fn rubber_sheet_point(
     sin_t: f32,
     r: f32,
 ) -> (f32, f32) {
-    let (xp, yp) = (pupil.x + pupil.r * cos_t, pupil.y + pupil.r * sin_t);
-    let (xl, yl) = (limbus.x + limbus.r * cos_t, limbus.y + limbus.r * sin_t);
+    rubber_sheet_between(rubber_sheet_ends(pupil, limbus, cos_t, sin_t), r)
+}
+
+/// The pupil and limbus boundary points [x_p, y_p, x_l, y_l] in the direction (cos θ, sin θ): what
+/// [`rubber_sheet_point`] interpolates between, computed once per direction when many radii are sampled.
+#[inline]
+pub fn rubber_sheet_ends(pupil: Circle, limbus: Circle, cos_t: f32, sin_t: f32) -> [f32; 4] {
+    [
+        pupil.x + pupil.r * cos_t,
+        pupil.y + pupil.r * sin_t,
+        limbus.x + limbus.r * cos_t,
+        limbus.y + limbus.r * sin_t,
+    ]
+}
+
+/// The rubber-sheet point at `r` between boundary points from [`rubber_sheet_ends`] (the same value as
+/// [`rubber_sheet_point`]).
+#[inline]
+pub fn rubber_sheet_between([xp, yp, xl, yl]: [f32; 4], r: f32) -> (f32, f32) {
     ((1.0 - r) * xp + r * xl, (1.0 - r) * yp + r * yl)
 }
 

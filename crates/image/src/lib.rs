@@ -33,7 +33,7 @@ pub mod spectral;
 pub use edge::{slanted_edge_mtf, EdgeError, EdgeSfr, Roi};
 pub use error::{ImageError, Result};
 pub use frame::{Frame, FrameMeta};
-pub use geometry::{rubber_sheet_point, Circle, Eyelid};
+pub use geometry::{rubber_sheet_between, rubber_sheet_ends, rubber_sheet_point, Circle, Eyelid};
 pub use grey::GreyImage;
 pub use io::write_atomic;
 pub use spectral::shape_spectrum;

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use wfiris_image::{rubber_sheet_point, GreyImage};
+use wfiris_image::{rubber_sheet_between, rubber_sheet_ends, GreyImage};
 
 use crate::segment::Segmentation;
 
@@ -63,22 +63,23 @@ pub fn normalize(img: &GreyImage, seg: &Segmentation, cfg: &NormalizeConfig) -> 
     let mut values = vec![0.0f32; na * nr];
     let mut valid = vec![false; na * nr];
     let (r0, r1) = cfg.radial_range;
-    let directions: Vec<(f32, f32)> = (0..na)
+    // Per column, the pupil and limbus boundary points, between which each row's samples lie.
+    let ends: Vec<[f32; 4]> = (0..na)
         .map(|j| {
             let t = std::f32::consts::TAU * j as f32 / na as f32;
-            (t.cos(), t.sin())
+            rubber_sheet_ends(seg.pupil, seg.limbus, t.cos(), t.sin())
         })
         .collect();
     // Row by row, so that both outputs are written in order.
     for i in 0..nr {
         let r = r0 + (r1 - r0) * i as f32 / (nr - 1) as f32;
         let row = i * na..(i + 1) * na;
-        for ((&(c, s), v), ok) in directions
+        for ((&end, v), ok) in ends
             .iter()
             .zip(&mut values[row.clone()])
             .zip(&mut valid[row])
         {
-            let (x, y) = rubber_sheet_point(seg.pupil, seg.limbus, c, s, r);
+            let (x, y) = rubber_sheet_between(end, r);
             if let Some(sample) = img.sample(x, y) {
                 *v = sample;
                 *ok = seg.usable(x, y);

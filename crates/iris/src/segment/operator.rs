@@ -107,6 +107,8 @@ struct Taps {
     row: Vec<i32>,
     /// The extent of the top-left pixels, px: (x_min, x_max, y_min, y_max).
     extent: (isize, isize, isize, isize),
+    /// The same per radius k and sector s (index k·sectors + s).
+    sector_extent: Vec<(isize, isize, isize, isize)>,
     width: isize,
     height: isize,
 }
@@ -152,11 +154,25 @@ impl Taps {
                 row.push(iy as i32);
             }
         }
+        let sector_extent = (0..op.nr)
+            .flat_map(|k| {
+                let (column, row) = (&column, &row);
+                op.sector_dirs.iter().map(move |range| {
+                    let first = k * op.dirs.len();
+                    let cols = &column[first + range.start..first + range.end];
+                    let rows = &row[first + range.start..first + range.end];
+                    let (x0, x1) = min_max(cols);
+                    let (y0, y1) = min_max(rows);
+                    (x0, x1, y0, y1)
+                })
+            })
+            .collect();
         Self {
             taps,
             column,
             row,
             extent,
+            sector_extent,
             width,
             height: img.height() as isize,
         }
@@ -164,11 +180,17 @@ impl Taps {
 
     /// Whether every sample, moved by `shift` px, has its four pixels inside the image.
     fn inside(&self, shift: (isize, isize)) -> bool {
-        let (x0, x1, y0, y1) = self.extent;
-        x0 + shift.0 >= 0
-            && x1 + shift.0 + 1 < self.width
-            && y0 + shift.1 >= 0
-            && y1 + shift.1 + 1 < self.height
+        self.fits(self.extent, shift)
+    }
+
+    /// Whether top-left pixels spanning `extent`, moved by `shift` px, have their 2 × 2 blocks inside the image.
+    fn fits(&self, extent: (isize, isize, isize, isize), shift: (isize, isize)) -> bool {
+        // Saturating: an empty extent (min above max) must not overflow.
+        let (x0, x1, y0, y1) = extent;
+        x0.saturating_add(shift.0) >= 0
+            && x1.saturating_add(shift.0 + 1) < self.width
+            && y0.saturating_add(shift.1) >= 0
+            && y1.saturating_add(shift.1 + 1) < self.height
     }
 }
 
@@ -288,11 +310,14 @@ impl Operator {
             (-shift.0) as i32..(taps.width - 1 - shift.0) as i32,
             (-shift.1) as i32..(taps.height - 1 - shift.1) as i32,
         );
+        let sectors = self.sector_dirs.len();
         for k in 0..nr {
             let row = &taps.taps[k * dirs..(k + 1) * dirs];
             for (sec, range) in self.sector_dirs.iter().enumerate() {
                 let sector = &row[range.clone()];
-                let (sum, n) = if check {
+                // Per sector too: a sector inside the image takes the unchecked sum even when others leave it.
+                let (sum, n) = if check && !taps.fits(taps.sector_extent[k * sectors + sec], shift)
+                {
                     let first = k * dirs + range.start;
                     let inside = |t: &usize| {
                         columns.contains(&taps.column[first + t])
@@ -385,6 +410,15 @@ impl Operator {
         }
         best
     }
+}
+
+/// The smallest and the largest of `values` (empty: an empty range).
+fn min_max(values: &[i32]) -> (isize, isize) {
+    values
+        .iter()
+        .fold((isize::MAX, isize::MIN), |(lo, hi), &v| {
+            (lo.min(v as isize), hi.max(v as isize))
+        })
 }
 
 /// The bilinear sample of `tap` moved by `offset` pixels in `data`, rows of `w`.
