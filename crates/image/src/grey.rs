@@ -99,27 +99,34 @@ impl GreyImage {
         let (w, h) = (self.width, self.height);
         let r = radius as usize;
         // Rows: copy each into a buffer padded with its edge values, then a plain (vectorisable) convolution.
-        let mut tmp = vec![0.0f32; self.data.len()];
+        // Each output starts from its first tap's product rather than from a zeroed buffer (0 + x = x: the same
+        // sums, without a pass over the image to clear it).
+        let mut tmp = Vec::with_capacity(self.data.len());
         let mut padded = vec![0.0f32; w + 2 * r];
         for y in 0..h {
             let row = &self.data[y * w..(y + 1) * w];
             padded[..r].fill(row[0]);
             padded[r..r + w].copy_from_slice(row);
             padded[r + w..].fill(row[w - 1]);
+            tmp.extend(padded[..w].iter().map(|&p| kernel[0] * p));
             let out = &mut tmp[y * w..(y + 1) * w];
-            for (k, &kv) in kernel.iter().enumerate() {
+            for (k, &kv) in kernel.iter().enumerate().skip(1) {
                 for (o, &p) in out.iter_mut().zip(&padded[k..k + w]) {
                     *o += kv * p;
                 }
             }
         }
         // Columns: whole rows at a time, edge rows repeated.
-        let mut out = vec![0.0f32; self.data.len()];
+        let mut out = Vec::with_capacity(self.data.len());
+        let source_row = |y: usize, k: usize| {
+            let yy = (y as isize + k as isize - radius).clamp(0, h as isize - 1) as usize;
+            &tmp[yy * w..(yy + 1) * w]
+        };
         for y in 0..h {
+            out.extend(source_row(y, 0).iter().map(|&s| kernel[0] * s));
             let dst = &mut out[y * w..(y + 1) * w];
-            for (k, &kv) in kernel.iter().enumerate() {
-                let yy = (y as isize + k as isize - radius).clamp(0, h as isize - 1) as usize;
-                for (d, &s) in dst.iter_mut().zip(&tmp[yy * w..(yy + 1) * w]) {
+            for (k, &kv) in kernel.iter().enumerate().skip(1) {
+                for (d, &s) in dst.iter_mut().zip(source_row(y, k)) {
                     *d += kv * s;
                 }
             }
@@ -139,6 +146,26 @@ impl GreyImage {
         let (w, h) = (self.width / factor, self.height / factor);
         let mut data = vec![0.0f32; w.max(1) * h.max(1)];
         let inv = 1.0 / (factor * factor) as f32;
+        if factor == 2 && w > 0 && h > 0 {
+            // The common case, without the general loop's slicing: the same sums in the same order,
+            // ((a + b) + (c + d)) · ¼, so the result is bit-identical.
+            for (y, out) in data.chunks_exact_mut(w).take(h).enumerate() {
+                let top = &self.data[2 * y * self.width..][..2 * w];
+                let bottom = &self.data[(2 * y + 1) * self.width..][..2 * w];
+                for ((o, t), b) in out
+                    .iter_mut()
+                    .zip(top.chunks_exact(2))
+                    .zip(bottom.chunks_exact(2))
+                {
+                    *o = ((t[0] + t[1]) + (b[0] + b[1])) * inv;
+                }
+            }
+            return GreyImage {
+                width: w.max(1),
+                height: h.max(1),
+                data,
+            };
+        }
         for y in 0..h {
             for x in 0..w {
                 let mut acc = 0.0;
@@ -167,6 +194,78 @@ mod tests {
         assert_eq!(img.sample(0.5, 0.5), Some(0.5));
         assert_eq!(img.sample(-0.1, 0.0), None);
         assert_eq!(img.sample(0.0, 1.5), None);
+    }
+
+    /// The general box average, written out: what the factor-2 fast path must equal bit for bit.
+    fn box_average(img: &GreyImage, f: usize) -> Vec<f32> {
+        let (w, h) = (img.width() / f, img.height() / f);
+        let mut out = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                let mut acc = 0.0f32;
+                for dy in 0..f {
+                    let start = (y * f + dy) * img.width() + x * f;
+                    acc += img.data()[start..start + f].iter().sum::<f32>();
+                }
+                out.push(acc * (1.0 / (f * f) as f32));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn downscaling_by_two_equals_the_box_average_bit_for_bit() {
+        // Odd sizes: the last column and row are dropped, as by the general loop.
+        for (w, h) in [(7, 5), (8, 6), (321, 279)] {
+            let data: Vec<f32> = (0..w * h)
+                .map(|i| ((i * 7919) % 1009) as f32 / 1009.0)
+                .collect();
+            let img = GreyImage::new(w, h, data).unwrap();
+            let small = img.downscaled(2);
+            assert_eq!((small.width(), small.height()), (w / 2, h / 2));
+            let expected = box_average(&img, 2);
+            assert!(small
+                .data()
+                .iter()
+                .zip(&expected)
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert_eq!(img.downscaled(3).data(), &box_average(&img, 3)[..]);
+        }
+        // Narrower than the factor: no pixel to average, and no panic.
+        let thin = GreyImage::new(1, 4, vec![0.5; 4]).unwrap();
+        assert_eq!(thin.downscaled(2).width(), 1);
+    }
+
+    #[test]
+    fn blur_equals_a_direct_separable_convolution_with_edges_repeated() {
+        let (w, h, sigma) = (13usize, 9usize, 1.3f32);
+        let data: Vec<f32> = (0..w * h).map(|i| ((i * 31) % 17) as f32 / 17.0).collect();
+        let img = GreyImage::new(w, h, data.clone()).unwrap();
+        let r = (3.0 * sigma).ceil() as isize;
+        let g: Vec<f32> = (-r..=r)
+            .map(|i| (-(i * i) as f32 / (2.0 * sigma * sigma)).exp())
+            .collect();
+        let norm: f32 = g.iter().sum();
+        let at = |x: isize, y: isize| {
+            data[(y.clamp(0, h as isize - 1) as usize) * w + x.clamp(0, w as isize - 1) as usize]
+        };
+        let blurred = img.blurred(sigma);
+        for y in 0..h as isize {
+            for x in 0..w as isize {
+                let mut direct = 0.0f32;
+                for (j, gy) in (-r..=r).zip(&g) {
+                    for (i, gx) in (-r..=r).zip(&g) {
+                        direct += gx * gy * at(x + i, y + j);
+                    }
+                }
+                direct /= norm * norm;
+                let got = blurred.data()[y as usize * w + x as usize];
+                assert!(
+                    (got - direct).abs() < 1e-5,
+                    "({x}, {y}): {got} against {direct}"
+                );
+            }
+        }
     }
 
     #[test]
