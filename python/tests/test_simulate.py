@@ -1,0 +1,54 @@
+"""The experiment from Python returns what `wfiris simulate --format json` prints, for the same arguments."""
+import json
+
+import pytest
+
+import wfiris
+
+
+def test_simulate_equals_the_cli_for_the_same_seed(cli):
+    args = dict(optics=["traditional", "wfc-cubic"], distances_in=[19, 21.5, 26], trials=2, seed=7)
+    got = wfiris.simulate(**args)
+    expected = json.loads(cli("simulate", "--optics", "traditional,wfc-cubic", "--distances-in", "19,21.5,26",
+                              "--trials", "2", "--seed", "7", "--format", "json"))
+    assert got == expected
+    # Another seed is another experiment.
+    assert wfiris.simulate(**{**args, "seed": 8}) != got
+
+
+def test_a_population_equals_the_cli(cli):
+    got = wfiris.simulate_population(3, optics=["traditional"], distances_in=[21.5, 24], trials=1, sources=2)
+    expected = json.loads(cli("simulate", "--population", "3", "--optics", "traditional", "--distances-in",
+                              "21.5,24", "--trials", "1", "--sources", "2", "--format", "json"))
+    assert got == expected
+
+
+def test_results_as_a_dataframe():
+    pd = pytest.importorskip("pandas", reason="pandas is optional")
+    result = wfiris.simulate(optics=["traditional"], distances_in=[21.5, 23], trials=1)
+    df = wfiris.as_dataframe(result)
+    assert isinstance(df, pd.DataFrame) and len(df) == 2
+
+
+@pytest.mark.parametrize("kwargs", [
+    dict(trials=0),
+    dict(decode="sideways"),
+    dict(optics=["no-such-camera"]),
+    dict(optics=[]),
+    dict(distances_in=[-3.0]),
+    dict(distances_in=[float("inf")]),
+    dict(sources=0),
+])
+def test_bad_settings_raise_value_error(kwargs):
+    with pytest.raises(ValueError) as e:
+        wfiris.simulate(**{"distances_in": [21.5], "trials": 1, **kwargs})
+    assert "\n" not in str(e.value)
+
+
+def test_a_population_needs_a_count_or_a_folder(tmp_path):
+    with pytest.raises(ValueError):
+        wfiris.simulate_population(1, distances_in=[21.5], trials=1)
+    with pytest.raises(ValueError):
+        wfiris.simulate_population(tmp_path / "missing", distances_in=[21.5], trials=1)
+    with pytest.raises(ValueError):
+        wfiris.simulate_population(3.5, distances_in=[21.5], trials=1)
