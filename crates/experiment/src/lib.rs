@@ -53,7 +53,8 @@ pub use eyes::{
 pub use intervals::{clopper_pearson, Interval};
 pub use metrics::contiguous_range;
 pub use population::{
-    run_population, run_population_cameras, Criteria, PopulationResult, PopulationRow,
+    enroll_population, population_scores, run_population, run_population_cameras,
+    summarise_population, Criteria, DistanceScores, EyeScores, PopulationResult, PopulationRow,
 };
 pub use progress::Progress;
 pub use quality::QualityRow;

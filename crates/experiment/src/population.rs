@@ -100,7 +100,9 @@ impl Criteria {
 
 /// Every eye enrolled (best-focus `traditional` captures, `enrolled[i]` its templates), then at every distance
 /// `trials` captures of every eye scored against every enrolment — the best over its templates ([`Rig::score_best`]):
-/// genuine against its own, impostor against the others.
+/// genuine against its own, impostor against the others. The same as [`population_scores`] over every distance
+/// followed by [`summarise_population`], which is how a sweep split into tasks (the Python package's Dask sweep)
+/// runs it.
 pub fn run_population(
     pipeline: &Pipeline,
     camera: &Camera,
@@ -110,58 +112,143 @@ pub fn run_population(
     criteria: Criteria,
     progress: &(dyn Fn() + Sync),
 ) -> Result<PopulationResult, ExperimentError> {
-    let Criteria { fmr, max_fnmr } = criteria;
+    let scores = population_scores(
+        pipeline,
+        camera,
+        enrolled,
+        eyes,
+        settings,
+        &settings.distances_mm,
+        progress,
+    )?;
+    summarise_population(
+        pipeline,
+        camera,
+        enrolled,
+        eyes.len(),
+        settings,
+        criteria,
+        &scores,
+    )
+}
+
+/// What one distance of a population run measured: per probe eye its genuine and impostor scores, the captures that
+/// failed and those decoded with another range's filter. Independent of the other distances (each capture's noise
+/// is seeded by its distance, [`crate::rig::trial_seed`]), so a sweep can be split into tasks by distance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DistanceScores {
+    pub distance_mm: f64,
+    /// The decoding the camera's rig used (a plain lens is never decoded).
+    pub decode: DecodeMode,
+    pub per_eye: Vec<EyeScores>,
+    pub failed: usize,
+    pub wrong_filter: usize,
+}
+
+/// The scores at `distances_mm` (each one of `settings.distances_mm`, whose whole list sets the capture engine and
+/// the decoder, so that a task measures exactly what the whole run measures there).
+pub fn population_scores(
+    pipeline: &Pipeline,
+    camera: &Camera,
+    enrolled: &[Vec<IrisCode>],
+    eyes: &[EyeSource],
+    settings: &Settings,
+    distances_mm: &[f64],
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<DistanceScores>, ExperimentError> {
+    if let Some(d) = distances_mm
+        .iter()
+        .find(|d| !settings.distances_mm.contains(d))
+    {
+        return Err(ExperimentError::Invalid {
+            field: "distances",
+            reason: format!("{d} mm is not one of the run's distances"),
+        });
+    }
     let rig = Rig::new(pipeline, camera, settings)?;
-    let threshold = pipeline.config().matching.threshold;
-    // Per distance, per probe eye: its genuine scores and its impostor scores (against the other enrolments).
-    let scores = settings
-        .distances_mm
+    let decode = rig.decoder().mode();
+    distances_mm
         .par_iter()
-        .map(
-            |&d| -> Result<(Vec<EyeScores>, usize, usize), ExperimentError> {
-                let at = rig.at(d)?;
-                let mut per_eye = Vec::with_capacity(eyes.len());
-                let (mut failed, mut wrong_filter) = (0, 0);
-                for (i, eye) in eyes.iter().enumerate() {
-                    let mut scores = EyeScores::default();
-                    for probe in at.probe_codes(eye, i)? {
-                        failed += probe.code.is_none() as usize;
-                        wrong_filter += probe.wrong_filter as usize;
-                        for (j, e) in enrolled.iter().enumerate() {
-                            let s = rig.score_best(&probe.code, e);
-                            if i == j {
-                                scores.genuine.push(s);
-                            } else {
-                                scores.impostor.push(s);
-                            }
+        .map(|&d| -> Result<DistanceScores, ExperimentError> {
+            let at = rig.at(d)?;
+            let mut per_eye = Vec::with_capacity(eyes.len());
+            let (mut failed, mut wrong_filter) = (0, 0);
+            for (i, eye) in eyes.iter().enumerate() {
+                let mut scores = EyeScores::default();
+                for probe in at.probe_codes(eye, i)? {
+                    failed += probe.code.is_none() as usize;
+                    wrong_filter += probe.wrong_filter as usize;
+                    for (j, e) in enrolled.iter().enumerate() {
+                        let s = rig.score_best(&probe.code, e);
+                        if i == j {
+                            scores.genuine.push(s);
+                        } else {
+                            scores.impostor.push(s);
                         }
                     }
-                    per_eye.push(scores);
                 }
-                progress();
-                Ok((per_eye, failed, wrong_filter))
-            },
-        )
-        .collect::<Result<Vec<_>, _>>()?;
-    let rows: Vec<PopulationRow> = settings
-        .distances_mm
+                per_eye.push(scores);
+            }
+            progress();
+            Ok(DistanceScores {
+                distance_mm: d,
+                decode,
+                per_eye,
+                failed,
+                wrong_filter,
+            })
+        })
+        .collect()
+}
+
+/// A camera's [`PopulationResult`] from the scores at every one of `settings.distances_mm`, in that order
+/// ([`population_scores`], all at once or in parts): per distance FNMR at the target FMR, then the range, its
+/// bootstrap interval over eyes and whether it touches an end.
+pub fn summarise_population(
+    pipeline: &Pipeline,
+    camera: &Camera,
+    enrolled: &[Vec<IrisCode>],
+    eyes: usize,
+    settings: &Settings,
+    criteria: Criteria,
+    scores: &[DistanceScores],
+) -> Result<PopulationResult, ExperimentError> {
+    let in_order = scores.len() == settings.distances_mm.len()
+        && scores
+            .iter()
+            .zip(&settings.distances_mm)
+            .all(|(s, &d)| s.distance_mm == d && s.per_eye.len() == eyes);
+    if !in_order {
+        return Err(ExperimentError::Invalid {
+            field: "scores",
+            reason: format!(
+                "{} distances of scores for a run of {} distances and {eyes} eyes (each distance once, in order)",
+                scores.len(),
+                settings.distances_mm.len()
+            ),
+        });
+    }
+    let Criteria { fmr, max_fnmr } = criteria;
+    let threshold = pipeline.config().matching.threshold;
+    let rows: Vec<PopulationRow> = scores
         .iter()
-        .zip(&scores)
-        .map(|(&d, (per_eye, failed, wrong_filter))| {
-            let genuine: Vec<f64> = per_eye
+        .map(|s| {
+            let genuine: Vec<f64> = s
+                .per_eye
                 .iter()
                 .flat_map(|e| e.genuine.iter().copied())
                 .collect();
-            let impostor: Vec<f64> = per_eye
+            let impostor: Vec<f64> = s
+                .per_eye
                 .iter()
                 .flat_map(|e| e.impostor.iter().copied())
                 .collect();
             // Failed captures score 0 against every enrolment: counted among the genuine scores, not apart.
             let roc = Roc::new(&genuine, 0, &impostor);
             let t = roc.threshold_at_fmr(fmr);
-            let non_matches = genuine.iter().filter(|&&s| s < t).count();
+            let non_matches = genuine.iter().filter(|&&g| g < t).count();
             PopulationRow {
-                distance_in: round_in(d),
+                distance_in: round_in(s.distance_mm),
                 genuine_mean: mean(&genuine),
                 impostor_mean: mean(&impostor),
                 threshold_at_fmr: t,
@@ -171,8 +258,8 @@ pub fn run_population(
                 fmr_at_threshold: roc.fmr(threshold),
                 genuine_comparisons: genuine.len(),
                 impostor_comparisons: impostor.len(),
-                failed: *failed,
-                wrong_filter: *wrong_filter,
+                failed: s.failed,
+                wrong_filter: s.wrong_filter,
             }
         })
         .collect();
@@ -183,7 +270,7 @@ pub fn run_population(
         |r| r.distance_in,
         |r| r.fnmr_at_fmr <= max_fnmr,
     );
-    let per_distance: Vec<&[EyeScores]> = scores.iter().map(|(e, _, _)| e.as_slice()).collect();
+    let per_distance: Vec<&[EyeScores]> = scores.iter().map(|s| s.per_eye.as_slice()).collect();
     let distances_in: Vec<f64> = rows.iter().map(|r| r.distance_in).collect();
     let depth_ci95_in = bootstrap_depth(
         &per_distance,
@@ -195,8 +282,8 @@ pub fn run_population(
     let range_touches_end = touches_end(&rows, range_in, |r| r.distance_in);
     Ok(PopulationResult {
         optics: camera.name().to_string(),
-        decode: rig.decoder().mode(),
-        eyes: eyes.len(),
+        decode: scores.first().map_or(settings.decode, |s| s.decode),
+        eyes,
         enrol_captures: enrolled.iter().map(Vec::len).max().unwrap_or(0),
         fmr,
         max_fnmr,
@@ -209,7 +296,7 @@ pub fn run_population(
 }
 
 /// One probe eye's scores at one distance: against its own enrolment, and against every other.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct EyeScores {
     pub genuine: Vec<f64>,
     pub impostor: Vec<f64>,
@@ -291,14 +378,9 @@ pub fn run_population_cameras(
         let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
         progress(Progress::new(stage, n, total));
     };
-    let enrolled = eyes
-        .par_iter()
-        .map(|(eye, references)| {
-            let codes = enroll_captures(pipeline, &eye.name, references, enrol_captures, settings);
-            tick("enrolling");
-            codes
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let enrolled = enroll_population(pipeline, population, enrol_captures, settings, &|| {
+        tick("enrolling")
+    })?;
     let probes: Vec<EyeSource> = eyes.iter().map(|(e, _)| e.clone()).collect();
     cameras
         .iter()
@@ -316,9 +398,93 @@ pub fn run_population_cameras(
         .collect()
 }
 
+/// Every eye of `population` enrolled with `enrol_captures` best-focus captures ([`enroll_captures`]), in order.
+pub fn enroll_population(
+    pipeline: &Pipeline,
+    population: &Population,
+    enrol_captures: usize,
+    settings: &Settings,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<Vec<IrisCode>>, ExperimentError> {
+    check_enrol_captures(enrol_captures)?;
+    population
+        .eyes
+        .par_iter()
+        .map(|(eye, references)| {
+            let codes = enroll_captures(pipeline, &eye.name, references, enrol_captures, settings);
+            progress();
+            codes
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_run_split_by_distance_equals_the_whole_run() {
+        let pipeline = Pipeline::new(wfiris_iris::IrisConfig::default()).unwrap();
+        let camera = Camera::preset("wfc-cubic").unwrap();
+        let population = Population::synthetic(2, 1, 11, 1).unwrap();
+        let settings = Settings::paper_with(vec![500.0, 546.1, 600.0], 1);
+        let enrolled = enroll_population(&pipeline, &population, 1, &settings, &|| {}).unwrap();
+        let eyes: Vec<EyeSource> = population.eyes.iter().map(|(e, _)| e.clone()).collect();
+        let criteria = Criteria::default();
+        let whole = run_population(
+            &pipeline,
+            &camera,
+            &enrolled,
+            &eyes,
+            &settings,
+            criteria,
+            &|| {},
+        )
+        .unwrap();
+        // One task per distance, run in reverse order, then put back in order.
+        let mut parts: Vec<DistanceScores> = settings
+            .distances_mm
+            .iter()
+            .rev()
+            .flat_map(|&d| {
+                population_scores(
+                    &pipeline,
+                    &camera,
+                    &enrolled,
+                    &eyes,
+                    &settings,
+                    &[d],
+                    &|| {},
+                )
+                .unwrap()
+            })
+            .collect();
+        let summary = |scores: &[DistanceScores]| {
+            summarise_population(
+                &pipeline, &camera, &enrolled, 2, &settings, criteria, scores,
+            )
+        };
+        // Out of order (or incomplete) parts are refused, not summarised wrongly.
+        assert!(summary(&parts).is_err() && summary(&parts[1..]).is_err());
+        parts.reverse();
+        let split = summary(&parts).unwrap();
+        assert_eq!(
+            serde_json::to_string(&split).unwrap(),
+            serde_json::to_string(&whole).unwrap()
+        );
+        assert_eq!(split.decode, DecodeMode::Bank3);
+        // A distance that is not the run's is refused.
+        assert!(population_scores(
+            &pipeline,
+            &camera,
+            &enrolled,
+            &eyes,
+            &settings,
+            &[510.0],
+            &|| {}
+        )
+        .is_err());
+    }
 
     fn eye(genuine: &[f64]) -> EyeScores {
         EyeScores {
