@@ -855,21 +855,55 @@ fn settings(
     decode: &str,
     seed: u64,
 ) -> PyResult<Settings> {
-    let decode = DecodeMode::parse(decode).ok_or_else(|| {
-        value_error(format!(
-            "decode: unknown mode '{decode}' (none, single, bank3, oracle)"
-        ))
-    })?;
     let distances = match distances_in {
         Some(d) => distances_mm("distances_in", &d)?,
         None => parse_distances_mm("distances_in", DEFAULT_DISTANCES_IN, LengthUnit::Inch)
             .map_err(optics_error)?,
     };
+    settings_mm(distances, trials, decode, seed)
+}
+
+/// The experiment's settings (the paper's protocol) at `distances_mm`, as `wfiris simulate` builds them.
+fn settings_mm(
+    distances_mm: Vec<f64>,
+    trials: usize,
+    decode: &str,
+    seed: u64,
+) -> PyResult<Settings> {
+    let decode = DecodeMode::parse(decode).ok_or_else(|| {
+        value_error(format!(
+            "decode: unknown mode '{decode}' (none, single, bank3, oracle)"
+        ))
+    })?;
     Ok(Settings {
         decode,
         seed,
-        ..Settings::paper_with(distances, trials)
+        ..Settings::paper_with(distances_mm, trials)
     })
+}
+
+/// A population argument: a number of synthetic eyes or a folder.
+fn population_spec(population: &Bound<'_, PyAny>) -> PyResult<EyesSpec> {
+    let refused = || value_error("population: a number of synthetic eyes or a folder of eyes");
+    if population.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(refused());
+    }
+    if let Ok(n) = population.extract::<usize>() {
+        Ok(EyesSpec::Synthetic(n))
+    } else if let Ok(path) = population.extract::<PathBuf>() {
+        Ok(EyesSpec::Folder(path))
+    } else {
+        Err(refused())
+    }
+}
+
+/// What `wfiris simulate --population … --format json` prints.
+#[derive(Serialize)]
+struct PopulationReport {
+    population: String,
+    images_skipped: usize,
+    trials: usize,
+    cameras: Vec<wfiris_experiment::PopulationResult>,
 }
 
 fn recognizer_pipeline(recognizer: Option<&PyRecognizer>) -> PyResult<Pipeline> {
@@ -946,27 +980,15 @@ fn simulate_population<'py>(
     let criteria = Criteria { fmr, max_fnmr };
     criteria.validate().map_err(experiment_error)?;
     wfiris_experiment::check_enrol_captures(enrol_captures).map_err(experiment_error)?;
-    enum Eyes {
-        Synthetic(usize),
-        Folder(PathBuf),
-    }
-    let eyes = if let Ok(n) = population.extract::<usize>() {
-        Eyes::Synthetic(n)
-    } else if let Ok(path) = population.extract::<PathBuf>() {
-        Eyes::Folder(path)
-    } else {
-        return Err(value_error(
-            "population: a number of synthetic eyes or a folder of eyes",
-        ));
-    };
+    let eyes = population_spec(population)?;
     let segment = pipeline.config().segment.clone();
     let (population, results) = py
         .detach(|| {
             let population = match &eyes {
-                Eyes::Synthetic(n) => {
+                EyesSpec::Synthetic(n) => {
                     Population::synthetic(*n, sources, seed, enrol_captures as u32)
                 }
-                Eyes::Folder(dir) => {
+                EyesSpec::Folder(dir) => {
                     Population::from_folder(&segment, Path::new(dir), iris_diameter_mm)
                 }
             }?;
@@ -982,22 +1004,503 @@ fn simulate_population<'py>(
             Ok((population, results))
         })
         .map_err(experiment_error)?;
-    #[derive(Serialize)]
-    struct Report {
-        population: String,
-        images_skipped: usize,
-        trials: usize,
-        cameras: Vec<wfiris_experiment::PopulationResult>,
-    }
     to_python(
         py,
-        &Report {
+        &PopulationReport {
             population: population.description,
             images_skipped: population.skipped,
             trials: settings.trials,
             cameras: results,
         },
     )
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// A population sweep split into tasks (for Dask or any other engine that maps a function over tasks).
+
+/// The eyes of a population sweep: synthetic ones (rendered from their seed where the sweep is restored) or a
+/// folder of real eyes (read where the sweep is restored: a path every worker can read).
+#[derive(Serialize, serde::Deserialize, Clone)]
+enum EyesSpec {
+    Synthetic(usize),
+    Folder(PathBuf),
+}
+
+/// What a [`PyPopulationSweep`] is rebuilt from on a worker: its arguments, the cameras and recognition settings as
+/// their file formats, the enrolment's templates as bytes (so that workers do not enrol again). Floats travel as
+/// their bits, so that a restored sweep is the same sweep exactly.
+#[derive(Serialize, serde::Deserialize, Clone)]
+struct SweepRecipe {
+    eyes: EyesSpec,
+    sources: u32,
+    seed: u64,
+    enrol_captures: usize,
+    iris_diameter_mm_bits: u64,
+    cameras_toml: Vec<String>,
+    distances_mm_bits: Vec<u64>,
+    trials: usize,
+    decode: String,
+    fmr_bits: u64,
+    max_fnmr_bits: u64,
+    recognizer_toml: String,
+    enrolled: Vec<Vec<Vec<u8>>>,
+}
+
+/// An imaging-volume sweep over a population, split into independent tasks (camera × a block of distances): build it
+/// once (it enrols every eye), `run` its `tasks()` anywhere — it pickles to a recipe that rebuilds it exactly —
+/// and `finish` the chunks into the dict `simulate_population` returns, equal to it for the same arguments.
+#[pyclass(module = "wfiris._wfiris", name = "PopulationSweep", frozen)]
+struct PyPopulationSweep {
+    recipe: SweepRecipe,
+    pipeline: Pipeline,
+    cameras: Vec<Camera>,
+    settings: Settings,
+    criteria: Criteria,
+    description: String,
+    skipped: usize,
+    probes: Vec<wfiris_experiment::EyeSource>,
+    enrolled: Vec<Vec<wfiris_iris::IrisCode>>,
+}
+
+/// One task's result: the scores of one camera at a block of the sweep's distances.
+#[pyclass(module = "wfiris._wfiris", name = "SweepChunk", frozen)]
+struct PySweepChunk {
+    camera: usize,
+    start: usize,
+    scores: Vec<wfiris_experiment::DistanceScores>,
+}
+
+const CHUNK_MAGIC: &[u8; 8] = b"WFSWEEP1";
+
+impl PySweepChunk {
+    /// A plain little-endian layout: floats as their bits, every length before its items.
+    fn encode(&self) -> Vec<u8> {
+        fn put(out: &mut Vec<u8>, v: u64) {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        fn put_scores(out: &mut Vec<u8>, v: &[f64]) {
+            put(out, v.len() as u64);
+            v.iter().for_each(|x| put(out, x.to_bits()));
+        }
+        let mut out = CHUNK_MAGIC.to_vec();
+        put(&mut out, self.camera as u64);
+        put(&mut out, self.start as u64);
+        put(&mut out, self.scores.len() as u64);
+        for d in &self.scores {
+            put(&mut out, d.distance_mm.to_bits());
+            let mode = DecodeMode::ALL
+                .iter()
+                .position(|m| *m == d.decode)
+                .unwrap_or(0);
+            put(&mut out, mode as u64);
+            put(&mut out, d.failed as u64);
+            put(&mut out, d.wrong_filter as u64);
+            put(&mut out, d.per_eye.len() as u64);
+            for e in &d.per_eye {
+                put_scores(&mut out, &e.genuine);
+                put_scores(&mut out, &e.impostor);
+            }
+        }
+        out
+    }
+
+    fn decode(bytes: &[u8]) -> PyResult<Self> {
+        let bad = || value_error("sweep chunk: truncated or not a wfiris sweep chunk");
+        let body = bytes.strip_prefix(CHUNK_MAGIC.as_slice()).ok_or_else(bad)?;
+        let mut words = body.chunks_exact(8).map(|w| {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(w);
+            u64::from_le_bytes(b)
+        });
+        if body.len() % 8 != 0 {
+            return Err(bad());
+        }
+        let words_left = body.len() / 8;
+        let mut next = || words.next().ok_or_else(bad);
+        // A length cannot exceed the words that remain: a damaged length does not allocate without bound.
+        let length = |next: &mut dyn FnMut() -> PyResult<u64>| -> PyResult<usize> {
+            let n = next()? as usize;
+            if n > words_left {
+                return Err(bad());
+            }
+            Ok(n)
+        };
+        let camera = next()? as usize;
+        let start = next()? as usize;
+        let n = length(&mut next)?;
+        let mut scores = Vec::with_capacity(n);
+        for _ in 0..n {
+            let distance_mm = f64::from_bits(next()?);
+            let decode = *DecodeMode::ALL.get(next()? as usize).ok_or_else(bad)?;
+            let failed = next()? as usize;
+            let wrong_filter = next()? as usize;
+            let eyes = length(&mut next)?;
+            let mut per_eye = Vec::with_capacity(eyes);
+            for _ in 0..eyes {
+                let mut e = wfiris_experiment::EyeScores::default();
+                for list in [&mut e.genuine, &mut e.impostor] {
+                    let k = length(&mut next)?;
+                    for _ in 0..k {
+                        list.push(f64::from_bits(next()?));
+                    }
+                }
+                per_eye.push(e);
+            }
+            scores.push(wfiris_experiment::DistanceScores {
+                distance_mm,
+                decode,
+                per_eye,
+                failed,
+                wrong_filter,
+            });
+        }
+        if words.next().is_some() {
+            return Err(bad());
+        }
+        Ok(Self {
+            camera,
+            start,
+            scores,
+        })
+    }
+}
+
+#[pymethods]
+impl PySweepChunk {
+    /// (camera index, first distance index, number of distances).
+    #[getter]
+    fn task(&self) -> (usize, usize, usize) {
+        (self.camera, self.start, self.start + self.scores.len())
+    }
+
+    /// The chunk as bytes (what pickling sends).
+    fn to_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.encode())
+    }
+
+    #[staticmethod]
+    fn from_bytes(data: &[u8]) -> PyResult<Self> {
+        Self::decode(data)
+    }
+
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
+        let restore = py
+            .import("wfiris._wfiris")?
+            .getattr("SweepChunk")?
+            .getattr("from_bytes")?;
+        Ok((restore, (self.to_bytes(py),)))
+    }
+}
+
+impl PyPopulationSweep {
+    /// Builds the sweep from its recipe: the eyes, cameras and settings; the enrolment's templates from their bytes
+    /// if the recipe carries them, else enrolled here.
+    fn build(mut recipe: SweepRecipe) -> Result<Self, PyErr> {
+        let cfg =
+            IrisConfig::from_toml(&recipe.recognizer_toml, "<recognizer>").map_err(iris_error)?;
+        let pipeline = Pipeline::new(cfg).map_err(iris_error)?;
+        let distances: Vec<f64> = recipe
+            .distances_mm_bits
+            .iter()
+            .map(|b| f64::from_bits(*b))
+            .collect();
+        let settings = settings_mm(distances, recipe.trials, &recipe.decode, recipe.seed)?;
+        let cameras = recipe
+            .cameras_toml
+            .iter()
+            .map(|t| {
+                let spec = CameraSpec::from_toml(t, "<camera>")?;
+                Camera::from_spec(&spec)
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(optics_error)?;
+        let criteria = Criteria {
+            fmr: f64::from_bits(recipe.fmr_bits),
+            max_fnmr: f64::from_bits(recipe.max_fnmr_bits),
+        };
+        criteria.validate().map_err(experiment_error)?;
+        wfiris_experiment::check_sources(recipe.sources).map_err(experiment_error)?;
+        wfiris_experiment::check_enrol_captures(recipe.enrol_captures).map_err(experiment_error)?;
+        let population = match &recipe.eyes {
+            EyesSpec::Synthetic(n) => Population::synthetic(
+                *n,
+                recipe.sources,
+                recipe.seed,
+                recipe.enrol_captures as u32,
+            ),
+            EyesSpec::Folder(dir) => Population::from_folder(
+                &pipeline.config().segment,
+                dir,
+                f64::from_bits(recipe.iris_diameter_mm_bits),
+            ),
+        }
+        .map_err(experiment_error)?;
+        settings
+            .validate(cameras.len(), population.eyes.len(), population.eyes.len())
+            .map_err(experiment_error)?;
+        let enrolled = if recipe.enrolled.is_empty() {
+            let codes = wfiris_experiment::enroll_population(
+                &pipeline,
+                &population,
+                recipe.enrol_captures,
+                &settings,
+                &|| {},
+            )
+            .map_err(experiment_error)?;
+            let encoder = pipeline.descriptor();
+            recipe.enrolled = codes
+                .iter()
+                .map(|eye| {
+                    eye.iter()
+                        .map(|c| {
+                            Template {
+                                encoder: encoder.clone(),
+                                code: c.clone(),
+                            }
+                            .to_bytes()
+                        })
+                        .collect()
+                })
+                .collect();
+            codes
+        } else {
+            recipe
+                .enrolled
+                .iter()
+                .map(|eye| {
+                    eye.iter()
+                        .map(|b| Template::from_bytes(b).map(|t| t.code))
+                        .collect::<Result<Vec<_>, _>>()
+                })
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(iris_error)?
+        };
+        if enrolled.len() != population.eyes.len() {
+            return Err(value_error(
+                "sweep: the enrolment does not match the population (another folder?)",
+            ));
+        }
+        Ok(Self {
+            probes: population.eyes.iter().map(|(e, _)| e.clone()).collect(),
+            description: population.description,
+            skipped: population.skipped,
+            recipe,
+            pipeline,
+            cameras,
+            settings,
+            criteria,
+            enrolled,
+        })
+    }
+}
+
+#[pymethods]
+impl PyPopulationSweep {
+    /// The sweep `simulate_population` runs with the same arguments (every eye enrolled now, once).
+    #[new]
+    #[pyo3(signature = (population, optics = None, distances_in = None, trials = 10, decode = "bank3", seed = 2005, sources = 3, fmr = 1e-3, max_fnmr = 0.01, enrol_captures = 1, iris_diameter_mm = 11.0, recognizer = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        population: &Bound<'_, PyAny>,
+        optics: Option<Vec<String>>,
+        distances_in: Option<Vec<f64>>,
+        trials: usize,
+        decode: &str,
+        seed: u64,
+        sources: u32,
+        fmr: f64,
+        max_fnmr: f64,
+        enrol_captures: usize,
+        iris_diameter_mm: f64,
+        recognizer: Option<PyRef<'_, PyRecognizer>>,
+    ) -> PyResult<Self> {
+        let pipeline = recognizer_pipeline(recognizer.as_deref())?;
+        let settings = settings(distances_in, trials, decode, seed)?;
+        let cameras = cameras(optics, &settings.distances_mm)?;
+        let recipe = SweepRecipe {
+            eyes: population_spec(population)?,
+            sources,
+            seed,
+            enrol_captures,
+            iris_diameter_mm_bits: iris_diameter_mm.to_bits(),
+            cameras_toml: cameras.iter().map(|c| c.spec().to_toml()).collect(),
+            distances_mm_bits: settings.distances_mm.iter().map(|d| d.to_bits()).collect(),
+            trials,
+            decode: decode.to_string(),
+            fmr_bits: fmr.to_bits(),
+            max_fnmr_bits: max_fnmr.to_bits(),
+            recognizer_toml: pipeline.config().to_toml(),
+            enrolled: Vec::new(),
+        };
+        py.detach(|| Self::build(recipe))
+    }
+
+    /// The independent tasks: (camera index, first distance index, end index), `distances_per_task` distances each,
+    /// camera by camera.
+    #[pyo3(signature = (distances_per_task = 1))]
+    fn tasks(&self, distances_per_task: usize) -> PyResult<Vec<(usize, usize, usize)>> {
+        if distances_per_task == 0 {
+            return Err(value_error("distances_per_task: at least 1"));
+        }
+        let n = self.settings.distances_mm.len();
+        Ok((0..self.cameras.len())
+            .flat_map(|c| {
+                (0..n)
+                    .step_by(distances_per_task)
+                    .map(move |a| (c, a, (a + distances_per_task).min(n)))
+            })
+            .collect())
+    }
+
+    /// Runs one task: camera `camera` at distances `start..stop` (indices into the sweep's distances).
+    fn run(
+        &self,
+        py: Python<'_>,
+        camera: usize,
+        start: usize,
+        stop: usize,
+    ) -> PyResult<PySweepChunk> {
+        let n = self.settings.distances_mm.len();
+        let Some(cam) = self.cameras.get(camera) else {
+            return Err(value_error(format!(
+                "camera: index {camera} of {} cameras",
+                self.cameras.len()
+            )));
+        };
+        if !(start < stop && stop <= n) {
+            return Err(value_error(format!(
+                "distances: {start}..{stop} is not a range of the sweep's {n} distances"
+            )));
+        }
+        let scores = py
+            .detach(|| {
+                wfiris_experiment::population_scores(
+                    &self.pipeline,
+                    cam,
+                    &self.enrolled,
+                    &self.probes,
+                    &self.settings,
+                    &self.settings.distances_mm[start..stop],
+                    &|| {},
+                )
+            })
+            .map_err(experiment_error)?;
+        Ok(PySweepChunk {
+            camera,
+            start,
+            scores,
+        })
+    }
+
+    /// The result from every task's chunk (in any order): the dict `simulate_population` returns.
+    fn finish<'py>(
+        &self,
+        py: Python<'py>,
+        chunks: Vec<PyRef<'py, PySweepChunk>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.settings.distances_mm.len();
+        let mut per_camera: Vec<Vec<Option<wfiris_experiment::DistanceScores>>> =
+            vec![vec![None; n]; self.cameras.len()];
+        for chunk in &chunks {
+            let slots = per_camera
+                .get_mut(chunk.camera)
+                .ok_or_else(|| value_error("chunks: a chunk of another sweep"))?;
+            for (k, s) in chunk.scores.iter().enumerate() {
+                let slot = slots
+                    .get_mut(chunk.start + k)
+                    .ok_or_else(|| value_error("chunks: a chunk of another sweep"))?;
+                if slot.replace(s.clone()).is_some() {
+                    return Err(value_error(format!(
+                        "chunks: distance {} of camera {} given twice",
+                        chunk.start + k,
+                        chunk.camera
+                    )));
+                }
+            }
+        }
+        let eyes = self.probes.len();
+        let results = per_camera
+            .into_iter()
+            .zip(&self.cameras)
+            .map(|(slots, camera)| {
+                let scores: Option<Vec<_>> = slots.into_iter().collect();
+                let scores = scores.ok_or_else(|| {
+                    value_error(format!(
+                        "chunks: distances of {} are missing",
+                        camera.name()
+                    ))
+                })?;
+                wfiris_experiment::summarise_population(
+                    &self.pipeline,
+                    camera,
+                    &self.enrolled,
+                    eyes,
+                    &self.settings,
+                    self.criteria,
+                    &scores,
+                )
+                .map_err(experiment_error)
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        to_python(
+            py,
+            &PopulationReport {
+                population: self.description.clone(),
+                images_skipped: self.skipped,
+                trials: self.settings.trials,
+                cameras: results,
+            },
+        )
+    }
+
+    /// The recipe a worker rebuilds the sweep from (the enrolment included).
+    fn to_bytes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        let text =
+            serde_json::to_vec(&self.recipe).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        Ok(PyBytes::new(py, &text))
+    }
+
+    /// A sweep rebuilt from `to_bytes()` (its eyes rendered or read again, its enrolment not repeated).
+    #[staticmethod]
+    fn from_bytes(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
+        let recipe: SweepRecipe = serde_json::from_slice(data)
+            .map_err(|e| value_error(format!("sweep: not a sweep's bytes ({e})")))?;
+        py.detach(|| Self::build(recipe))
+    }
+
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
+        let restore = py
+            .import("wfiris._wfiris")?
+            .getattr("PopulationSweep")?
+            .getattr("from_bytes")?;
+        Ok((restore, (self.to_bytes(py)?,)))
+    }
+
+    #[getter]
+    fn eyes(&self) -> usize {
+        self.probes.len()
+    }
+
+    #[getter]
+    fn optics(&self) -> Vec<String> {
+        self.cameras.iter().map(|c| c.name().to_string()).collect()
+    }
+
+    #[getter]
+    fn distances_in(&self) -> Vec<f64> {
+        self.settings
+            .distances_mm
+            .iter()
+            .map(|d| d / MM_PER_IN)
+            .collect()
+    }
 }
 
 #[pymodule]
@@ -1007,6 +1510,8 @@ fn _wfiris(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTemplate>()?;
     m.add_class::<PyEncoded>()?;
     m.add_class::<PyGallery>()?;
+    m.add_class::<PyPopulationSweep>()?;
+    m.add_class::<PySweepChunk>()?;
     m.add_function(wrap_pyfunction!(read_image, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_population, m)?)?;
