@@ -1060,6 +1060,8 @@ struct PyPopulationSweep {
     skipped: usize,
     probes: Vec<wfiris_experiment::EyeSource>,
     enrolled: Vec<Vec<wfiris_iris::IrisCode>>,
+    /// Per camera, its capture engine and decoder, built by the first task that needs them (once per process).
+    rigs: Vec<std::sync::OnceLock<wfiris_experiment::RigParts>>,
 }
 
 /// One task's result: the scores of one camera at a block of the sweep's distances.
@@ -1284,6 +1286,7 @@ impl PyPopulationSweep {
             ));
         }
         Ok(Self {
+            rigs: cameras.iter().map(|_| std::sync::OnceLock::new()).collect(),
             probes: population.eyes.iter().map(|(e, _)| e.clone()).collect(),
             description: population.description,
             skipped: population.skipped,
@@ -1378,12 +1381,20 @@ impl PyPopulationSweep {
         }
         let scores = py
             .detach(|| {
+                let parts = match self.rigs[camera].get() {
+                    Some(parts) => parts.clone(),
+                    None => {
+                        let parts = wfiris_experiment::RigParts::new(cam, &self.settings)?;
+                        // Two tasks racing here build the same parts; the first stored is kept.
+                        self.rigs[camera].get_or_init(|| parts).clone()
+                    }
+                };
+                let rig =
+                    wfiris_experiment::Rig::from_parts(&self.pipeline, cam, &self.settings, parts);
                 wfiris_experiment::population_scores(
-                    &self.pipeline,
-                    cam,
+                    &rig,
                     &self.enrolled,
                     &self.probes,
-                    &self.settings,
                     &self.settings.distances_mm[start..stop],
                     &|| {},
                 )

@@ -60,7 +60,7 @@ pub use progress::Progress;
 pub use quality::QualityRow;
 pub use rig::{
     check_enrol_captures, enroll, enroll_captures, enrolment_capture, enrolment_seed, trial_seed,
-    AtDistance, Capture, Rig, MAX_ENROL_CAPTURES,
+    AtDistance, Capture, Rig, RigParts, MAX_ENROL_CAPTURES,
 };
 pub use settings::Settings;
 pub use sweep::{depth_of_field, run_camera, run_cameras, run_synthetic, CameraResult, Row};

@@ -112,15 +112,8 @@ pub fn run_population(
     criteria: Criteria,
     progress: &(dyn Fn() + Sync),
 ) -> Result<PopulationResult, ExperimentError> {
-    let scores = population_scores(
-        pipeline,
-        camera,
-        enrolled,
-        eyes,
-        settings,
-        &settings.distances_mm,
-        progress,
-    )?;
+    let rig = Rig::new(pipeline, camera, settings)?;
+    let scores = population_scores(&rig, enrolled, eyes, &settings.distances_mm, progress)?;
     summarise_population(
         pipeline,
         camera,
@@ -145,27 +138,24 @@ pub struct DistanceScores {
     pub wrong_filter: usize,
 }
 
-/// The scores at `distances_mm` (each one of `settings.distances_mm`, whose whole list sets the capture engine and
-/// the decoder, so that a task measures exactly what the whole run measures there).
+/// The scores through `rig` at `distances_mm` (each one of the rig's settings' distances, whose whole list set its
+/// capture engine and decoder, so that a part of a run measures exactly what the whole run measures there).
 pub fn population_scores(
-    pipeline: &Pipeline,
-    camera: &Camera,
+    rig: &Rig,
     enrolled: &[Vec<IrisCode>],
     eyes: &[EyeSource],
-    settings: &Settings,
     distances_mm: &[f64],
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<DistanceScores>, ExperimentError> {
     if let Some(d) = distances_mm
         .iter()
-        .find(|d| !settings.distances_mm.contains(d))
+        .find(|d| !rig.settings.distances_mm.contains(d))
     {
         return Err(ExperimentError::Invalid {
             field: "distances",
             reason: format!("{d} mm is not one of the run's distances"),
         });
     }
-    let rig = Rig::new(pipeline, camera, settings)?;
     let decode = rig.decoder().mode();
     distances_mm
         .par_iter()
@@ -447,16 +437,9 @@ mod tests {
             .iter()
             .rev()
             .flat_map(|&d| {
-                population_scores(
-                    &pipeline,
-                    &camera,
-                    &enrolled,
-                    &eyes,
-                    &settings,
-                    &[d],
-                    &|| {},
-                )
-                .unwrap()
+                // Each part with its own rig, as a task on another worker builds it.
+                let rig = Rig::new(&pipeline, &camera, &settings).unwrap();
+                population_scores(&rig, &enrolled, &eyes, &[d], &|| {}).unwrap()
             })
             .collect();
         let summary = |scores: &[DistanceScores]| {
@@ -474,16 +457,8 @@ mod tests {
         );
         assert_eq!(split.decode, DecodeMode::Bank3);
         // A distance that is not the run's is refused.
-        assert!(population_scores(
-            &pipeline,
-            &camera,
-            &enrolled,
-            &eyes,
-            &settings,
-            &[510.0],
-            &|| {}
-        )
-        .is_err());
+        let rig = Rig::new(&pipeline, &camera, &settings).unwrap();
+        assert!(population_scores(&rig, &enrolled, &eyes, &[510.0], &|| {}).is_err());
     }
 
     fn eye(genuine: &[f64]) -> EyeScores {

@@ -146,12 +146,18 @@ pub struct Rig<'a> {
     decoder: Decoder,
 }
 
-impl<'a> Rig<'a> {
-    pub fn new(
-        pipeline: &'a Pipeline,
-        camera: &'a Camera,
-        settings: &'a Settings,
-    ) -> Result<Self, ExperimentError> {
+/// What a [`Rig`] builds for one camera and settings — the detector, the capture PSF engine (sized over all the
+/// settings' distances) and the decoder (designed over them) — apart from the rig, so that a sweep run in parts builds
+/// them once per camera and process ([`Rig::from_parts`]). Cheap to clone: the filters and plans are shared.
+#[derive(Clone)]
+pub struct RigParts {
+    detector: Detector,
+    engine: PsfEngine,
+    decoder: Decoder,
+}
+
+impl RigParts {
+    pub fn new(camera: &Camera, settings: &Settings) -> Result<Self, ExperimentError> {
         let detector = settings.detector.for_camera(camera);
         let engine = capture_engine_over(camera, &detector, &settings.distances_mm)?;
         let decoder = Decoder::new(
@@ -163,13 +169,47 @@ impl<'a> Rig<'a> {
             &settings.filter,
         )?;
         Ok(Self {
+            detector,
+            engine,
+            decoder,
+        })
+    }
+}
+
+impl<'a> Rig<'a> {
+    pub fn new(
+        pipeline: &'a Pipeline,
+        camera: &'a Camera,
+        settings: &'a Settings,
+    ) -> Result<Self, ExperimentError> {
+        Ok(Self::from_parts(
+            pipeline,
+            camera,
+            settings,
+            RigParts::new(camera, settings)?,
+        ))
+    }
+
+    /// The rig of `parts`, which must have been built ([`RigParts::new`]) for this camera and these settings.
+    pub fn from_parts(
+        pipeline: &'a Pipeline,
+        camera: &'a Camera,
+        settings: &'a Settings,
+        parts: RigParts,
+    ) -> Self {
+        let RigParts {
+            detector,
+            engine,
+            decoder,
+        } = parts;
+        Self {
             camera,
             settings,
             detector,
             pipeline,
             engine,
             decoder,
-        })
+        }
     }
 
     /// The decoder in use (its mode is the one reported).
