@@ -302,18 +302,30 @@ pub fn capture_engine_over(
     detector: &Detector,
     distances_mm: &[f64],
 ) -> Result<PsfEngine> {
-    let mut n = camera.spec().sampling.pupil_samples;
+    // The fewest pupil samples at which no distance's phase aliases.
+    let mut need = 0;
     for &d in distances_mm {
-        n = n.max(wfiris_optics::psf::pupil_samples_for(
+        need = need.max(wfiris_optics::psf::pupil_samples_for(
             &camera.pupil_phase(d)?,
-            n,
+            2,
         ));
     }
+    let mut n = camera.spec().sampling.pupil_samples.max(need);
     // The engine's own pupil samples land within 10 % of the N asked for: ask for 10 % more than the phase needs.
     if n > camera.spec().sampling.pupil_samples {
         n = (n as f64 * 1.1).ceil() as usize & !1;
     }
-    capture_engine_with(camera, detector, n)
+    let mut engine = capture_engine_with(camera, detector, n)?;
+    // The camera's own sampling can also land below the need (wfc-designed at 12 in: 512 asked, 502 given, 510
+    // needed): ask for 5 % more until the engine's samples cover the phase.
+    for _ in 0..16 {
+        if engine.pupil_samples() >= need {
+            break;
+        }
+        n = (n as f64 * 1.05).ceil() as usize + 1 & !1;
+        engine = capture_engine_with(camera, detector, n)?;
+    }
+    Ok(engine)
 }
 
 fn capture_engine_with(camera: &Camera, detector: &Detector, n: usize) -> Result<PsfEngine> {

@@ -3,7 +3,7 @@
 
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
-use wfiris_capture::{blur, capture_engine, shot_noise, Detector, Scene};
+use wfiris_capture::{blur, capture_engine, capture_engine_over, shot_noise, Detector, Scene};
 use wfiris_image::GreyImage;
 use wfiris_optics::otf::pixel_mtf;
 use wfiris_optics::units::MM_PER_IN;
@@ -233,4 +233,25 @@ fn the_adcs_pedestal_holds_black_and_white_spans_the_dns_above_it() {
         ..det
     };
     assert!(bad.validate().is_err());
+}
+
+#[test]
+fn the_capture_engine_samples_every_distance_without_aliasing() {
+    // wfc-designed at 12 in needs 510 pupil samples; its own 512 used to land at 502 in the capture engine, and the
+    // sweep failed there. Every preset over a range well past the paper's, on both sides.
+    let distances: Vec<f64> = (0..=28).map(|i| (12.0 + i as f64) * MM_PER_IN).collect();
+    for name in wfiris_optics::spec::PRESETS {
+        let camera = Camera::preset(name).unwrap();
+        let detector = Detector::default().for_camera(&camera);
+        let engine = capture_engine_over(&camera, &detector, &distances).unwrap();
+        for &d in &distances {
+            let phase = camera.pupil_phase(d).unwrap();
+            assert!(
+                engine.psf_checked(&phase).is_ok(),
+                "{name} at {:.0} in: {} samples",
+                d / MM_PER_IN,
+                engine.pupil_samples()
+            );
+        }
+    }
 }
