@@ -322,7 +322,7 @@ pub fn capture_engine_over(
         if engine.pupil_samples() >= need {
             break;
         }
-        n = (n as f64 * 1.05).ceil() as usize + 1 & !1;
+        n = ((n as f64 * 1.05).ceil() as usize + 1) & !1;
         engine = capture_engine_with(camera, detector, n)?;
     }
     Ok(engine)
