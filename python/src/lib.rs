@@ -53,24 +53,18 @@ fn optics_error(e: OpticsError) -> PyErr {
 
 fn image_error(e: ImageError) -> PyErr {
     match &e {
-        // A file that cannot be read at all (missing, a folder, no permission): an OSError, as Python's own open().
-        ImageError::File { reason, .. } if is_io_reason(reason) => {
+        // A file that cannot be opened at all (missing, a folder, no permission): an OSError, as Python's own open();
+        // one that opens but does not decode is bad input.
+        ImageError::File { path, .. } if !readable_file(Path::new(path)) => {
             PyOSError::new_err(e.to_string())
         }
         _ => value_error(e),
     }
 }
 
-/// Whether a file error's reason is the operating system's (the file could not be read), not the decoder's.
-fn is_io_reason(reason: &str) -> bool {
-    [
-        "No such file",
-        "Is a directory",
-        "Permission denied",
-        "Not a directory",
-    ]
-    .iter()
-    .any(|s| reason.contains(s))
+/// Whether `path` is a regular file this process can open.
+fn readable_file(path: &Path) -> bool {
+    path.is_file() && std::fs::File::open(path).is_ok()
 }
 
 fn iris_error(e: IrisError) -> PyErr {
