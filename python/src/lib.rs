@@ -87,14 +87,10 @@ fn gallery_error(e: GalleryError) -> PyErr {
 }
 
 fn experiment_error(e: ExperimentError) -> PyErr {
-    match e {
-        ExperimentError::Eyes { .. }
-        | ExperimentError::Captures { .. }
-        | ExperimentError::EyeImage(_)
-        | ExperimentError::Invalid { .. }
-        | ExperimentError::Optics(_)
-        | ExperimentError::Capture(_) => value_error(e),
-        other => PyRuntimeError::new_err(other.to_string()),
+    if e.is_bad_input() {
+        value_error(e)
+    } else {
+        PyRuntimeError::new_err(e.to_string())
     }
 }
 
@@ -978,14 +974,8 @@ fn simulate_population<'py>(
     let segment = pipeline.config().segment.clone();
     let (population, results) = py
         .detach(|| {
-            let population = match &eyes {
-                EyesSpec::Synthetic(n) => {
-                    Population::synthetic(*n, sources, seed, enrol_captures as u32)
-                }
-                EyesSpec::Folder(dir) => {
-                    Population::from_folder(&segment, Path::new(dir), iris_diameter_mm)
-                }
-            }?;
+            let population =
+                eyes.population(sources, seed, enrol_captures, iris_diameter_mm, &segment)?;
             let results = run_population_cameras(
                 &pipeline,
                 &cameras,
@@ -1018,6 +1008,25 @@ fn simulate_population<'py>(
 enum EyesSpec {
     Synthetic(usize),
     Folder(PathBuf),
+}
+
+impl EyesSpec {
+    /// The population these eyes make (as `wfiris simulate --population` builds it).
+    fn population(
+        &self,
+        sources: u32,
+        seed: u64,
+        enrol_captures: usize,
+        iris_diameter_mm: f64,
+        segment: &wfiris_iris::SegmentConfig,
+    ) -> Result<Population, ExperimentError> {
+        match self {
+            EyesSpec::Synthetic(n) => {
+                Population::synthetic(*n, sources, seed, enrol_captures as u32)
+            }
+            EyesSpec::Folder(dir) => Population::from_folder(segment, dir, iris_diameter_mm),
+        }
+    }
 }
 
 /// What a [`PyPopulationSweep`] is rebuilt from on a worker: its arguments, the cameras and recognition settings as
@@ -1220,20 +1229,16 @@ impl PyPopulationSweep {
         criteria.validate().map_err(experiment_error)?;
         wfiris_experiment::check_sources(recipe.sources).map_err(experiment_error)?;
         wfiris_experiment::check_enrol_captures(recipe.enrol_captures).map_err(experiment_error)?;
-        let population = match &recipe.eyes {
-            EyesSpec::Synthetic(n) => Population::synthetic(
-                *n,
+        let population = recipe
+            .eyes
+            .population(
                 recipe.sources,
                 recipe.seed,
-                recipe.enrol_captures as u32,
-            ),
-            EyesSpec::Folder(dir) => Population::from_folder(
-                &pipeline.config().segment,
-                dir,
+                recipe.enrol_captures,
                 f64::from_bits(recipe.iris_diameter_mm_bits),
-            ),
-        }
-        .map_err(experiment_error)?;
+                &pipeline.config().segment,
+            )
+            .map_err(experiment_error)?;
         settings
             .validate(cameras.len(), population.eyes.len(), population.eyes.len())
             .map_err(experiment_error)?;

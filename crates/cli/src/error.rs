@@ -100,15 +100,10 @@ fn design_kind(e: &DesignError) -> Kind {
 }
 
 fn experiment_kind(e: &ExperimentError) -> Kind {
-    match e {
-        // Capture errors come from the camera or detector given (a PSF that cannot be sampled at its pixels).
-        ExperimentError::Eyes { .. }
-        | ExperimentError::Captures { .. }
-        | ExperimentError::EyeImage(_)
-        | ExperimentError::Invalid { .. }
-        | ExperimentError::Optics(_)
-        | ExperimentError::Capture(_) => Kind::Input,
-        _ => Kind::Failure,
+    if e.is_bad_input() {
+        Kind::Input
+    } else {
+        Kind::Failure
     }
 }
 

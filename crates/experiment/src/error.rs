@@ -29,3 +29,20 @@ pub enum ExperimentError {
     #[error("{field}: {reason}")]
     Invalid { field: &'static str, reason: String },
 }
+
+impl ExperimentError {
+    /// Whether the error comes from what the caller gave — eyes, captures, an eye image, a setting, a camera or a
+    /// detector the capture cannot sample — rather than from the work itself: how the CLI (exit code 2) and the
+    /// Python package (`ValueError`) tell them apart.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            ExperimentError::Eyes { .. }
+                | ExperimentError::Captures { .. }
+                | ExperimentError::EyeImage(_)
+                | ExperimentError::Invalid { .. }
+                | ExperimentError::Optics(_)
+                | ExperimentError::Capture(_)
+        )
+    }
+}
