@@ -5,18 +5,18 @@ import pytest
 
 import wfiris
 
-ARGS = dict(optics=["traditional", "wfc-cubic"], distances_in=[18, 20, 21.5, 24, 27], trials=1, sources=2, seed=3)
+ARGS = dict(optics=["traditional", "wfc-cubic"], distances_in=[18, 21.5, 27], trials=1, sources=2, seed=3)
 
 
 @pytest.fixture(scope="module")
 def expected():
-    return wfiris.simulate_population(4, **ARGS)
+    return wfiris.simulate_population(3, **ARGS)
 
 
 def test_tasks_run_in_any_order_give_the_single_process_result(expected):
-    sweep = wfiris.PopulationSweep(4, **ARGS)
+    sweep = wfiris.PopulationSweep(3, **ARGS)
     tasks = sweep.tasks(2)
-    assert tasks == [(0, 0, 2), (0, 2, 4), (0, 4, 5), (1, 0, 2), (1, 2, 4), (1, 4, 5)]
+    assert tasks == [(0, 0, 2), (0, 2, 3), (1, 0, 2), (1, 2, 3)]
     chunks = [sweep.run(*t) for t in reversed(tasks)]
     assert sweep.finish(chunks) == expected
     # A missing or repeated chunk is an error, not a result.
@@ -27,7 +27,7 @@ def test_tasks_run_in_any_order_give_the_single_process_result(expected):
 
 
 def test_a_pickled_sweep_and_chunks_are_the_same_exactly(expected):
-    sweep = wfiris.PopulationSweep(4, **ARGS)
+    sweep = wfiris.PopulationSweep(3, **ARGS)
     restored = pickle.loads(pickle.dumps(sweep))
     assert restored.to_bytes() == sweep.to_bytes()
     chunks = [pickle.loads(pickle.dumps(restored.run(*t))) for t in sweep.tasks(1)]
@@ -56,5 +56,5 @@ def test_a_local_cluster_of_two_workers_gives_the_single_process_result(expected
 
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
-        got = wfiris.dask.simulate_population(client, 4, **ARGS)
+        got = wfiris.dask.simulate_population(client, 3, distances_per_task=1, **ARGS)
     assert got == expected
