@@ -20,8 +20,8 @@ use serde::Serialize;
 
 use wfiris_decode::DecodeMode;
 use wfiris_experiment::{
-    run_cameras, run_population_cameras, synthetic_pair, Criteria, ExperimentError, Population,
-    Settings,
+    run_cameras, run_population_cameras, synthetic_pair, Criteria, ExperimentError,
+    PopulationReport, PopulationSpec, Settings, SweepReport,
 };
 use wfiris_gallery::{matching, EnrolPolicy, Eye, Gallery, GalleryError};
 use wfiris_image::{GreyImage, ImageError};
@@ -873,27 +873,18 @@ fn settings_mm(
 }
 
 /// A population argument: a number of synthetic eyes or a folder.
-fn population_spec(population: &Bound<'_, PyAny>) -> PyResult<EyesSpec> {
+fn population_spec(population: &Bound<'_, PyAny>) -> PyResult<PopulationSpec> {
     let refused = || value_error("population: a number of synthetic eyes or a folder of eyes");
     if population.is_instance_of::<pyo3::types::PyBool>() {
         return Err(refused());
     }
     if let Ok(n) = population.extract::<usize>() {
-        Ok(EyesSpec::Synthetic(n))
+        Ok(PopulationSpec::Synthetic(n))
     } else if let Ok(path) = population.extract::<PathBuf>() {
-        Ok(EyesSpec::Folder(path))
+        Ok(PopulationSpec::Folder(path))
     } else {
         Err(refused())
     }
-}
-
-/// What `wfiris simulate --population … --format json` prints.
-#[derive(Serialize)]
-struct PopulationReport {
-    population: String,
-    images_skipped: usize,
-    trials: usize,
-    cameras: Vec<wfiris_experiment::PopulationResult>,
 }
 
 fn recognizer_pipeline(recognizer: Option<&PyRecognizer>) -> PyResult<Pipeline> {
@@ -935,11 +926,7 @@ fn simulate<'py>(
             )
         })
         .map_err(experiment_error)?;
-    #[derive(Serialize)]
-    struct Report {
-        cameras: Vec<wfiris_experiment::CameraResult>,
-    }
-    to_python(py, &Report { cameras: results })
+    to_python(py, &SweepReport { cameras: results })
 }
 
 /// The experiment over a population (`wfiris simulate --population`): `population` is a number of synthetic eyes
@@ -975,7 +962,7 @@ fn simulate_population<'py>(
     let (population, results) = py
         .detach(|| {
             let population =
-                eyes.population(sources, seed, enrol_captures, iris_diameter_mm, &segment)?;
+                eyes.build(&segment, sources, seed, enrol_captures, iris_diameter_mm)?;
             let results = run_population_cameras(
                 &pipeline,
                 &cameras,
@@ -990,51 +977,19 @@ fn simulate_population<'py>(
         .map_err(experiment_error)?;
     to_python(
         py,
-        &PopulationReport {
-            population: population.description,
-            images_skipped: population.skipped,
-            trials: settings.trials,
-            cameras: results,
-        },
+        &PopulationReport::new(&population, settings.trials, results),
     )
 }
 
 // ---------------------------------------------------------------------------------------------------------------
 // A population sweep split into tasks (for Dask or any other engine that maps a function over tasks).
 
-/// The eyes of a population sweep: synthetic ones (rendered from their seed where the sweep is restored) or a
-/// folder of real eyes (read where the sweep is restored: a path every worker can read).
-#[derive(Serialize, serde::Deserialize, Clone)]
-enum EyesSpec {
-    Synthetic(usize),
-    Folder(PathBuf),
-}
-
-impl EyesSpec {
-    /// The population these eyes make (as `wfiris simulate --population` builds it).
-    fn population(
-        &self,
-        sources: u32,
-        seed: u64,
-        enrol_captures: usize,
-        iris_diameter_mm: f64,
-        segment: &wfiris_iris::SegmentConfig,
-    ) -> Result<Population, ExperimentError> {
-        match self {
-            EyesSpec::Synthetic(n) => {
-                Population::synthetic(*n, sources, seed, enrol_captures as u32)
-            }
-            EyesSpec::Folder(dir) => Population::from_folder(segment, dir, iris_diameter_mm),
-        }
-    }
-}
-
 /// What a [`PyPopulationSweep`] is rebuilt from on a worker: its arguments, the cameras and recognition settings as
 /// their file formats, the enrolment's templates as bytes (so that workers do not enrol again). Floats travel as
 /// their bits, so that a restored sweep is the same sweep exactly.
 #[derive(Serialize, serde::Deserialize, Clone)]
 struct SweepRecipe {
-    eyes: EyesSpec,
+    eyes: PopulationSpec,
     sources: u32,
     seed: u64,
     enrol_captures: usize,
@@ -1231,12 +1186,12 @@ impl PyPopulationSweep {
         wfiris_experiment::check_enrol_captures(recipe.enrol_captures).map_err(experiment_error)?;
         let population = recipe
             .eyes
-            .population(
+            .build(
+                &pipeline.config().segment,
                 recipe.sources,
                 recipe.seed,
                 recipe.enrol_captures,
                 f64::from_bits(recipe.iris_diameter_mm_bits),
-                &pipeline.config().segment,
             )
             .map_err(experiment_error)?;
         settings

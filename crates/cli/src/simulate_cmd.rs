@@ -1,17 +1,16 @@
 //! `wfiris simulate`: iris score against object distance for each camera (the paper's Figs. 12, 13, 21), for a
 //! pair of eyes or a population.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::Args;
-use serde::Serialize;
 use wfiris_capture::Scene;
 use wfiris_decode::DecodeMode;
 use wfiris_experiment::captures::{score_series, Series};
 use wfiris_experiment::{
     check_enrol_captures, check_iris_diameter_mm, check_sources, real_pair, run_cameras,
     run_population_cameras, synthetic_pair, CameraResult, Criteria, ExperimentError, EyeSource,
-    Population, PopulationResult, Settings,
+    PopulationReport, PopulationSpec, Settings, SweepReport,
 };
 use wfiris_iris::Pipeline;
 use wfiris_optics::spec::{Falloff, PhotometryOverrides};
@@ -193,19 +192,6 @@ pub fn cameras(list: &str, distances_mm: &[f64]) -> CliResult<Vec<Camera>> {
     Ok(cameras)
 }
 
-#[derive(Serialize)]
-struct Report {
-    cameras: Vec<CameraResult>,
-}
-
-#[derive(Serialize)]
-struct PopulationReport {
-    population: String,
-    images_skipped: usize,
-    trials: usize,
-    cameras: Vec<PopulationResult>,
-}
-
 /// A setting's error in the words of its option: `trials: …` becomes `--trials: …`.
 pub(crate) fn as_option(e: ExperimentError) -> CliError {
     match e {
@@ -268,23 +254,18 @@ pub fn run(args: SimulateArgs) -> CliResult {
         };
         criteria.validate().map_err(as_option)?;
         check_enrol_captures(args.enrol_captures).map_err(as_option)?;
-        let population = match spec.parse::<usize>() {
-            Ok(n) => Population::synthetic(
-                n,
+        let population = PopulationSpec::parse(spec)
+            .build(
+                &pipeline.config().segment,
                 args.pair.sources,
                 args.pair.seed,
-                args.enrol_captures as u32,
-            ),
-            Err(_) => Population::from_folder(
-                &pipeline.config().segment,
-                Path::new(spec),
+                args.enrol_captures,
                 args.pair.iris_diameter_mm,
-            ),
-        }
-        .map_err(|e| match e {
-            ExperimentError::Invalid { .. } => as_option(e),
-            other => CliError::from(other).prefixed("--population "),
-        })?;
+            )
+            .map_err(|e| match e {
+                ExperimentError::Invalid { .. } => as_option(e),
+                other => CliError::from(other).prefixed("--population "),
+            })?;
         let results = run_population_cameras(
             &pipeline,
             &cameras,
@@ -299,12 +280,7 @@ pub fn run(args: SimulateArgs) -> CliResult {
         if let Some(path) = &args.plot {
             population_chart(&results).render(path)?;
         }
-        let report = PopulationReport {
-            population: population.description,
-            images_skipped: population.skipped,
-            trials: settings.trials,
-            cameras: results,
-        };
+        let report = PopulationReport::new(&population, settings.trials, results);
         return match args.format {
             Format::Json => print(&to_json(&report)),
             Format::Csv => print(&render("population.csv", &report)?),
@@ -357,7 +333,7 @@ fn report(args: &SimulateArgs, results: Vec<CameraResult>, threshold: f64) -> Cl
     if let Some(path) = &args.plot_quality {
         quality_chart(&results).render(path)?;
     }
-    let report = Report { cameras: results };
+    let report = SweepReport { cameras: results };
     match args.format {
         Format::Json => print(&to_json(&report)),
         Format::Csv => print(&render("simulate.csv", &report)?),

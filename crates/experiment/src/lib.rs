@@ -54,7 +54,8 @@ pub use intervals::{clopper_pearson, Interval};
 pub use metrics::contiguous_range;
 pub use population::{
     enroll_population, population_scores, run_population, run_population_cameras,
-    summarise_population, Criteria, DistanceScores, EyeScores, PopulationResult, PopulationRow,
+    summarise_population, Criteria, DistanceScores, EyeScores, PopulationReport, PopulationResult,
+    PopulationRow, PopulationSpec,
 };
 pub use progress::Progress;
 pub use quality::QualityRow;
@@ -63,4 +64,6 @@ pub use rig::{
     AtDistance, Capture, Rig, RigParts, MAX_ENROL_CAPTURES,
 };
 pub use settings::Settings;
-pub use sweep::{depth_of_field, run_camera, run_cameras, run_synthetic, CameraResult, Row};
+pub use sweep::{
+    depth_of_field, run_camera, run_cameras, run_synthetic, CameraResult, Row, SweepReport,
+};

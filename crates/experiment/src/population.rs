@@ -2,11 +2,13 @@
 //! captures of every eye scored against every enrolment — genuine against its own, impostor against the others —
 //! and the false non-match rate at a fixed false-match rate against distance.
 
+use std::path::PathBuf;
+
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use wfiris_decode::DecodeMode;
 use wfiris_iris::metrics::Roc;
-use wfiris_iris::{IrisCode, Pipeline};
+use wfiris_iris::{IrisCode, Pipeline, SegmentConfig};
 use wfiris_optics::units::MM_PER_IN;
 use wfiris_optics::Camera;
 
@@ -21,6 +23,61 @@ use crate::progress::Progress;
 use crate::rig::{check_enrol_captures, enroll_captures, Rig};
 use crate::settings::Settings;
 use crate::sweep::{mean, round_in, touches_end};
+
+/// The eyes of a population run: `N` synthetic eyes, or a folder of real eyes (the evaluate layout), as
+/// `wfiris simulate --population` and the Python package take them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum PopulationSpec {
+    Synthetic(usize),
+    Folder(PathBuf),
+}
+
+impl PopulationSpec {
+    /// A whole number is a count of synthetic eyes; anything else a folder.
+    pub fn parse(text: &str) -> Self {
+        match text.parse::<usize>() {
+            Ok(n) => Self::Synthetic(n),
+            Err(_) => Self::Folder(PathBuf::from(text)),
+        }
+    }
+
+    /// The population: synthetic eyes with `sources` images each and `enrol_captures` enrolment references, or the
+    /// folder's eyes scaled by `iris_diameter_mm` ([`Population::synthetic`], [`Population::from_folder`]).
+    pub fn build(
+        &self,
+        segment: &SegmentConfig,
+        sources: u32,
+        seed: u64,
+        enrol_captures: usize,
+        iris_diameter_mm: f64,
+    ) -> Result<Population, ExperimentError> {
+        match self {
+            Self::Synthetic(n) => Population::synthetic(*n, sources, seed, enrol_captures as u32),
+            Self::Folder(dir) => Population::from_folder(segment, dir, iris_diameter_mm),
+        }
+    }
+}
+
+/// A population run's report (`wfiris simulate --population … --format json`): the population, the images it
+/// skipped, the captures per eye and distance, and each camera's result.
+#[derive(Debug, Clone, Serialize)]
+pub struct PopulationReport {
+    pub population: String,
+    pub images_skipped: usize,
+    pub trials: usize,
+    pub cameras: Vec<PopulationResult>,
+}
+
+impl PopulationReport {
+    pub fn new(population: &Population, trials: usize, cameras: Vec<PopulationResult>) -> Self {
+        Self {
+            population: population.description.clone(),
+            images_skipped: population.skipped,
+            trials,
+            cameras,
+        }
+    }
+}
 
 /// One distance of a population run.
 #[derive(Debug, Clone, Serialize)]

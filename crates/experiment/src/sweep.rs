@@ -178,6 +178,12 @@ pub fn run_camera(
     ))
 }
 
+/// A sweep's report (`wfiris simulate --format json`): each camera's score against distance and depth of field.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SweepReport {
+    pub cameras: Vec<CameraResult>,
+}
+
 /// Enrols the first eye of `eyes` from `enrol_scenes` (best focus, `traditional`) and runs every camera, reporting
 /// after each distance.
 pub fn run_cameras(
