@@ -1,12 +1,17 @@
 //! `wfiris._wfiris`: the Python bindings of wfiris (PyO3), the native half of the `wfiris` Python package.
 //!
 //! Each class wraps one library type and adds nothing of its own: a [`PyCamera`] is a [`Camera`] (presets, camera
-//! files, TOML text or a spec dict) with its PSF, OTF, MTF and PTF through focus as numpy arrays; a [`PyRecognizer`]
-//! is a [`Pipeline`] that segments, normalises and encodes numpy images into [`PyTemplate`]s and compares them; a
-//! [`PyGallery`] is the SQLite enrolment [`Gallery`]; [`simulate`] and [`simulate_population`] run the imaging-volume
-//! experiment and return the same data as `wfiris simulate --format json`. Distances are in inches, frequencies in
-//! cycles/mm at the sensor, as on the CLI. Long calls release the GIL. Errors are the CLI's one-line messages, raised
-//! as `ValueError` (bad input), `OSError` (files and the gallery's storage) or `RuntimeError` (a failure of the work).
+//! files, TOML text or a spec dict) with its PSF, OTF, MTF and PTF through focus as numpy arrays, and its simulated
+//! raw frames of an eye (`Camera.capture`, `wfiris capture`); a [`frames::PyDecoder`] decodes a camera's frames
+//! (`wfiris decode`); a [`PyRecognizer`] is a [`Pipeline`] that segments, normalises and encodes numpy images into
+//! [`PyTemplate`]s and compares them; a [`PyGallery`] is the SQLite enrolment [`Gallery`]; [`simulate`] and
+//! [`simulate_population`] run the imaging-volume experiment and return the same data as `wfiris simulate --format
+//! json`; [`design`] optimises a phase mask (`wfiris design`). Distances are in inches, frequencies in cycles/mm at
+//! the sensor, as on the CLI. Long calls release the GIL. Errors are the CLI's one-line messages, raised as
+//! `ValueError` (bad input), `OSError` (files and the gallery's storage) or `RuntimeError` (a failure of the work).
+
+mod design;
+mod frames;
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -335,6 +340,39 @@ impl PyCamera {
         let data = Array2::from_shape_vec((n, n), psf.data().to_vec())
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         Ok((data.into_pyarray(py), Array1::from(x).into_pyarray(py)))
+    }
+
+    /// Simulated raw frames of an eye through this camera (`wfiris capture`): a list with one float32 array of
+    /// (trials × height × width) per distance, each frame as a frame file holds it (DN / (2^bits − 1) of the camera's
+    /// ADC, its black-level pedestal on; `Decoder.decode` takes it as it is). `eye`: None for the synthetic pair's
+    /// enrolled eye of `seed` (`sources` source images), an eye image file, or a 2-D numpy image of a best-focus NIR
+    /// eye — its scale from the segmented iris taken as `iris_diameter_mm`. Frame t at distance d has the noise of
+    /// `wfiris capture --seed SEED`'s frame `<d>in_<t>.png` for the same distances and trials. Frames grow with the
+    /// magnification, so their size differs between distances.
+    #[pyo3(signature = (eye, distances_in, *, trials = 1, seed = 2005, iris_diameter_mm = 11.0, sources = 3, recognizer = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn capture<'py>(
+        &self,
+        py: Python<'py>,
+        eye: Option<&Bound<'py, PyAny>>,
+        distances_in: Vec<f64>,
+        trials: usize,
+        seed: u64,
+        iris_diameter_mm: f64,
+        sources: u32,
+        recognizer: Option<PyRef<'_, PyRecognizer>>,
+    ) -> PyResult<Vec<Bound<'py, PyArray3<f32>>>> {
+        frames::capture(
+            py,
+            &self.inner,
+            eye,
+            distances_in,
+            trials,
+            seed,
+            iris_diameter_mm,
+            sources,
+            recognizer.as_deref(),
+        )
     }
 
     fn __repr__(&self) -> String {
@@ -1477,6 +1515,11 @@ fn _wfiris(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGallery>()?;
     m.add_class::<PyPopulationSweep>()?;
     m.add_class::<PySweepChunk>()?;
+    m.add_class::<frames::PyDecoder>()?;
+    m.add_function(wrap_pyfunction!(frames::enrolment_capture, m)?)?;
+    m.add_function(wrap_pyfunction!(design::design, m)?)?;
+    m.add_function(wrap_pyfunction!(design::design_report, m)?)?;
+    m.add_function(wrap_pyfunction!(design::design_config, m)?)?;
     m.add_function(wrap_pyfunction!(read_image, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_population, m)?)?;

@@ -12,6 +12,7 @@ frequencies in cycles/mm at the sensor (``freqs_lpmm``), lengths at the sensor i
 
 from ._wfiris import (  # noqa: F401
     Camera,
+    Decoder,
     Encoded,
     Gallery,
     PopulationSweep,
@@ -19,6 +20,10 @@ from ._wfiris import (  # noqa: F401
     SweepChunk,
     Template,
     __version__,
+    design,
+    design_config,
+    design_report,
+    enrolment_capture,
     read_image,
     simulate,
     simulate_population,
@@ -26,12 +31,17 @@ from ._wfiris import (  # noqa: F401
 
 __all__ = [
     "Camera",
+    "Decoder",
     "Encoded",
     "Gallery",
     "PopulationSweep",
     "Recognizer",
     "SweepChunk",
     "Template",
+    "design",
+    "design_config",
+    "design_report",
+    "enrolment_capture",
     "read_image",
     "simulate",
     "simulate_population",

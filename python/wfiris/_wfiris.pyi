@@ -45,6 +45,24 @@ class Camera:
         """(distances × frequencies) complex OTF along fx; its angle is the PTF, radians."""
     def psf(self, distance_in: float, window_um: Optional[float] = None) -> Tuple[npt.NDArray[np.float32], npt.NDArray[np.float64]]:
         """(psf, x_um): the PSF (rows from y = −size/2) and the sample positions along each axis, µm."""
+    def capture(self, eye: Union[None, _Path, _Image], distances_in: Sequence[float], *, trials: int = 1,
+                seed: int = 2005, iris_diameter_mm: float = 11.0, sources: int = 3,
+                recognizer: Optional["Recognizer"] = None) -> List[npt.NDArray[np.float32]]:
+        """Raw frames of `eye` (None: the synthetic eye; a file; a numpy image): one (trials × h × w) array per
+        distance, DN / (2^bits − 1) with the pedestal on, equal to `wfiris capture`'s frames for the same seed."""
+
+class Decoder:
+    def __init__(self, camera: Camera, mode: str = "bank3", *, design_distances_in: Optional[Sequence[float]] = None,
+                 distance_in: Optional[float] = None, iris_diameter_mm: float = 11.0, adc_bits: Optional[int] = None,
+                 black_level_dn: Optional[int] = None, recognizer: Optional["Recognizer"] = None) -> None: ...
+    @property
+    def mode(self) -> str: ...
+    @property
+    def filters(self) -> int: ...
+    def filter_for(self, distance_in: float) -> Optional[int]: ...
+    def decode(self, frame: _Image) -> Dict[str, Any]:
+        """{"image": decoded float32 frame, "filter": index or None, "distance_estimate_in": float or None}."""
+    def decode_file(self, path: _Path) -> Dict[str, Any]: ...
 
 class Template:
     @staticmethod
@@ -124,3 +142,10 @@ def simulate_population(population: Union[int, _Path], optics: Optional[Sequence
                         seed: int = 2005, sources: int = 3, fmr: float = 1e-3, max_fnmr: float = 0.01,
                         enrol_captures: int = 1, iris_diameter_mm: float = 11.0,
                         recognizer: Optional[Recognizer] = None) -> Dict[str, Any]: ...
+def enrolment_capture(eye: Union[None, _Path, _Image] = None, *, seed: int = 2005, iris_diameter_mm: float = 11.0,
+                      sources: int = 3, recognizer: Optional["Recognizer"] = None) -> npt.NDArray[np.float32]: ...
+def design_config() -> str: ...
+def design(config: Union[None, str, PathLike] = None) -> Tuple[Camera, Dict[str, Any]]: ...
+def design_report(config: Union[None, str, PathLike] = None, *, out: _Path, report_dir: Optional[_Path] = None,
+                  distances_in: Optional[Sequence[float]] = None, trials: int = 10,
+                  tolerance: bool = True) -> Dict[str, Any]: ...

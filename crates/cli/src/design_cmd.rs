@@ -58,13 +58,10 @@ pub fn run(args: DesignArgs) -> CliResult {
         }
         None => DesignConfig::from_toml(DEFAULT_CONFIG, "default design")?,
     };
-    let report_dir = args.report.clone().unwrap_or_else(|| {
-        let stem = args
-            .out
-            .file_stem()
-            .map_or("design".into(), |s| s.to_string_lossy().to_string());
-        args.out.with_file_name(format!("{stem}-report"))
-    });
+    let report_dir = args
+        .report
+        .clone()
+        .unwrap_or_else(|| DesignRequest::report_dir_beside(&args.out));
     check_writable(&args.out)?;
     check_writable_dir(&report_dir)?;
     let req = DesignRequest {

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 use serde::Serialize;
-use wfiris_capture::{Detector, EdgeTarget};
+use wfiris_capture::EdgeTarget;
 use wfiris_decode::{DecodeMode, FilterChoice, FilterDesign, FrameDecoder, FrameSettings};
 use wfiris_experiment::captures::{
     edge_series, enrolment_meta, frame_meta, series_path, Manifest, ENROLMENT_FILE, MANIFEST_FILE,
@@ -81,15 +81,7 @@ impl FrameArgs {
             .as_deref()
             .map(|text| one_distance_mm("--distance-in", text))
             .transpose()?;
-        let sensor = camera.sensor();
-        let detector = Detector {
-            adc_bits: self.adc_bits.unwrap_or(sensor.adc_bits),
-            black_level_dn: self.black_level_dn.unwrap_or(sensor.black_level_dn),
-            // The camera file's full well and read noise: the decoding filters' noise model.
-            ..Detector::default().for_camera(&camera)
-        };
-        detector
-            .validate()
+        let detector = FrameSettings::detector_of(&camera, self.adc_bits, self.black_level_dn)
             .map_err(|e| CliError::input(format!("--adc-bits/--black-level-dn: {e}")))?;
         let settings = FrameSettings {
             mode,

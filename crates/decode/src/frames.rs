@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use wfiris_capture::{capture_engine, Detector};
 use wfiris_image::frame::{read_frame, subtract_black_level};
-use wfiris_image::Frame;
+use wfiris_image::{Frame, GreyImage};
 use wfiris_iris::SegmentConfig;
 use wfiris_optics::Camera;
 
@@ -30,6 +30,27 @@ pub struct FrameSettings {
     /// filters' design).
     pub detector: Detector,
     pub filter: FilterDesign,
+}
+
+impl FrameSettings {
+    /// The detector of `camera`'s frames: its sensor's ADC bits and black level unless given, and its full well and
+    /// read noise (the filters' noise model); refused if the ADC and black level do not make a frame.
+    pub fn detector_of(
+        camera: &Camera,
+        adc_bits: Option<u32>,
+        black_level_dn: Option<u32>,
+    ) -> Result<Detector, DecodeError> {
+        let sensor = camera.sensor();
+        let detector = Detector {
+            adc_bits: adc_bits.unwrap_or(sensor.adc_bits),
+            black_level_dn: black_level_dn.unwrap_or(sensor.black_level_dn),
+            ..Detector::default().for_camera(camera)
+        };
+        detector
+            .validate()
+            .map_err(|e| DecodeError::Frame(e.to_string()))?;
+        Ok(detector)
+    }
 }
 
 /// How a camera's sensor writes its frames: the frames' size, bit depth and black level are checked and taken
@@ -77,16 +98,32 @@ impl FrameReader {
     pub fn read(&self, bytes: &[u8]) -> Result<Frame, DecodeError> {
         let mut frame = read_frame(bytes, Some(self.adc_bits))
             .map_err(|e| DecodeError::Frame(e.to_string()))?;
-        let (w, h) = (frame.image.width(), frame.image.height());
-        if let Some((name, sw, sh)) = &self.sensor {
-            if w > *sw as usize || h > *sh as usize {
-                return Err(DecodeError::Frame(format!(
-                    "a {w}×{h} px frame, larger than the {sw}×{sh} px sensor of {name}"
-                )));
-            }
-        }
+        self.check_size(&frame.image)?;
         frame.image = subtract_black_level(frame.image, frame.bits, self.black_level_dn);
         Ok(frame)
+    }
+
+    /// A frame already in memory as a frame file holds it (values DN / (2^bits − 1), the ADC's pedestal on, as
+    /// [`wfiris_capture::Detector::expose`] makes it): refused if larger than the sensor; the black level is taken off.
+    pub fn read_image(&self, image: GreyImage) -> Result<GreyImage, DecodeError> {
+        self.check_size(&image)?;
+        Ok(subtract_black_level(
+            image,
+            self.adc_bits,
+            self.black_level_dn,
+        ))
+    }
+
+    fn check_size(&self, image: &GreyImage) -> Result<(), DecodeError> {
+        let (w, h) = (image.width(), image.height());
+        match &self.sensor {
+            Some((name, sw, sh)) if w > *sw as usize || h > *sh as usize => {
+                Err(DecodeError::Frame(format!(
+                    "a {w}×{h} px frame, larger than the {sw}×{sh} px sensor of {name}"
+                )))
+            }
+            _ => Ok(()),
+        }
     }
 
     /// Reads a frame file (bounded: [`wfiris_image::io::read_image_file`]); errors name the file.
@@ -166,6 +203,11 @@ impl FrameDecoder {
     /// A frame file held in memory, read as [`FrameReader::read`].
     pub fn read(&self, bytes: &[u8]) -> Result<Frame, DecodeError> {
         self.reader.read(bytes)
+    }
+
+    /// Decodes a frame held in memory as a frame file holds it ([`FrameReader::read_image`]).
+    pub fn decode_image(&self, frame: GreyImage) -> Result<Decoded, DecodeError> {
+        self.decoder.decode(self.reader.read_image(frame)?)
     }
 
     /// Reads a frame file and decodes it; errors name the file.

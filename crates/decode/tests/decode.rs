@@ -214,3 +214,49 @@ fn a_bank_over_a_wider_range_extends_its_outer_filters() {
         bank.filters[0].distances_mm
     );
 }
+
+#[test]
+fn a_frame_in_memory_decodes_as_its_file_does() {
+    use wfiris_capture::Exposure;
+    use wfiris_decode::{DecodeMode, FrameDecoder, FrameSettings};
+    use wfiris_image::frame::encode_png16;
+    let camera = Camera::preset("wfc-cubic").unwrap();
+    let det = FrameSettings::detector_of(&camera, None, None).unwrap();
+    let d = 21.5 * MM_PER_IN;
+    let engine = capture_engine(&camera, &det).unwrap();
+    let psf = engine.psf_checked(&camera.pupil_phase(d).unwrap()).unwrap();
+    let (scene, _) = scene();
+    let clean = blur(&camera, &psf, &scene, d, &det).unwrap();
+    let frame = det.expose(&clean, &Exposure::of(&camera, d), 5);
+    let settings = FrameSettings {
+        mode: DecodeMode::Single,
+        design_distances_mm: vec![d],
+        known_distance_mm: None,
+        assumed_iris_diameter_mm: 11.0,
+        detector: det.clone(),
+        filter: FilterDesign::default(),
+    };
+    let decoder = FrameDecoder::new(&camera, &settings, &SegmentConfig::default()).unwrap();
+    let bytes = encode_png16(&frame, det.adc_bits, &Default::default()).unwrap();
+    let from_file = decoder
+        .decoder()
+        .decode(decoder.read(&bytes).unwrap().image)
+        .unwrap();
+    let in_memory = decoder.decode_image(frame.clone()).unwrap();
+    assert!(rms_central(&from_file.image, &in_memory.image, 0) < 1e-6);
+
+    // The pedestal comes off: with black at 64 DN of 4095, a frame at 64 DN reads as black and white as white.
+    let reader = wfiris_decode::FrameReader::new(&camera, 12, 64).unwrap();
+    let black = 64.0 / 4095.0;
+    let read = reader.read_image(GreyImage::filled(64, 48, black)).unwrap();
+    assert!(read.data().iter().all(|&v| v.abs() < 1e-6));
+    let read = reader.read_image(GreyImage::filled(64, 48, 1.0)).unwrap();
+    assert!(read.data().iter().all(|&v| (v - 1.0).abs() < 1e-6));
+    // A frame larger than the sensor is refused, in words.
+    let s = camera.sensor();
+    let big = GreyImage::filled(s.width_px as usize + 1, 8, black);
+    let e = decoder.decode_image(big).unwrap_err().to_string();
+    assert!(e.contains("larger than the"), "{e}");
+    // An ADC that cannot make a frame is refused.
+    assert!(FrameSettings::detector_of(&camera, Some(17), None).is_err());
+}

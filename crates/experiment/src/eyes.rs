@@ -200,15 +200,28 @@ pub fn image_eye(
     let img = GreyImage::open(path).map_err(|e| {
         ExperimentError::EyeImage(wfiris_iris::IrisError::from(e).with_origin(&origin))
     })?;
-    let seg = segment(&img, segment_cfg)
-        .map_err(|e| ExperimentError::EyeImage(e.with_origin(&origin)))?;
-    let scene = Scene::from_iris(img, 2.0 * seg.limbus.r as f64, iris_mm)?;
     let name = path
         .file_stem()
         .map_or("eye".into(), |s| s.to_string_lossy().to_string());
+    eye_of_image(segment_cfg, img, &name, iris_mm).map_err(|e| match e {
+        ExperimentError::EyeImage(e) => ExperimentError::EyeImage(e.with_origin(&origin)),
+        other => other,
+    })
+}
+
+/// [`image_eye`] of an image held in memory, named `name`.
+pub fn eye_of_image(
+    segment_cfg: &SegmentConfig,
+    img: GreyImage,
+    name: &str,
+    iris_mm: f64,
+) -> Result<(EyeSource, Scene), ExperimentError> {
+    check_iris_diameter_mm(iris_mm)?;
+    let seg = segment(&img, segment_cfg).map_err(ExperimentError::EyeImage)?;
+    let scene = Scene::from_iris(img, 2.0 * seg.limbus.r as f64, iris_mm)?;
     Ok((
         EyeSource {
-            name,
+            name: name.to_string(),
             scenes: vec![scene.clone()],
             iris_diameter_mm: iris_mm,
             true_iris_diameter_mm: None,

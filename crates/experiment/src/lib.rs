@@ -46,9 +46,9 @@ pub mod texture;
 pub use captures::{capture_series, CaptureRecord, Role};
 pub use error::ExperimentError;
 pub use eyes::{
-    check_iris_diameter_mm, check_sources, image_eye, load_eye, modelled_iris_diameter_mm,
-    real_eye, real_pair, synthetic_eye, synthetic_pair, synthetic_scene, EyeSource, Population,
-    NOMINAL_IRIS_DIAMETER_MM,
+    check_iris_diameter_mm, check_sources, eye_of_image, image_eye, load_eye,
+    modelled_iris_diameter_mm, real_eye, real_pair, synthetic_eye, synthetic_pair, synthetic_scene,
+    EyeSource, Population, NOMINAL_IRIS_DIAMETER_MM,
 };
 pub use intervals::{clopper_pearson, Interval};
 pub use metrics::contiguous_range;

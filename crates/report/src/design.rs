@@ -78,10 +78,47 @@ fn page<'a>(r: &'a DesignReport, report_dir: &Path) -> Page<'a> {
     }
 }
 
-/// Runs the design, writes the camera file and the report, and returns the report.
+impl DesignRequest {
+    /// The report folder `wfiris design` uses unless told: beside the camera file, named after it
+    /// (`wfc-designed.toml` → `wfc-designed-report`).
+    pub fn report_dir_beside(camera_file: &Path) -> PathBuf {
+        let stem = camera_file
+            .file_stem()
+            .map_or("design".into(), |s| s.to_string_lossy().to_string());
+        camera_file.with_file_name(format!("{stem}-report"))
+    }
+}
+
+/// Refuses, before any work, a file that could not be written: a folder or a device in its place, or a folder this
+/// process cannot write in (made if missing, as the CLI makes it).
+fn check_writable(path: &Path) -> Result<()> {
+    let refuse = |reason: &str| ReportError::io(path, std::io::Error::other(reason.to_string()));
+    if path.is_dir() {
+        return Err(refuse("is a folder, not a file"));
+    }
+    if path.exists() && !path.is_file() {
+        return Err(refuse(
+            "not a regular file (a device or pipe is not written over)",
+        ));
+    }
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| ReportError::io(dir, e))?;
+    let probe = dir.join(format!(".wfiris-write-check-{}", std::process::id()));
+    std::fs::File::create(&probe)
+        .and_then(|_| std::fs::remove_file(&probe))
+        .map_err(|e| ReportError::io(path, e))
+}
+
+/// Runs the design, writes the camera file and the report, and returns the report. The camera file's and the
+/// report's places are checked before the optimisation starts.
 pub fn run(req: &DesignRequest, progress: &(dyn Fn(Progress) + Sync)) -> Result<DesignReport> {
+    check_writable(&req.camera_file)?;
     let dir = &req.report_dir;
     std::fs::create_dir_all(dir).map_err(|e| ReportError::io(dir, e))?;
+    check_writable(&dir.join("design.json"))?;
     let outcome = design(&req.config, progress)?;
     let camera = Camera::from_spec(&outcome.spec)?;
     let text = format!(
