@@ -383,7 +383,12 @@ impl PyCamera {
 // ---------------------------------------------------------------------------------------------------------------
 // Images, recognition and templates.
 
-/// A 2-D numpy image as a [`GreyImage`]: uint8 (÷255), uint16 (÷65535) or float32/float64 in [0, 1].
+/// Where a float image's median must lie: images are on a scale of [0, 1] (a decoded frame's samples may lie
+/// beyond it).
+const FLOAT_RANGE: (f32, f32) = (-0.5, 1.5);
+
+/// A 2-D numpy image as a [`GreyImage`]: uint8 (÷255), uint16 (÷65535) or finite float32/float64 on a scale of
+/// [0, 1] (its median within [`FLOAT_RANGE`]).
 fn grey_image(image: &Bound<'_, PyAny>) -> PyResult<GreyImage> {
     fn collect<T: numpy::Element + Copy>(
         a: &Bound<'_, PyArray2<T>>,
@@ -411,10 +416,23 @@ fn grey_image(image: &Bound<'_, PyAny>) -> PyResult<GreyImage> {
             "image: expected a 2-D numpy array of uint8, uint16, float32 or float64, got {described}"
         )));
     };
-    if let Some(v) = data.iter().find(|v| !(0.0..=1.0).contains(*v)) {
+    if let Some(v) = data.iter().find(|v| !v.is_finite()) {
         return Err(value_error(format!(
-            "image: float samples must be finite and in [0, 1], got {v}"
+            "image: float samples must be finite, got {v}"
         )));
+    }
+    // A decoded frame rings past black and white, and a corneal reflection decodes far above white; an image whose
+    // median is outside FLOAT_RANGE is on another scale (0–255 floats, say) and refused.
+    let mut sorted = data.clone();
+    let mid = sorted.len() / 2;
+    if let Some((_, median, _)) =
+        (!sorted.is_empty()).then(|| sorted.select_nth_unstable_by(mid, f32::total_cmp))
+    {
+        if !(FLOAT_RANGE.0..=FLOAT_RANGE.1).contains(median) {
+            return Err(value_error(format!(
+                "image: float samples are on a scale of [0, 1]; this image's median is {median}"
+            )));
+        }
     }
     GreyImage::new(w, h, data).map_err(image_error)
 }

@@ -43,7 +43,7 @@ def test_frames_of_the_synthetic_eye_equal_the_cli_capture(cli, tmp_path):
     np.testing.assert_array_equal(frames[0], wfiris.read_image(out))
 
 
-def test_frames_scale_with_the_magnification_and_blur_with_defocus():
+def test_frames_scale_with_the_magnification_and_blur_with_the_psf():
     cam = wfiris.Camera.preset("traditional")
     near, focus, far = cam.capture(None, [18, 21.5, 26], seed=3)
     # m = v / d with the sensor fixed at the focus conjugate v: the frame's size goes as 1/d.
@@ -55,8 +55,18 @@ def test_frames_scale_with_the_magnification_and_blur_with_defocus():
         """Mean squared difference of neighbours (the high-frequency energy)."""
         return float(np.mean(np.diff(img, axis=1) ** 2) + np.mean(np.diff(img, axis=0) ** 2))
 
-    # A plain lens at 26 in is ≈ 4 waves out of focus: its frame has far less fine detail than at focus.
-    assert detail(far[0]) < 0.5 * detail(focus[0])
+    # At the same distance (the same magnification), the cubic mask's raw frame is far less sharp than the plain
+    # lens' in focus: its PSF spreads over tens of pixels. Averaged over 8 captures, so that the detail is the eye's
+    # rather than the shot noise's.
+    # The corneal reflection is left out (a camera file can), so that its clipped light adds no detail of its own.
+    def without_reflection(name):
+        spec = wfiris.Camera.preset(name).spec()
+        spec["illumination"]["cornea_reflectance"] = 0.0
+        return wfiris.Camera.from_spec(spec)
+
+    [plain8] = without_reflection("traditional").capture(None, [21.5], trials=8, seed=3)
+    [cubic8] = without_reflection("wfc-cubic").capture(None, [21.5], trials=8, seed=3)
+    assert detail(cubic8.mean(axis=0)) < 0.5 * detail(plain8.mean(axis=0))
     # Every trial has its own noise.
     two = cam.capture(None, [21.5], trials=2, seed=3)[0]
     assert not np.array_equal(two[0], two[1])
@@ -76,8 +86,9 @@ def test_decoding_equals_the_cli_decode(casia, cli, tmp_path, cubic):
         for got in (decoder.decode(frames[0]), decoder.decode_file(raw)):
             assert got["filter"] == said["filter"]
             assert got["distance_estimate_in"] == said["distance_estimate_in"]
-            # The CLI's decoded frame is a 16-bit PNG: equal to within half its step.
-            np.testing.assert_allclose(got["image"], wfiris.read_image(decoded_png), atol=0.5 / 65535 + 1e-7)
+            # The CLI's decoded frame is a 16-bit PNG, clipped to [0, 1]: equal to within half its step.
+            np.testing.assert_allclose(np.clip(got["image"], 0, 1), wfiris.read_image(decoded_png),
+                                       atol=0.5 / 65535 + 1e-7)
     assert repr(wfiris.Decoder(cubic)) == "Decoder('wfc-cubic', mode='bank3', filters=3)"
     # A plain lens is never decoded.
     assert wfiris.Decoder(wfiris.Camera.preset("traditional")).mode == "none"

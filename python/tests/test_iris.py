@@ -89,6 +89,7 @@ def test_a_template_round_trips_and_damage_is_refused(recognizer):
     (np.zeros((100, 100), dtype=np.int32), "int32"),
     (np.full((100, 100), np.nan), "NaN"),
     (np.full((100, 100), 2.0), "[0, 1]"),
+    (np.full((100, 100), 255.0), "median"),
     ([[0.1, 0.2], [0.3, 0.4]], "list"),
     (np.zeros((0, 5), dtype=np.uint8), "image"),
     (np.full((280, 320), 0.5), "eye"),

@@ -107,6 +107,7 @@ impl EdgeTarget {
         Ok(Scene {
             image,
             mm_per_px: q_mm / m * (1.0 - 1e-9),
+            corneal_apex_px: None,
         })
     }
 

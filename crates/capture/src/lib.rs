@@ -16,7 +16,7 @@
 //! let detector = Detector::default();
 //! let engine = capture_engine(&camera, &detector).unwrap();
 //! // A 20 mm square object, 0.1 mm per pixel, mid-grey: at 21.5 in it covers 20·m/4.65 µm ≈ 434 pixels.
-//! let scene = Scene { image: GreyImage::filled(200, 200, 0.5), mm_per_px: 0.1 };
+//! let scene = Scene { image: GreyImage::filled(200, 200, 0.5), mm_per_px: 0.1, corneal_apex_px: None };
 //! let d = 21.5 * MM_PER_IN;
 //! let m = camera.magnification(d).unwrap();
 //! let psf = engine.psf(&camera.pupil_phase(d).unwrap());
@@ -221,6 +221,10 @@ pub struct Scene {
     pub image: GreyImage,
     /// Object size of one reference pixel, mm.
     pub mm_per_px: f64,
+    /// Where the corneal apex is as the camera sees it, reference px (the pupil's centre for an eye looking at the
+    /// lens): the camera's illuminator is reflected there at its true radiance ([`corneal_reflection`]); `None` for a
+    /// scene without an eye, or whose reflection is in its image already.
+    pub corneal_apex_px: Option<(f64, f64)>,
 }
 
 impl Scene {
@@ -243,7 +247,130 @@ impl Scene {
         Ok(Self {
             image,
             mm_per_px: iris_diameter_mm / iris_diameter_px,
+            corneal_apex_px: None,
         })
+    }
+
+    /// This scene with its corneal apex at (`x_px`, `y_px`) of the reference image.
+    pub fn with_corneal_apex(self, x_px: f64, y_px: f64) -> Self {
+        Self {
+            corneal_apex_px: Some((x_px, y_px)),
+            ..self
+        }
+    }
+}
+
+/// The corneal reflection of the camera's illuminator in a capture at `distance_mm`, in the sub-pixel grid of
+/// spacing `q_um` at the sensor (magnification `m`): its centre (grid px, from the corneal apex at `apex_grid` and
+/// the reflection's offset towards the source, +x), its diameter (grid px) and its flux (grid value × grid px: a
+/// scene white's value over the area that reflects as much, [`wfiris_optics::photometry::Photometry::glint_white_mm2`]).
+pub fn corneal_reflection(
+    camera: &Camera,
+    distance_mm: f64,
+    apex_grid: (f64, f64),
+    m: f64,
+    q_um: f64,
+) -> Option<((f64, f64), f64, f64)> {
+    let p = camera.photometry();
+    if p.cornea_reflectance <= 0.0 {
+        return None;
+    }
+    let grid_mm = q_um * 1e-3 / m;
+    let centre = (
+        apex_grid.0 + p.glint_offset_mm(distance_mm) / grid_mm,
+        apex_grid.1,
+    );
+    Some((
+        centre,
+        p.glint_diameter_mm(distance_mm) / grid_mm,
+        p.glint_white_mm2() / (grid_mm * grid_mm),
+    ))
+}
+
+/// Splats a uniform disc of `flux` centred at `centre` with `diameter` (grid px) onto grid cells: area weights from
+/// 8 × 8 samples per cell; a disc too small to hold a sample goes to the four cells around its centre (bilinear).
+/// Returns (cell x, cell y, flux) for the cells inside a `gw` × `gh` grid.
+fn splat_disc(
+    centre: (f64, f64),
+    diameter: f64,
+    flux: f64,
+    gw: usize,
+    gh: usize,
+) -> Vec<(usize, usize, f64)> {
+    const SS: usize = 8;
+    let r = diameter / 2.0;
+    let (x0, x1) = ((centre.0 - r).floor() as i64, (centre.0 + r).ceil() as i64);
+    let (y0, y1) = ((centre.1 - r).floor() as i64, (centre.1 + r).ceil() as i64);
+    let mut cells = Vec::new();
+    let mut total = 0usize;
+    for y in y0..=y1 {
+        for x in x0..=x1 {
+            let mut inside = 0usize;
+            for j in 0..SS {
+                for i in 0..SS {
+                    // Cell (x, y) covers [x − ½, x + ½): grid values sit at cell centres.
+                    let sx = x as f64 - 0.5 + (i as f64 + 0.5) / SS as f64;
+                    let sy = y as f64 - 0.5 + (j as f64 + 0.5) / SS as f64;
+                    if (sx - centre.0).powi(2) + (sy - centre.1).powi(2) <= r * r {
+                        inside += 1;
+                    }
+                }
+            }
+            if inside > 0 {
+                cells.push((x, y, inside as f64));
+                total += inside;
+            }
+        }
+    }
+    let cells: Vec<(i64, i64, f64)> = if total == 0 {
+        let (fx, fy) = (centre.0 - centre.0.floor(), centre.1 - centre.1.floor());
+        let (x, y) = (centre.0.floor() as i64, centre.1.floor() as i64);
+        vec![
+            (x, y, (1.0 - fx) * (1.0 - fy) * flux),
+            (x + 1, y, fx * (1.0 - fy) * flux),
+            (x, y + 1, (1.0 - fx) * fy * flux),
+            (x + 1, y + 1, fx * fy * flux),
+        ]
+    } else {
+        cells
+            .into_iter()
+            .map(|(x, y, w)| (x, y, w / total as f64 * flux))
+            .collect()
+    };
+    cells
+        .into_iter()
+        .filter(|&(x, y, f)| f > 0.0 && x >= 0 && y >= 0 && (x as usize) < gw && (y as usize) < gh)
+        .map(|(x, y, f)| (x as usize, y as usize, f))
+        .collect()
+}
+
+/// Adds the blurred corneal reflection to a blurred sub-pixel image (`gw` wide): each splatted cell's flux times
+/// the `n` × `n` kernel centred on it — the convolution of the reflection alone, summed directly rather than by
+/// FFT, so that its ~10⁵ : 1 contrast leaves no round-off haze over the frame.
+fn add_reflection(
+    blurred: &mut [f32],
+    gw: usize,
+    cells: &[(usize, usize, f64)],
+    n: usize,
+    kernel: &[f32],
+) {
+    let gh = blurred.len() / gw;
+    let half = (n / 2) as i64;
+    for &(cx, cy, flux) in cells {
+        for ky in 0..n {
+            let y = cy as i64 + ky as i64 - half;
+            if y < 0 || y >= gh as i64 {
+                continue;
+            }
+            let row = &mut blurred[y as usize * gw..(y as usize + 1) * gw];
+            for kx in 0..n {
+                let x = cx as i64 + kx as i64 - half;
+                if x < 0 || x >= gw as i64 {
+                    continue;
+                }
+                row[x as usize] += (flux * kernel[ky * n + kx] as f64) as f32;
+            }
+        }
     }
 }
 
@@ -414,7 +541,18 @@ pub fn blur_all(
             plans.push(((gw, gh), conv, spectrum));
         }
         let (_, conv, spectrum) = plans.iter().find(|p| p.0 == (gw, gh)).expect("just added");
-        let blurred = conv.convolve_with(&grid, spectrum);
+        let mut blurred = conv.convolve_with(&grid, spectrum);
+        if let Some((ax, ay)) = scene.corneal_apex_px {
+            // Reference px → grid px: a grid value at cell g samples the reference at (g + ½)·step − ½.
+            let step = q_um / (scene.mm_per_px * 1e3 * m);
+            let apex = ((ax + 0.5) / step - 0.5, (ay + 0.5) / step - 0.5);
+            if let Some((centre, diameter, flux)) =
+                corneal_reflection(camera, distance_mm, apex, m, q_um)
+            {
+                let cells = splat_disc(centre, diameter, flux, gw, gh);
+                add_reflection(&mut blurred, gw, &cells, n, &kernel);
+            }
+        }
         out.push(integrate_pixels(camera, &blurred, sw, sh, k));
     }
     Ok(out)

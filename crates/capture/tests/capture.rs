@@ -110,6 +110,7 @@ fn slanted_edge_mtf_matches_optics_times_pixel() {
         let scene = Scene {
             image: edge(900, 5.0),
             mm_per_px: 0.6e-3 / m,
+            corneal_apex_px: None,
         };
         let psf = engine.psf(&camera.pupil_phase(d).unwrap());
         let img = blur(&camera, &psf, &scene, d, &detector).unwrap();
@@ -254,4 +255,186 @@ fn the_capture_engine_samples_every_distance_without_aliasing() {
             );
         }
     }
+}
+
+/// A flat scene of `level`, 20 mm square at 0.05 mm per px, with its corneal apex (if any) at its centre.
+fn flat_scene(level: f32, apex: bool) -> Scene {
+    let s = Scene {
+        image: GreyImage::filled(400, 400, level),
+        mm_per_px: 0.05,
+        corneal_apex_px: None,
+    };
+    if apex {
+        s.with_corneal_apex(199.5, 199.5)
+    } else {
+        s
+    }
+}
+
+#[test]
+fn the_corneal_reflection_has_the_mirrors_flux_position_and_size() {
+    let camera = Camera::preset("traditional").unwrap();
+    let p = camera.photometry();
+    // By hand: R_c·π·(r/2)²/R_white = 0.025 × π × 3.9² / 0.33 = 3.6200 mm².
+    assert!(
+        (p.glint_white_mm2() - 3.6200).abs() < 1e-3,
+        "{}",
+        p.glint_white_mm2()
+    );
+    let d = 21.5 * MM_PER_IN;
+    // 7.8 mm × sin(atan(50 / 546.1) / 2) = 0.3565 mm towards the source; 5 mm × 3.9 / 546.1 = 35.7 µm across.
+    assert!(
+        (p.glint_offset_mm(d) - 0.3565).abs() < 1e-3,
+        "{}",
+        p.glint_offset_mm(d)
+    );
+    assert!((p.glint_diameter_mm(d) - 0.03571).abs() < 1e-4);
+
+    // The capture conserves the reflection's light: the noise-free frame gains F / (pixel at the object)² in
+    // scene-white units, wherever the PSF spreads it (the kernel has unit sum; the frame holds it all).
+    let det = Detector::default().for_camera(&camera);
+    for name in ["traditional", "wfc-cubic"] {
+        let camera = Camera::preset(name).unwrap();
+        let engine = capture_engine(&camera, &det).unwrap();
+        for d_in in [18.0, 21.5, 26.0] {
+            let d = d_in * MM_PER_IN;
+            let psf = engine.psf(&camera.pupil_phase(d).unwrap());
+            let with = blur(&camera, &psf, &flat_scene(0.1, true), d, &det).unwrap();
+            let without = blur(&camera, &psf, &flat_scene(0.1, false), d, &det).unwrap();
+            let added: f64 = with
+                .data()
+                .iter()
+                .zip(without.data())
+                .map(|(a, b)| (a - b) as f64)
+                .sum();
+            let pixel_mm = camera.sensor().pitch_um * 1e-3 / camera.magnification(d).unwrap();
+            let expected = p.glint_white_mm2() / (pixel_mm * pixel_mm);
+            assert!(
+                (added / expected - 1.0).abs() < 0.01,
+                "{name} at {d_in} in: {added:.1} of {expected:.1} pixel-whites"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_corneal_reflection_is_blurred_as_a_bright_spot_of_the_scene_is() {
+    // The reflection is added by a direct sum of the kernel, the scene by FFT: a bright disc drawn into the scene
+    // at the same place must come out in the same shape (a flipped kernel would mirror the cubic's L-shaped PSF).
+    // A source 28 mm across makes a reflection 0.2 mm across at 21.5 in (28 × 3.9 / 546.1 mm): 4 reference px.
+    let mut spec = Camera::preset("wfc-cubic").unwrap().spec().clone();
+    spec.illumination.source_diameter = "28 mm".into();
+    let camera = Camera::from_spec(&spec).unwrap();
+    let det = Detector::default().for_camera(&camera);
+    let engine = capture_engine(&camera, &det).unwrap();
+    let d = 21.5 * MM_PER_IN;
+    let psf = engine.psf(&camera.pupil_phase(d).unwrap());
+    let base = blur(&camera, &psf, &flat_scene(0.1, false), d, &det).unwrap();
+    let glint = blur(&camera, &psf, &flat_scene(0.1, true), d, &det).unwrap();
+    // The same flux as a disc of radius 2 reference px (0.1 mm) at the reflection's place.
+    let p = camera.photometry();
+    assert!((p.glint_diameter_mm(d) - 0.2).abs() < 1e-3);
+    let (cx, cy) = (199.5 + p.glint_offset_mm(d) / 0.05, 199.5);
+    let mut img = GreyImage::filled(400, 400, 0.1);
+    let inside: Vec<(usize, usize)> = (0..400 * 400)
+        .map(|i| (i % 400, i / 400))
+        .filter(|&(x, y)| (x as f64 - cx).powi(2) + (y as f64 - cy).powi(2) <= 4.0)
+        .collect();
+    let per_px = (p.glint_white_mm2() / (0.05 * 0.05) / inside.len() as f64) as f32;
+    for &(x, y) in &inside {
+        img.data_mut()[y * 400 + x] = 0.1 + per_px;
+    }
+    let disc = Scene {
+        image: img,
+        mm_per_px: 0.05,
+        corneal_apex_px: None,
+    };
+    let drawn = blur(&camera, &psf, &disc, d, &det).unwrap();
+    // Compared within ±100 px of the reflection (the FFT leaves a faint haze of its 10⁴ : 1 contrast elsewhere).
+    let (w, h) = (glint.width(), glint.height());
+    let (px, py) = (
+        (cx * 0.05 * camera.magnification(d).unwrap() / 4.65e-3) as usize,
+        (cy * 0.05 * camera.magnification(d).unwrap() / 4.65e-3) as usize,
+    );
+    let window = |img: &GreyImage, dx: isize, dy: isize| -> Vec<f64> {
+        let mut v = Vec::new();
+        for y in py - 100..=py + 100 {
+            for x in px - 100..=px + 100 {
+                let (sx, sy) = (x as isize + dx, y as isize + dy);
+                let inside = sx >= 0 && sy >= 0 && (sx as usize) < w && (sy as usize) < h;
+                v.push(if inside {
+                    (img.at(sx as usize, sy as usize) - base.at(sx as usize, sy as usize)) as f64
+                } else {
+                    0.0
+                });
+            }
+        }
+        v
+    };
+    let (a, b) = (window(&glint, 0, 0), window(&drawn, 0, 0));
+    let dot = |u: &[f64], v: &[f64]| u.iter().zip(v).map(|(x, y)| x * y).sum::<f64>();
+    let correlation = |u: &[f64], v: &[f64]| dot(u, v) / (dot(u, u) * dot(v, v)).sqrt();
+    let c = correlation(&a, &b);
+    assert!(c > 0.98, "correlation {c:.4}");
+    let centroid = |v: &[f64]| {
+        let total: f64 = v.iter().sum();
+        let x: f64 = v
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (i % 201) as f64 * f)
+            .sum::<f64>()
+            / total;
+        let y: f64 = v
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (i / 201) as f64 * f)
+            .sum::<f64>()
+            / total;
+        (x, y)
+    };
+    let (ga, gb) = (centroid(&a), centroid(&b));
+    assert!(
+        (ga.0 - gb.0).abs() < 0.5 && (ga.1 - gb.1).abs() < 0.5,
+        "{ga:?} {gb:?}"
+    );
+    // The reflection turned through 180° about its centroid (a kernel applied flipped) would not match.
+    let (ox, oy) = (
+        (px as f64 - 100.0 + ga.0).round() as usize,
+        (py as f64 - 100.0 + ga.1).round() as usize,
+    );
+    let turned: Vec<f64> = (0..201 * 201)
+        .map(|i| {
+            let (x, y) = (px - 100 + i % 201, py - 100 + i / 201);
+            let (tx, ty) = (2 * ox as isize - x as isize, 2 * oy as isize - y as isize);
+            if tx >= 0 && ty >= 0 && (tx as usize) < w && (ty as usize) < h {
+                (glint.at(tx as usize, ty as usize) - base.at(tx as usize, ty as usize)) as f64
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let t = correlation(&turned, &b);
+    assert!(t < c - 0.2, "turned {t:.3} against {c:.3}");
+}
+
+#[test]
+fn the_corneal_reflection_saturates_more_of_a_wavefront_coded_frame() {
+    use wfiris_capture::Exposure;
+    let d = 21.5 * MM_PER_IN;
+    let saturated = |name: &str| {
+        let camera = Camera::preset(name).unwrap();
+        let det = Detector::default().for_camera(&camera);
+        let engine = capture_engine(&camera, &det).unwrap();
+        let psf = engine.psf(&camera.pupil_phase(d).unwrap());
+        let clean = blur(&camera, &psf, &flat_scene(0.1, true), d, &det).unwrap();
+        let raw = det.expose(&clean, &Exposure::of(&camera, d), 1);
+        raw.data().iter().filter(|&&v| v >= 1.0).count()
+    };
+    let (plain, cubic) = (saturated("traditional"), saturated("wfc-cubic"));
+    // In focus the plain lens concentrates the reflection in a few pixels; the cubic spreads it along its PSF's arms.
+    assert!((1..100).contains(&plain), "traditional: {plain}");
+    assert!(
+        cubic > 5 * plain,
+        "wfc-cubic {cubic} against traditional {plain}"
+    );
 }

@@ -24,7 +24,7 @@ use crate::error::{CliError, CliResult};
 use crate::iris_cmd::RecognitionArgs;
 use crate::optics_cmd::{distances_mm, one_distance_mm};
 use crate::output::{bar, check_writable, check_writable_dir, print, show, to_json};
-use crate::simulate_cmd::{as_option, cameras, PairArgs};
+use crate::simulate_cmd::{as_option, cameras, LightArgs, PairArgs};
 
 /// The raw frames of a camera: which camera, how its frames are read and decoded. Shared by `decode` and the
 /// recognition commands.
@@ -185,6 +185,8 @@ pub struct CaptureArgs {
     #[arg(long)]
     out: PathBuf,
     #[command(flatten)]
+    light: LightArgs,
+    #[command(flatten)]
     recognition: RecognitionArgs,
 }
 
@@ -339,7 +341,10 @@ fn capture_plan(args: &CaptureArgs) -> CliResult<(Settings, Vec<Camera>, bool)> 
             args.trials,
         )
     };
-    let cameras = cameras(&args.optics, &settings.distances_mm)?;
+    let cameras = cameras(&args.optics, &settings.distances_mm)?
+        .into_iter()
+        .map(|c| args.light.apply(c))
+        .collect::<CliResult<Vec<_>>>()?;
     // Trials and the number of frames are bounded before any work (each eye's series is checked again).
     settings.validate(cameras.len(), 1, 0).map_err(as_option)?;
     let single_file = args

@@ -46,6 +46,10 @@ pub struct SimulateArgs {
     /// none, single, bank3 or oracle (applies to cameras with a phase mask; plain lenses are not decoded).
     #[arg(long, default_value = "bank3")]
     decode: String,
+    /// Decode frames with the corneal reflection left in: by default the decoder fits it to the clipped pixels and
+    /// takes it out first (docs/simulation.md, "The corneal reflection").
+    #[arg(long)]
+    keep_reflection: bool,
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
     /// Write the score-vs-distance figure here (PNG or SVG).
@@ -105,6 +109,10 @@ pub struct LightArgs {
     /// Sensor quantum efficiency at the wavelength (default 0.18).
     #[arg(long = "quantum-efficiency")]
     pub quantum_efficiency: Option<f64>,
+    /// The cornea's specular reflectance (default 0.025): the corneal reflection of the illuminator, drawn at its
+    /// true radiance and blurred before the sensor clips it; 0 draws none.
+    #[arg(long = "cornea-reflectance")]
+    pub cornea_reflectance: Option<f64>,
 }
 
 impl LightArgs {
@@ -121,6 +129,7 @@ impl LightArgs {
             full_well_e: self.full_well_e,
             read_noise_e: self.read_noise_e,
             quantum_efficiency: self.quantum_efficiency,
+            cornea_reflectance: self.cornea_reflectance,
         };
         if o.is_empty() {
             return Ok(camera);
@@ -214,7 +223,7 @@ pub fn run(args: SimulateArgs) -> CliResult {
     for path in [&args.plot, &args.plot_quality].into_iter().flatten() {
         check_figure_path(path)?;
     }
-    let settings = Settings {
+    let mut settings = Settings {
         decode,
         seed: args.pair.seed,
         ..Settings::paper_with(
@@ -222,6 +231,7 @@ pub fn run(args: SimulateArgs) -> CliResult {
             args.trials,
         )
     };
+    settings.filter.remove_reflection = !args.keep_reflection;
     let bar = bar();
     let progress = |p: wfiris_experiment::Progress| show(&bar, p.stage, p.done, p.total);
     if let Some(dir) = &args.captures {

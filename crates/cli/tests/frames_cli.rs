@@ -164,7 +164,8 @@ fn decode_writes_a_frame_that_segments_and_refuses_frames_not_of_the_camera() {
     let d = decoded.to_str().unwrap();
     let v = json(&wfiris(&["decode", "--optics", "wfc-cubic", "--out", d, f]));
     assert_eq!(v["decode"], "bank3");
-    // The estimate from the iris diameter (11 mm assumed) lands near the true 22 in.
+    // The estimate from the iris diameter (11 mm assumed) lands near the true 22 in: the corneal reflection, which the
+    // cubic spreads into a clipped L, is fitted and taken out before (docs/simulation.md, "The corneal reflection").
     let est = v["distance_estimate_in"].as_f64().unwrap();
     assert!((est - 22.0).abs() < 2.0, "{est}");
     let seg = json(&wfiris(&["segment", d]));

@@ -986,6 +986,16 @@ fn bad_photometry_in_a_camera_file_or_on_the_command_line_is_one_line() {
             "falloff = \"cubic\"",
             "falloff",
         ),
+        (
+            "cornea_radius = \"7.8 mm\"",
+            "cornea_radius = \"-7.8 mm\"",
+            "illumination.cornea_radius",
+        ),
+        (
+            "source_diameter = \"5 mm\"",
+            "source_diameter = \"0 mm\"",
+            "illumination.source_diameter",
+        ),
     ] {
         let cam = camera_file(&dir, "light.toml", |t| {
             assert!(t.contains(from), "{from} not in the preset's file");
@@ -1001,6 +1011,14 @@ fn bad_photometry_in_a_camera_file_or_on_the_command_line_is_one_line() {
             "illumination.irradiance_mw_per_cm2",
         ),
         ("--read-noise-e=-2", "sensor.read_noise_e"),
+        (
+            "--cornea-reflectance=nan",
+            "illumination.cornea_reflectance",
+        ),
+        (
+            "--cornea-reflectance=0.7",
+            "illumination.cornea_reflectance",
+        ),
     ] {
         let t = Instant::now();
         assert_bad_input(

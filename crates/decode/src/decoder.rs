@@ -14,6 +14,7 @@ use crate::distance::DistanceEstimator;
 use crate::error::DecodeError;
 use crate::filter::{design, DecodingFilter, FilterDesign, PlannedFilter};
 use crate::mode::DecodeMode;
+use crate::reflection::ReflectionModel;
 
 /// Which filter of a decoder a frame went through.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
@@ -98,6 +99,8 @@ pub struct Decoder {
     mode: DecodeMode,
     focus_distance_mm: f64,
     filters: Arc<Filters>,
+    /// Takes the corneal reflection out of frames before they are filtered (`None`: left in).
+    reflection: Option<Arc<ReflectionModel>>,
     estimator: Option<Arc<dyn DistanceEstimator>>,
     plans: Arc<PlanCache>,
 }
@@ -158,9 +161,14 @@ impl Decoder {
             .map(|ds| design(camera, engine, ds, detector, design_cfg))
             .collect::<wfiris_optics::Result<Vec<_>>>()?;
         let scout = if with_scout { list.pop() } else { None };
+        let reflection = (mode != DecodeMode::None && design_cfg.remove_reflection)
+            .then(|| ReflectionModel::new(camera, engine, distances_mm, detector.subpixels))
+            .transpose()?
+            .map(Arc::new);
         Ok(Self {
             mode,
             focus_distance_mm: camera.focus_distance_mm(),
+            reflection,
             filters: Arc::new(Filters {
                 list,
                 selection,
@@ -250,6 +258,10 @@ impl Decoder {
     /// `oracle` ask the estimator for the distance (bank3's estimators read a first look through the scout filter)
     /// and apply the filter for it — the focus distance's when the estimator cannot tell.
     pub fn decode(&self, raw: GreyImage) -> Result<Decoded, DecodeError> {
+        let raw = match (&self.reflection, self.mode) {
+            (Some(model), mode) if mode != DecodeMode::None => model.remove(&raw).unwrap_or(raw),
+            _ => raw,
+        };
         let (index, distance_mm) = match self.mode {
             DecodeMode::None => {
                 return Ok(Decoded {

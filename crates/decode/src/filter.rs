@@ -32,6 +32,9 @@ pub struct FilterDesign {
     pub texture_exponent: f64,
     /// Mean level the noise is evaluated at (white = 1).
     pub mean_level: f64,
+    /// Take the corneal reflection out of a frame before decoding it ([`crate::ReflectionModel`]): fitted to the
+    /// frame's clipped pixels as flux × the PSF and subtracted.
+    pub remove_reflection: bool,
 }
 
 impl Default for FilterDesign {
@@ -43,6 +46,7 @@ impl Default for FilterDesign {
             texture_corner_cpp: 0.05,
             texture_exponent: 1.0,
             mean_level: 0.45,
+            remove_reflection: true,
         }
     }
 }

@@ -42,6 +42,7 @@ pub mod filter;
 pub mod frames;
 pub mod mode;
 pub mod otf;
+pub mod reflection;
 pub mod wiener;
 
 pub use bank::{gap_mm, FilterBank, BANK3_RANGES_IN};
@@ -52,4 +53,5 @@ pub use filter::{design, pixel_psf, DecodingFilter, FilterDesign, PlannedFilter}
 pub use frames::{FrameDecoder, FrameReader, FrameSettings};
 pub use mode::DecodeMode;
 pub use otf::decoded_otf_x;
+pub use reflection::{FittedReflection, ReflectionModel};
 pub use wiener::Wiener;

@@ -23,6 +23,7 @@ fn scene() -> (Scene, f64) {
         Scene {
             image: img,
             mm_per_px: 1.0 / cfg.px_per_mm,
+            corneal_apex_px: None,
         },
         truth.iris_diameter_mm,
     )
@@ -259,4 +260,92 @@ fn a_frame_in_memory_decodes_as_its_file_does() {
     assert!(e.contains("larger than the"), "{e}");
     // An ADC that cannot make a frame is refused.
     assert!(FrameSettings::detector_of(&camera, Some(17), None).is_err());
+}
+
+/// A flat scene of `level`, 20 mm square, with the corneal apex at its centre or without it.
+fn flat_eye(level: f32, apex: bool) -> Scene {
+    let s = Scene {
+        image: GreyImage::filled(400, 400, level),
+        mm_per_px: 0.05,
+        corneal_apex_px: None,
+    };
+    if apex {
+        s.with_corneal_apex(199.5, 199.5)
+    } else {
+        s
+    }
+}
+
+fn rms(a: &GreyImage, b: &GreyImage) -> f64 {
+    rms_central(a, b, 0)
+}
+
+#[test]
+fn the_corneal_reflection_is_fitted_and_taken_out_of_a_masked_cameras_frame() {
+    use wfiris_capture::Exposure;
+    use wfiris_decode::ReflectionModel;
+    for name in ["wfc-cubic", "wfc-designed"] {
+        let camera = Camera::preset(name).unwrap();
+        let det = Detector::default().for_camera(&camera);
+        let engine = capture_engine(&camera, &det).unwrap();
+        // The bank's design distances, 18–28 in by 0.5 in.
+        let design_mm: Vec<f64> = (0..21)
+            .map(|i| (18.0 + 0.5 * i as f64) * MM_PER_IN)
+            .collect();
+        let model = ReflectionModel::new(&camera, &engine, &design_mm, det.subpixels).unwrap();
+        for d_in in [18.0, 21.5, 26.0] {
+            let d = d_in * MM_PER_IN;
+            let psf = engine.psf_checked(&camera.pupil_phase(d).unwrap()).unwrap();
+            let light = Exposure::of(&camera, d);
+            // The same noise with and without the reflection (drawn by the capture, not by the model).
+            let frame = |apex| {
+                det.expose(
+                    &blur(&camera, &psf, &flat_eye(0.2, apex), d, &det).unwrap(),
+                    &light,
+                    9,
+                )
+            };
+            let (with, without) = (frame(true), frame(false));
+            let clipped = with.data().iter().filter(|&&v| v >= 0.9995).count();
+            assert!(clipped > 50, "{name} at {d_in} in: {clipped} clipped");
+            let fit = model.fit(&with).unwrap();
+            assert!(fit.overlap > 0.7, "{name} at {d_in} in: {fit:?}");
+            let removed = model.remove(&with).unwrap();
+            // The reflection's light is gone to within a small fraction of what it added to the frame.
+            let (before, after) = (rms(&with, &without), rms(&removed, &without));
+            assert!(
+                after < 0.2 * before,
+                "{name} at {d_in} in: RMS {before:.4} → {after:.4}"
+            );
+            // Its flux is the mirror's (Photometry::glint_white_mm2), to within a quarter: the fit reads it from the
+            // clipped area alone.
+            let pixel_mm = camera.sensor().pitch_um * 1e-3 / camera.magnification(d).unwrap();
+            let flux = camera.photometry().glint_white_mm2() / (pixel_mm * pixel_mm);
+            assert!(
+                (fit.flux / flux - 1.0).abs() < 0.25,
+                "{name} at {d_in} in: {} of {flux}",
+                fit.flux
+            );
+        }
+        // Bright skin that clips far from the reflection is neither fitted nor painted over.
+        let d = 21.5 * MM_PER_IN;
+        let psf = engine.psf_checked(&camera.pupil_phase(d).unwrap()).unwrap();
+        let mut with = det.expose(
+            &blur(&camera, &psf, &flat_eye(0.2, true), d, &det).unwrap(),
+            &Exposure::of(&camera, d),
+            9,
+        );
+        let alone = model.fit(&with).unwrap();
+        let w = with.width();
+        for y in 5..15 {
+            for x in 5..25 {
+                with.data_mut()[y * w + x] = 1.0;
+            }
+        }
+        assert_eq!(model.fit(&with).unwrap(), alone);
+        let removed = model.remove(&with).unwrap();
+        assert!((0..200).all(|i| removed.data()[(5 + i / 20) * w + 5 + i % 20] == 1.0));
+        // A frame with nothing clipped is left alone.
+        assert!(model.remove(&GreyImage::filled(64, 64, 0.5)).is_none());
+    }
 }

@@ -49,6 +49,7 @@ fn main() {
     let scene = Scene {
         image,
         mm_per_px: 1.0 / cfg.px_per_mm,
+        corneal_apex_px: None,
     };
     println!(
         "{} against traditional in focus, noise-free, {} sub-pixels",

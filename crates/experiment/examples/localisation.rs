@@ -43,6 +43,7 @@ fn main() {
                 scene: Scene {
                     image,
                     mm_per_px: 1.0 / cfg.px_per_mm,
+                    corneal_apex_px: None,
                 },
                 truth,
             }

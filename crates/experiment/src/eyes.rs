@@ -108,16 +108,27 @@ pub fn synthetic_scene(seed: u64) -> SceneConfig {
         height: 620,
         px_per_mm: 40.0,
         seed,
+        // The camera adds the corneal reflection at its true radiance (at the pupil's centre).
+        specular_spot: false,
         ..SceneConfig::default()
     }
 }
 
+/// Image `k` of a synthetic eye as a scene: its scale, and its corneal apex at the pupil's centre (the eye looks at
+/// the lens).
+pub fn synthetic_eye_scene(eye: &EyeIdentity, k: u32, cfg: &SceneConfig) -> Scene {
+    let (image, truth) = wfiris_synth::render(eye, k, cfg);
+    Scene {
+        image,
+        mm_per_px: 1.0 / cfg.px_per_mm,
+        corneal_apex_px: None,
+    }
+    .with_corneal_apex(truth.pupil.x as f64, truth.pupil.y as f64)
+}
+
 /// A synthetic eye: probes are its images 1..=sources, the enrolment reference its image 0.
 pub fn synthetic_eye(eye: &EyeIdentity, sources: u32, cfg: &SceneConfig) -> (EyeSource, Scene) {
-    let scene = |k| Scene {
-        image: wfiris_synth::render(eye, k, cfg).0,
-        mm_per_px: 1.0 / cfg.px_per_mm,
-    };
+    let scene = |k| synthetic_eye_scene(eye, k, cfg);
     (
         EyeSource {
             name: format!("{:03}{}", eye.person, eye.side.letter()),
@@ -179,7 +190,8 @@ pub fn load_eye(
         };
         out.push((
             f,
-            Scene::from_iris(img, 2.0 * seg.limbus.r as f64, iris_mm)?,
+            Scene::from_iris(img, 2.0 * seg.limbus.r as f64, iris_mm)?
+                .with_corneal_apex(seg.pupil.x as f64, seg.pupil.y as f64),
         ));
     }
     if out.is_empty() {
@@ -218,7 +230,8 @@ pub fn eye_of_image(
 ) -> Result<(EyeSource, Scene), ExperimentError> {
     check_iris_diameter_mm(iris_mm)?;
     let seg = segment(&img, segment_cfg).map_err(ExperimentError::EyeImage)?;
-    let scene = Scene::from_iris(img, 2.0 * seg.limbus.r as f64, iris_mm)?;
+    let scene = Scene::from_iris(img, 2.0 * seg.limbus.r as f64, iris_mm)?
+        .with_corneal_apex(seg.pupil.x as f64, seg.pupil.y as f64);
     Ok((
         EyeSource {
             name: name.to_string(),
@@ -343,10 +356,10 @@ impl Population {
                 let id = EyeIdentity::new(seed, (i / 2 + 1) as u32, side);
                 let (eye, first) = synthetic_eye(&id, sources, &cfg);
                 let mut refs = vec![first];
-                refs.extend((1..references.max(1)).map(|k| Scene {
-                    image: wfiris_synth::render(&id, ENROLMENT_IMAGE_BASE + k, &cfg).0,
-                    mm_per_px: 1.0 / cfg.px_per_mm,
-                }));
+                refs.extend(
+                    (1..references.max(1))
+                        .map(|k| synthetic_eye_scene(&id, ENROLMENT_IMAGE_BASE + k, &cfg)),
+                );
                 (eye, refs)
             })
             .collect();

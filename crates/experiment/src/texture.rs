@@ -212,6 +212,7 @@ pub fn synthetic_scenes(seed: u64, persons: std::ops::RangeInclusive<u32>) -> Ve
             Scene {
                 image: wfiris_synth::render(&eye, 0, &cfg).0,
                 mm_per_px: 1.0 / cfg.px_per_mm,
+                corneal_apex_px: None,
             }
         })
         .collect()

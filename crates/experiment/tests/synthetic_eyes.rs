@@ -20,6 +20,7 @@ fn eyes(seed: u64) -> Vec<KnownEye> {
                 scene: Scene {
                     image,
                     mm_per_px: 1.0 / cfg.px_per_mm,
+                    corneal_apex_px: None,
                 },
                 truth,
             }

@@ -27,6 +27,23 @@ pub struct Photometry {
     pub lens_transmission: f64,
     /// A fixed ADC full scale, e⁻, or `None` for the automatic gain ([`Photometry::adc_full_scale_e`]).
     pub fixed_full_scale_e: Option<f64>,
+    /// The corneal reflection ([`Photometry::glint_white_mm2`]): the cornea's specular reflectance (0 for none),
+    /// its radius, and the source's lateral offset and apparent diameter, mm.
+    pub cornea_reflectance: f64,
+    pub cornea_radius_mm: f64,
+    pub source_offset_mm: f64,
+    pub source_diameter_mm: f64,
+}
+
+/// A length field (a number and a unit), mm: finite, > 0 (or ≥ 0 with `zero_ok`), at most 10 m.
+fn length(field: &str, text: &str, zero_ok: bool) -> Result<f64> {
+    let mm = parse_length_mm(field, text, None)?;
+    if zero_ok {
+        within(field, mm, 0.0, 10_000.0, " mm")
+    } else {
+        positive(field, mm)?;
+        within(field, mm, 0.0, 10_000.0, " mm")
+    }
 }
 
 /// A fraction in (0, 1].
@@ -67,7 +84,45 @@ impl Photometry {
                 .adc_full_scale_e
                 .map(|v| positive("sensor.adc_full_scale_e", v))
                 .transpose()?,
+            cornea_reflectance: within(
+                "illumination.cornea_reflectance",
+                light.cornea_reflectance,
+                0.0,
+                0.5,
+                "",
+            )?,
+            cornea_radius_mm: length("illumination.cornea_radius", &light.cornea_radius, false)?,
+            source_offset_mm: length("illumination.source_offset", &light.source_offset, true)?,
+            source_diameter_mm: length(
+                "illumination.source_diameter",
+                &light.source_diameter,
+                false,
+            )?,
         })
+    }
+
+    /// The corneal reflection's flux, as the area (mm²) of a scene white that reflects as much light towards the
+    /// lens: F = R_c·π·(r/2)²/R_white. The cornea, a convex mirror of radius r (focal length r/2), images a source of
+    /// intensity I at distance d into a virtual image of area A·(r/2d)² and radiance R_c·I/A, so it sends the lens
+    /// R_c·I·(r/2)²/d²; a white of area S under the same source's irradiance I/d² sends R_white·(I/d²)·S/π. Both fall
+    /// as 1/d², so F holds at every distance: 3.62 mm² for the defaults (the light of a white disc 2.1 mm across,
+    /// concentrated in a spot some 30 µm wide; domain notes, "Corneal specular reflection").
+    pub fn glint_white_mm2(&self) -> f64 {
+        let focal_mm = self.cornea_radius_mm / 2.0;
+        self.cornea_reflectance * std::f64::consts::PI * focal_mm * focal_mm
+            / self.white_reflectance
+    }
+
+    /// The corneal reflection's lateral offset from the corneal apex as the camera sees it, mm (towards the source):
+    /// the mirror's normal bisects the directions to the lens and to the source, so r·sin(θ/2), θ = atan(offset/d).
+    pub fn glint_offset_mm(&self, distance_mm: f64) -> f64 {
+        let theta = (self.source_offset_mm / distance_mm).atan();
+        self.cornea_radius_mm * (theta / 2.0).sin()
+    }
+
+    /// The corneal reflection's diameter, mm: the source's apparent diameter × the mirror's magnification (r/2)/d.
+    pub fn glint_diameter_mm(&self, distance_mm: f64) -> f64 {
+        self.source_diameter_mm * self.cornea_radius_mm / 2.0 / distance_mm
     }
 
     /// Irradiance at the eye at `distance_mm`, W/m²: E_ref·(d_ref/d)² for a source beside the lens.

@@ -213,6 +213,20 @@ pub struct IlluminationSpec {
     /// The lens' transmission at its wavelength, in (0, 1].
     #[serde(default = "default_lens_transmission")]
     pub lens_transmission: f64,
+    /// The cornea's specular reflectance at normal incidence, in [0, 1): the share of the illuminator it reflects as
+    /// the corneal reflection (first Purkinje image); 0 draws no reflection.
+    #[serde(default = "default_cornea_reflectance")]
+    pub cornea_reflectance: f64,
+    /// The cornea's anterior radius of curvature, a length with a unit: the convex mirror that images the source.
+    #[serde(default = "default_cornea_radius")]
+    pub cornea_radius: String,
+    /// The illuminator's lateral offset from the lens axis (along the sensor's +x), a length with a unit: where on
+    /// the cornea its reflection appears.
+    #[serde(default = "default_source_offset")]
+    pub source_offset: String,
+    /// The illuminator's apparent emitting diameter, a length with a unit: the size of its corneal reflection.
+    #[serde(default = "default_source_diameter")]
+    pub source_diameter: String,
 }
 
 /// Overrides of a camera file's light and sensor noise (each `Some` replaces the file's value), applied with
@@ -225,6 +239,7 @@ pub struct PhotometryOverrides {
     pub full_well_e: Option<f64>,
     pub read_noise_e: Option<f64>,
     pub quantum_efficiency: Option<f64>,
+    pub cornea_reflectance: Option<f64>,
 }
 
 impl PhotometryOverrides {
@@ -243,6 +258,10 @@ pub const DEFAULT_IRRADIANCE_MW_PER_CM2: f64 = 1.0;
 pub const DEFAULT_EXPOSURE_MS: f64 = 10.0;
 pub const DEFAULT_WHITE_REFLECTANCE: f64 = 0.33;
 pub const DEFAULT_LENS_TRANSMISSION: f64 = 0.9;
+/// The corneal reflection (docs/simulation.md, "Light"): the cornea (n ≈ 1.376, Le Grand's full theoretical eye)
+/// reflects ((n − 1)/(n + 1))² = 0.025 at normal incidence (domain notes); its anterior radius is 7.8 mm (Le Grand &
+/// El Hage, Physiological Optics, 1980); the source is an estimate: a T-1¾ (5 mm) NIR LED 50 mm beside the lens.
+pub const DEFAULT_CORNEA_REFLECTANCE: f64 = 0.025;
 
 fn default_irradiance() -> f64 {
     DEFAULT_IRRADIANCE_MW_PER_CM2
@@ -262,6 +281,18 @@ fn default_white_reflectance() -> f64 {
 fn default_lens_transmission() -> f64 {
     DEFAULT_LENS_TRANSMISSION
 }
+fn default_cornea_reflectance() -> f64 {
+    DEFAULT_CORNEA_REFLECTANCE
+}
+fn default_cornea_radius() -> String {
+    "7.8 mm".into()
+}
+fn default_source_offset() -> String {
+    "50 mm".into()
+}
+fn default_source_diameter() -> String {
+    "5 mm".into()
+}
 
 impl Default for IlluminationSpec {
     fn default() -> Self {
@@ -272,6 +303,10 @@ impl Default for IlluminationSpec {
             exposure_ms: DEFAULT_EXPOSURE_MS,
             white_reflectance: DEFAULT_WHITE_REFLECTANCE,
             lens_transmission: DEFAULT_LENS_TRANSMISSION,
+            cornea_reflectance: DEFAULT_CORNEA_REFLECTANCE,
+            cornea_radius: default_cornea_radius(),
+            source_offset: default_source_offset(),
+            source_diameter: default_source_diameter(),
         }
     }
 }
@@ -459,6 +494,7 @@ impl CameraSpec {
             (&mut s.full_well_e, o.full_well_e),
             (&mut s.read_noise_e, o.read_noise_e),
             (&mut s.quantum_efficiency, o.quantum_efficiency),
+            (&mut l.cornea_reflectance, o.cornea_reflectance),
         ] {
             if let Some(v) = v {
                 *slot = v;

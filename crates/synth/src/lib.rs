@@ -58,6 +58,10 @@ pub struct SceneConfig {
     /// How each capture of an eye differs from the others ([`CAPTURE_VARIATION`] by default).
     pub variation: CaptureVariation,
     pub seed: u64,
+    /// Draw the illuminator's specular spot into the image, clipped at 0.97 of white (as an 8-bit camera records
+    /// it). Off for scenes a simulated camera images, which add the corneal reflection at its true radiance and blur
+    /// it before the sensor clips (`wfiris_capture::Scene::corneal_apex_px`).
+    pub specular_spot: bool,
 }
 
 impl Default for SceneConfig {
@@ -69,6 +73,7 @@ impl Default for SceneConfig {
             noise_sigma: 0.012,
             variation: CAPTURE_VARIATION,
             seed: 2005,
+            specular_spot: true,
         }
     }
 }
@@ -486,8 +491,10 @@ pub fn render(eye: &EyeIdentity, image: u32, scene: &SceneConfig) -> (GreyImage,
             // The illumination's level and gradient.
             v *= gain * (1.0 + grad_x * (ix - 0.5 * w as f64) + grad_y * (iy - 0.5 * h as f64));
             // Specular reflection of the illuminator.
-            let ds = ((ix - spec.0).powi(2) + (iy - spec.1).powi(2)).sqrt();
-            v = v.max(0.97 * (1.0 - smoothstep(spec.2, ds, 1.5)));
+            if scene.specular_spot {
+                let ds = ((ix - spec.0).powi(2) + (iy - spec.1).powi(2)).sqrt();
+                v = v.max(0.97 * (1.0 - smoothstep(spec.2, ds, 1.5)));
+            }
             v += noise.sample(&mut rng);
             data[y * w + x] = ((v.clamp(0.0, 1.0) * 255.0).round() / 255.0) as f32;
         }

@@ -1,0 +1,296 @@
+//! The corneal reflection in a masked camera's raw frame, taken out before decoding.
+//!
+//! The reflection of the illuminator is a point of light some 10⁴ times brighter than the iris
+//! (docs/simulation.md, "The corneal reflection"). A mask spreads it along its PSF and the sensor clips the core, and
+//! a linear decoding filter cannot undo clipped light: it turns the clipped spot into a cross and a dark wedge that
+//! mislead both the distance estimate and segmentation. A [`ReflectionModel`] fits the reflection as flux × the
+//! camera's pixel-level PSF. It picks the flux, and the sub-pixel position, whose predicted clipped area best matches
+//! the frame's saturated pixels. It then subtracts the fit and gives the saturated pixels the local background, so
+//! the decoder sees the scene without the reflection. It reads nothing but the frame and the camera's PSF.
+
+use wfiris_image::GreyImage;
+use wfiris_optics::{Camera, PsfEngine};
+
+/// A pixel at or above this (white = 1, the ADC's top code as read) is clipped: half a 10-bit ADC's step below 1.
+pub const SATURATED: f32 = 0.9995;
+/// Clipped regions this close to the largest (px, Chebyshev) are pieces of the same reflection.
+const FRAGMENT_GAP_PX: usize = 3;
+/// Fewest saturated pixels taken for a reflection: a lone clipped pixel is left as it is.
+const MIN_SATURATED_PX: usize = 3;
+/// The ring around the saturated pixels whose darker tail gives the background under the reflection, px.
+const RING_PX: (usize, usize) = (6, 12);
+/// The ring's quantile taken as that background (the reflection sits in the dark pupil; its unclipped arms brighten
+/// part of the ring).
+const BACKGROUND_QUANTILE: f64 = 0.1;
+
+/// Most distances a [`ReflectionModel`] holds the PSF of.
+pub const MAX_DISTANCES: usize = 8;
+
+/// The camera's pixel-level PSFs at several distances, each at every sub-pixel phase of its chief ray.
+#[derive(Debug, Clone)]
+pub struct ReflectionModel {
+    side: usize,
+    /// Per distance and phase: the kernel (`side`² taps, chief ray in pixel `side/2` offset by the phase) and its
+    /// taps sorted from the largest down.
+    kernels: Vec<(Vec<f32>, Vec<f32>)>,
+}
+
+/// Where and how bright a fitted reflection is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FittedReflection {
+    /// The kernel's corner in the frame, px (it may lie outside).
+    pub origin: (isize, isize),
+    /// The fitted kernel's index (distance × phase).
+    pub phase: usize,
+    /// Flux, in white × pixels.
+    pub flux: f64,
+    /// The background under it (white = 1).
+    pub background: f32,
+    /// Intersection over union of the predicted and the observed saturated pixels.
+    pub overlap: f64,
+    /// The clipped pixels taken for the reflection: the largest 8-connected region of them and its pieces nearby
+    /// (bright skin that clips elsewhere in the frame is not the reflection).
+    pub region: usize,
+}
+
+impl ReflectionModel {
+    /// The model of `camera` at `distances_mm` (at most [`MAX_DISTANCES`] of them, evenly picked: the PSF the fit
+    /// tries), from `engine`'s PSFs sampled at pitch/`subpixels`, each cropped to the square holding 99.5 % of its
+    /// energy.
+    pub fn new(
+        camera: &Camera,
+        engine: &PsfEngine,
+        distances_mm: &[f64],
+        subpixels: usize,
+    ) -> wfiris_optics::Result<Self> {
+        let k = subpixels.max(1);
+        let n = distances_mm.len();
+        let picked: Vec<f64> = if n <= MAX_DISTANCES {
+            distances_mm.to_vec()
+        } else {
+            (0..MAX_DISTANCES)
+                .map(|i| distances_mm[i * (n - 1) / (MAX_DISTANCES - 1)])
+                .collect()
+        };
+        let psfs = picked
+            .iter()
+            .map(|&d| {
+                let psf = engine.psf_checked(&camera.pupil_phase(d)?)?;
+                let window = psf.energy_window(0.995);
+                Ok(psf.crop(window))
+            })
+            .collect::<wfiris_optics::Result<Vec<_>>>()?;
+        let side = (psfs.iter().map(|p| p.size()).max().unwrap_or(1) / k + 3) | 1;
+        let half = (side / 2) as isize;
+        let mut kernels = Vec::with_capacity(psfs.len() * k * k);
+        for psf in &psfs {
+            let m = psf.size();
+            let c = (m / 2) as isize;
+            for phase_y in 0..k {
+                for phase_x in 0..k {
+                    let mut kernel = vec![0.0f32; side * side];
+                    for iy in 0..m {
+                        let py = (iy as isize - c + phase_y as isize).div_euclid(k as isize) + half;
+                        for ix in 0..m {
+                            let px =
+                                (ix as isize - c + phase_x as isize).div_euclid(k as isize) + half;
+                            if (0..side as isize).contains(&px) && (0..side as isize).contains(&py)
+                            {
+                                kernel[py as usize * side + px as usize] += psf.data()[iy * m + ix];
+                            }
+                        }
+                    }
+                    let total: f32 = kernel.iter().sum();
+                    kernel.iter_mut().for_each(|v| *v /= total);
+                    let mut sorted = kernel.clone();
+                    sorted.sort_by(|a, b| b.total_cmp(a));
+                    kernels.push((kernel, sorted));
+                }
+            }
+        }
+        Ok(Self { side, kernels })
+    }
+
+    /// The reflection fitted to `raw`'s saturated pixels, or `None` when fewer than a few are clipped.
+    pub fn fit(&self, raw: &GreyImage) -> Option<FittedReflection> {
+        let (w, h) = (raw.width(), raw.height());
+        let saturated = largest_clipped_region(raw);
+        if saturated.len() < MIN_SATURATED_PX {
+            return None;
+        }
+        let background = ring_quantile(raw, &saturated, BACKGROUND_QUANTILE)?;
+        let area = saturated.len();
+        let mut mask = vec![false; w * h];
+        for &(x, y) in &saturated {
+            mask[y * w + x] = true;
+        }
+        let (cx, cy) = centroid(&saturated);
+        let mut best: Option<FittedReflection> = None;
+        for (phase, (kernel, sorted)) in self.kernels.iter().enumerate() {
+            // The flux whose clipped area is the observed one: the area-th largest tap reaches white.
+            let tap = sorted[(area - 1).min(sorted.len() - 1)].max(f32::MIN_POSITIVE);
+            let flux = (1.0 - background as f64).max(1e-3) / tap as f64;
+            let threshold = ((1.0 - background as f64) / flux) as f32;
+            let predicted: Vec<(usize, usize)> = (0..self.side * self.side)
+                .filter(|&i| kernel[i] >= threshold)
+                .map(|i| (i % self.side, i / self.side))
+                .collect();
+            let (px, py) = centroid(&predicted);
+            for dy in -3isize..=3 {
+                for dx in -3isize..=3 {
+                    let origin = (
+                        (cx - px).round() as isize + dx,
+                        (cy - py).round() as isize + dy,
+                    );
+                    let hits = predicted
+                        .iter()
+                        .filter(|&&(x, y)| {
+                            let (fx, fy) = (x as isize + origin.0, y as isize + origin.1);
+                            fx >= 0
+                                && fy >= 0
+                                && (fx as usize) < w
+                                && (fy as usize) < h
+                                && mask[fy as usize * w + fx as usize]
+                        })
+                        .count();
+                    let overlap = hits as f64 / (predicted.len() + area - hits) as f64;
+                    if best.is_none_or(|b| overlap > b.overlap) {
+                        best = Some(FittedReflection {
+                            origin,
+                            phase,
+                            flux,
+                            background,
+                            overlap,
+                            region: 0,
+                        });
+                    }
+                }
+            }
+        }
+        best.map(|b| FittedReflection {
+            region: saturated.len(),
+            ..b
+        })
+    }
+
+    /// `raw` without its reflection: the fit subtracted, the saturated pixels set to the background under it (never
+    /// below 0). Unchanged (`None`) when nothing is clipped.
+    pub fn remove(&self, raw: &GreyImage) -> Option<GreyImage> {
+        let fit = self.fit(raw)?;
+        let (w, h) = (raw.width(), raw.height());
+        let kernel = &self.kernels[fit.phase].0;
+        let mut out = raw.clone();
+        let data = out.data_mut();
+        for ky in 0..self.side {
+            let y = ky as isize + fit.origin.1;
+            if y < 0 || y >= h as isize {
+                continue;
+            }
+            for kx in 0..self.side {
+                let x = kx as isize + fit.origin.0;
+                if x < 0 || x >= w as isize {
+                    continue;
+                }
+                let i = y as usize * w + x as usize;
+                data[i] =
+                    (data[i] - (fit.flux * kernel[ky * self.side + kx] as f64) as f32).max(0.0);
+            }
+        }
+        for (x, y) in largest_clipped_region(raw) {
+            data[y * w + x] = fit.background;
+        }
+        Some(out)
+    }
+}
+
+/// The clipped pixels of the reflection, as (x, y): the largest 8-connected region of clipped pixels, with the
+/// regions within [`FRAGMENT_GAP_PX`] of it (the PSF's fringes can break the clipped core into pieces); clipped
+/// pixels farther away (bright skin, say) are not the reflection.
+fn largest_clipped_region(raw: &GreyImage) -> Vec<(usize, usize)> {
+    let (w, h) = (raw.width(), raw.height());
+    let clipped: Vec<bool> = raw.data().iter().map(|&v| v >= SATURATED).collect();
+    let mut label = vec![usize::MAX; w * h];
+    let (mut regions, mut stack): (Vec<Vec<(usize, usize)>>, Vec<usize>) = (Vec::new(), Vec::new());
+    for start in 0..w * h {
+        if !clipped[start] || label[start] != usize::MAX {
+            continue;
+        }
+        let id = regions.len();
+        label[start] = id;
+        stack.push(start);
+        let mut region = Vec::new();
+        while let Some(i) = stack.pop() {
+            let (x, y) = (i % w, i / w);
+            region.push((x, y));
+            for ny in y.saturating_sub(1)..(y + 2).min(h) {
+                for nx in x.saturating_sub(1)..(x + 2).min(w) {
+                    let j = ny * w + nx;
+                    if clipped[j] && label[j] == usize::MAX {
+                        label[j] = id;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        regions.push(region);
+    }
+    let Some(largest) = (0..regions.len()).max_by_key(|&i| regions[i].len()) else {
+        return Vec::new();
+    };
+    // The regions with a pixel within the gap of the largest.
+    let mut near = vec![false; regions.len()];
+    near[largest] = true;
+    let g = FRAGMENT_GAP_PX;
+    for &(x, y) in &regions[largest] {
+        for ny in y.saturating_sub(g)..(y + g + 1).min(h) {
+            for nx in x.saturating_sub(g)..(x + g + 1).min(w) {
+                let l = label[ny * w + nx];
+                if l != usize::MAX {
+                    near[l] = true;
+                }
+            }
+        }
+    }
+    regions
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| near[*i])
+        .flat_map(|(_, r)| r)
+        .collect()
+}
+
+/// The mean position of pixels.
+fn centroid(px: &[(usize, usize)]) -> (f64, f64) {
+    let n = px.len().max(1) as f64;
+    let (sx, sy) = px
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x as f64, b + y as f64));
+    (sx / n, sy / n)
+}
+
+/// The `q`-quantile of the unsaturated pixels between [`RING_PX`] of the saturated ones (Chebyshev distance).
+fn ring_quantile(raw: &GreyImage, saturated: &[(usize, usize)], q: f64) -> Option<f32> {
+    let (w, h) = (raw.width(), raw.height());
+    // Chebyshev distance to the nearest saturated pixel, up to the ring's outer edge.
+    let far = RING_PX.1 + 1;
+    let mut dist = vec![far; w * h];
+    for &(x, y) in saturated {
+        for yy in y.saturating_sub(RING_PX.1)..(y + RING_PX.1 + 1).min(h) {
+            for xx in x.saturating_sub(RING_PX.1)..(x + RING_PX.1 + 1).min(w) {
+                let d = xx.abs_diff(x).max(yy.abs_diff(y));
+                let slot = &mut dist[yy * w + xx];
+                *slot = (*slot).min(d);
+            }
+        }
+    }
+    let mut ring: Vec<f32> = (0..w * h)
+        .filter(|&i| (RING_PX.0..=RING_PX.1).contains(&dist[i]) && raw.data()[i] < SATURATED)
+        .map(|i| raw.data()[i])
+        .collect();
+    if ring.is_empty() {
+        return None;
+    }
+    let k = ((ring.len() - 1) as f64 * q).round() as usize;
+    let (_, v, _) = ring.select_nth_unstable_by(k, f32::total_cmp);
+    Some(*v)
+}
