@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
+use wfiris_decode::DecodeMode;
 use wfiris_experiment::{
     run_synthetic, synthetic_eye, synthetic_scene, CameraResult, Progress, Rig, Settings,
 };
@@ -145,19 +146,25 @@ pub fn run(out: &Path, progress: &(dyn Fn(Progress) + Sync)) -> Result<PathBuf> 
             }
             decoded.push(name.to_string());
         }
-        let scout = rig.decoder().scout();
+        let decodes = rig.decoder().mode() != DecodeMode::None;
         for d_in in PICTURE_DISTANCES_IN {
-            let raw = rig.at(d_in * MM_PER_IN)?.capture(&left.scenes[0], 1)?;
+            let d = d_in * MM_PER_IN;
+            let raw = rig.at(d)?.capture(&left.scenes[0], 1)?;
             raw.save_png(&out.join(format!("{name}-capture-{d_in}in.png")))?;
-            if let Some(f) = scout {
-                f.apply(&raw)
+            if decodes {
+                // As recognition sees it: the reflection taken out, the bank's filter for the estimated distance.
+                let decoded = rig
+                    .decoder_at(d, left.iris_diameter_mm)
+                    .decode(rig.as_read(raw))?;
+                decoded
+                    .image
                     .save_png(&out.join(format!("{name}-decoded-{d_in}in.png")))?;
             }
         }
         captures.push(Captures {
             camera: name.to_string(),
             distances_in: PICTURE_DISTANCES_IN.to_vec(),
-            decoded: scout.is_some(),
+            decoded: decodes,
         });
     }
     let html = render(
