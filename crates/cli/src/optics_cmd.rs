@@ -36,6 +36,28 @@ pub enum OpticsCommand {
     Plot(PlotArgs),
     /// MTF measured from frames of a slanted edge (ISO 12233 e-SFR), against the camera's model (optics × pixel).
     EdgeMtf(EdgeMtfArgs),
+    /// The field of view through focus: the sensor's extent at the eye, and the pixels an iris spans.
+    Fov(FovArgs),
+}
+
+#[derive(Args)]
+pub struct FovArgs {
+    /// Preset name or camera file.
+    #[arg(long, default_value = "traditional")]
+    optics: String,
+    /// Put the camera on a built-in sensor instead of its own: icx204 (1/3-in, the presets') or icx285 (2/3-in).
+    #[arg(long)]
+    sensor: Option<String>,
+    /// Object distances: a list or a range start:stop:step; inches unless a unit follows.
+    #[arg(
+        long = "distances-in",
+        default_value = "18,21.5,28",
+        value_name = "LIST|RANGE",
+        allow_hyphen_values = true
+    )]
+    distances: String,
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
 }
 
 #[derive(Args)]
@@ -171,7 +193,90 @@ pub fn run(command: OpticsCommand) -> CliResult {
         OpticsCommand::Psf(args) => psf(args),
         OpticsCommand::Plot(args) => plot(args),
         OpticsCommand::EdgeMtf(args) => edge_mtf(args),
+        OpticsCommand::Fov(args) => fov(args),
     }
+}
+
+fn fov(args: FovArgs) -> CliResult {
+    let mut camera = Camera::resolve(&args.optics)?;
+    if let Some(name) = &args.sensor {
+        let sensor = wfiris_optics::spec::SensorSpec::preset(name)?;
+        camera = Camera::from_spec(&camera.spec().clone().with_sensor(&sensor))?;
+    }
+    let distances = distances_mm("--distances-in", &args.distances)?;
+    let iris_mm = wfiris_experiment::NOMINAL_IRIS_DIAMETER_MM;
+    let rows = wfiris_optics::field_table(&camera, &distances, iris_mm)?;
+    let s = camera.sensor();
+    #[derive(Serialize)]
+    struct Report<'a> {
+        optics: &'a str,
+        sensor_px: (u32, u32),
+        pitch_um: f64,
+        iris_diameter_mm: f64,
+        rows: &'a [wfiris_optics::FieldRow],
+    }
+    let report = Report {
+        optics: camera.name(),
+        sensor_px: (s.width_px, s.height_px),
+        pitch_um: s.pitch_um,
+        iris_diameter_mm: iris_mm,
+        rows: &rows,
+    };
+    print(&match args.format {
+        Format::Json => to_json(&report),
+        Format::Csv => {
+            let mut out = String::from(
+                "distance_in,magnification,width_mm,height_mm,width_in,height_in,diagonal_in,iris_px\n",
+            );
+            for r in &rows {
+                writeln!(
+                    out,
+                    "{},{},{},{},{},{},{},{}",
+                    r.distance_in,
+                    r.magnification,
+                    r.width_mm,
+                    r.height_mm,
+                    r.width_in,
+                    r.height_in,
+                    r.diagonal_in,
+                    r.iris_px
+                )
+                .unwrap();
+            }
+            out
+        }
+        Format::Table => {
+            let mut out = format!(
+                "{}: {} × {} px of {} µm; an iris of {iris_mm} mm\n{:>8} {:>7} {:>17} {:>15} {:>9} {:>8}\n",
+                camera.name(),
+                s.width_px,
+                s.height_px,
+                s.pitch_um,
+                "distance",
+                "m",
+                "field, mm",
+                "field, in",
+                "diag, in",
+                "iris, px"
+            );
+            for r in &rows {
+                writeln!(
+                    out,
+                    "{:>5.1} in {:>7.4} {:>7.1} × {:>7.1} {:>6.2} × {:>6.2} {:>9.2} {:>8.1}",
+                    r.distance_in,
+                    r.magnification,
+                    r.width_mm,
+                    r.height_mm,
+                    r.width_in,
+                    r.height_in,
+                    r.diagonal_in,
+                    r.iris_px
+                )
+                .unwrap();
+            }
+            out
+        }
+    })
 }
 
 fn list() -> CliResult {

@@ -267,3 +267,46 @@ fn bad_input_is_one_line_and_exit_code_2() {
     );
     std::fs::remove_dir_all(dir).ok();
 }
+
+#[test]
+fn the_field_of_view_on_either_sensor_is_its_size_over_the_magnification() {
+    let fov = |sensor: &str| {
+        let out = wfiris(&[
+            "optics",
+            "fov",
+            "--optics",
+            "traditional",
+            "--sensor",
+            sensor,
+            "--distances-in",
+            "28",
+            "--format",
+            "json",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    // By hand at 28 in (m = 55.039 / 711.2 = 0.077389): 1024 × 4.65 µm / m = 61.53 mm; 1392 × 6.45 µm / m = 116.02 mm.
+    for (sensor, width_mm, px) in [
+        ("1/3-in", 61.53, (1024, 768)),
+        ("icx285", 116.02, (1392, 1040)),
+    ] {
+        let v = fov(sensor);
+        assert_eq!(v["sensor_px"][0], px.0);
+        assert_eq!(v["sensor_px"][1], px.1);
+        let w = v["rows"][0]["width_mm"].as_f64().unwrap();
+        assert!((w - width_mm).abs() < 0.02, "{sensor}: {w}");
+    }
+    assert_bad_input(
+        &wfiris(&["optics", "fov", "--sensor", "full-frame"]),
+        "unknown sensor",
+    );
+    assert_bad_input(
+        &wfiris(&["optics", "fov", "--distances-in", "1"]),
+        "focal length",
+    );
+}

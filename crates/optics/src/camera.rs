@@ -318,6 +318,16 @@ impl Camera {
         Ok(self.sensor_distance_mm() / d)
     }
 
+    /// The field of view at `distance_mm`, mm at the object: (width, height) = the sensor's size / m.
+    pub fn field_of_view_mm(&self, distance_mm: f64) -> Result<(f64, f64)> {
+        let m = self.magnification(distance_mm)?;
+        let s = &self.sensor;
+        Ok((
+            s.width_px as f64 * s.pitch_um * 1e-3 / m,
+            s.height_px as f64 * s.pitch_um * 1e-3 / m,
+        ))
+    }
+
     /// Defocus W020(d) = EPD²/8 · (1/d − 1/d_focus), in waves; positive for nearer objects (sensor fixed at the
     /// focus conjugate; Hopkins' coefficient referred to the entrance pupil).
     pub fn w020_waves(&self, distance_mm: f64) -> Result<f64> {
@@ -558,6 +568,32 @@ fn interpolate_clamped(table: &[(f64, f64)], x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::units::MM_PER_IN;
+
+    #[test]
+    fn the_field_of_view_is_the_sensor_over_the_magnification() {
+        // By hand: v = 1/(1/50 − 1/546.1) = 55.039 mm for focus at 21.5 in; at 21.5 in m = 55.039/546.1 = 0.100786,
+        // so the 4.7616 × 3.5712 mm array sees 47.245 × 35.434 mm (1.860 × 1.395 in); at 28 in (711.2 mm)
+        // m = 0.077389: 61.53 × 46.15 mm, 2.422 × 1.817 in, 3.028 in across the diagonal.
+        let c = Camera::preset("traditional").unwrap();
+        let (w, h) = c.field_of_view_mm(21.5 * MM_PER_IN).unwrap();
+        assert!(
+            (w - 47.245).abs() < 0.01 && (h - 35.434).abs() < 0.01,
+            "{w} × {h}"
+        );
+        let rows = crate::field_table(&c, &[28.0 * MM_PER_IN], 11.71).unwrap();
+        let r = &rows[0];
+        assert!(
+            (r.width_in - 2.422).abs() < 1e-3 && (r.height_in - 1.817).abs() < 1e-3,
+            "{r:?}"
+        );
+        assert!((r.diagonal_in - 3.028).abs() < 1e-3, "{r:?}");
+        // An 11.71 mm iris at 28 in: 11.71 × 0.077389 / 4.65 µm = 194.9 px.
+        assert!((r.iris_px - 194.9).abs() < 0.1, "{r:?}");
+        // The field grows linearly with distance.
+        let (w36, _) = c.field_of_view_mm(36.0 * MM_PER_IN).unwrap();
+        assert!((w36 / w - 36.0 / 21.5).abs() < 1e-9);
+    }
 
     fn traditional() -> Camera {
         Camera::preset("traditional").unwrap()

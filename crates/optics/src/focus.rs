@@ -117,3 +117,43 @@ pub fn mtf_table(
         })
         .collect()
 }
+
+/// The field of view at one object distance ([`field_table`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FieldRow {
+    pub distance_mm: f64,
+    pub distance_in: f64,
+    pub magnification: f64,
+    /// The sensor's width and height at the object, mm and inches, and its diagonal, inches.
+    pub width_mm: f64,
+    pub height_mm: f64,
+    pub width_in: f64,
+    pub height_in: f64,
+    pub diagonal_in: f64,
+    /// An iris of the given diameter across the sensor, pixels.
+    pub iris_px: f64,
+}
+
+/// The field of view through focus: at each distance the sensor's extent at the object (its size / m) and the
+/// pixels an iris of `iris_mm` spans (`iris_mm`·m/pitch).
+pub fn field_table(camera: &Camera, distances_mm: &[f64], iris_mm: f64) -> Result<Vec<FieldRow>> {
+    let in_mm = crate::units::MM_PER_IN;
+    distances_mm
+        .iter()
+        .map(|&d| {
+            let m = camera.magnification(d)?;
+            let (w, h) = camera.field_of_view_mm(d)?;
+            Ok(FieldRow {
+                distance_mm: d,
+                distance_in: d / in_mm,
+                magnification: m,
+                width_mm: w,
+                height_mm: h,
+                width_in: w / in_mm,
+                height_in: h / in_mm,
+                diagonal_in: w.hypot(h) / in_mm,
+                iris_px: iris_mm * m / (camera.sensor().pitch_um * 1e-3),
+            })
+        })
+        .collect()
+}

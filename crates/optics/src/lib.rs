@@ -37,7 +37,7 @@ pub mod zernike;
 
 pub use camera::{Camera, Mask, Sensor};
 pub use error::{OpticsError, Result};
-pub use focus::{mtf_table, through_focus, FocusPlane, MtfRow};
+pub use focus::{field_table, mtf_table, through_focus, FieldRow, FocusPlane, MtfRow};
 pub use mask::{MaskPhase, MaskStats, SeparablePolynomial};
 pub use material::Material;
 pub use otf::{Otf2d, OtfEngine};

@@ -385,6 +385,53 @@ fn conjugate_spherical(efl_mm: f64, f_number: f64, wavelength_nm: f64) -> Spheri
 /// Names of the built-in cameras.
 pub const PRESETS: [&str; 4] = ["traditional", "commercial-f8", "wfc-cubic", "wfc-designed"];
 
+/// The built-in sensors: (name, optical format, description). `icx204` is the presets' (the paper's 1/3-in,
+/// 1024 × 768 CCD of 4.65 µm pixels: domain notes); `icx285` is a 2/3-in CCD of the same generation, the format the
+/// paper plans for its 6 × 6 in field (Sec. 6).
+pub const SENSOR_PRESETS: [(&str, &str, &str); 2] = [
+    (
+        "icx204",
+        "1/3-in",
+        "Sony ICX204AL-class interline CCD: 1024 × 768 pixels of 4.65 µm (4.76 × 3.57 mm)",
+    ),
+    (
+        "icx285",
+        "2/3-in",
+        "Sony ICX285AL-class interline CCD: 1392 × 1040 pixels of 6.45 µm (8.98 × 6.71 mm)",
+    ),
+];
+
+impl SensorSpec {
+    /// A built-in sensor by name or optical format ([`SENSOR_PRESETS`]): its size and pitch; the noise and ADC terms
+    /// are the presets' defaults (estimates, docs/simulation.md "Light"), the same for both.
+    pub fn preset(name: &str) -> Result<Self> {
+        let base = CameraSpec::traditional().sensor;
+        match SENSOR_PRESETS
+            .iter()
+            .find(|(n, format, _)| name == *n || name == *format)
+        {
+            Some(("icx204", _, _)) => Ok(base),
+            Some(("icx285", _, _)) => Ok(Self {
+                width_px: 1392,
+                height_px: 1040,
+                pitch: "6.45 um".into(),
+                ..base
+            }),
+            _ => Err(OpticsError::field(
+                "sensor",
+                format!(
+                    "unknown sensor '{name}' (known: {})",
+                    SENSOR_PRESETS
+                        .iter()
+                        .map(|(n, f, _)| format!("{n} ({f})"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )),
+        }
+    }
+}
+
 impl CameraSpec {
     /// The paper's 50 mm CCTV lens at F/3.5, 780 nm, focused at 21.5 in, on a 1024×768 sensor of 4.65 µm pixels.
     pub fn traditional() -> Self {
@@ -483,6 +530,18 @@ impl CameraSpec {
                 known: PRESETS.join(", "),
             }),
         }
+    }
+
+    /// This camera file on `sensor`'s array: its size, pitch and fill factor, keeping this file's ADC and noise.
+    pub fn with_sensor(mut self, sensor: &SensorSpec) -> Self {
+        self.sensor = SensorSpec {
+            width_px: sensor.width_px,
+            height_px: sensor.height_px,
+            pitch: sensor.pitch.clone(),
+            fill_factor: sensor.fill_factor,
+            ..self.sensor
+        };
+        self
     }
 
     /// This camera file with `o`'s values in place of its own (checked when the camera is built from it).
@@ -585,6 +644,34 @@ mod tests {
         assert!(!e.contains('\n'), "{e}");
         assert!(e.starts_with("cam.toml: line"), "{e}");
         assert!(e.contains("f_numbr"), "{e}");
+    }
+
+    #[test]
+    fn sensor_presets_by_name_and_format() {
+        let third = SensorSpec::preset("1/3-in").unwrap();
+        assert_eq!(third, SensorSpec::preset("icx204").unwrap());
+        assert_eq!(
+            (third.width_px, third.height_px, third.pitch.as_str()),
+            (1024, 768, "4.65 um")
+        );
+        let two_thirds = SensorSpec::preset("2/3-in").unwrap();
+        assert_eq!((two_thirds.width_px, two_thirds.height_px), (1392, 1040));
+        // A 2/3-in format is 8.8 × 6.6 mm nominally; the ICX285's active area 8.98 × 6.71 mm.
+        let pitch_mm = 6.45e-3;
+        assert!(
+            (1392.0 * pitch_mm - 8.98f64).abs() < 0.01
+                && (1040.0 * pitch_mm - 6.71f64).abs() < 0.01
+        );
+        let e = SensorSpec::preset("full-frame").unwrap_err().to_string();
+        assert!(
+            e.contains("icx204 (1/3-in)") && e.contains("icx285 (2/3-in)"),
+            "{e}"
+        );
+        // On a camera: the array changes, the ADC and noise stay the camera file's.
+        let mut base = CameraSpec::traditional();
+        base.sensor.adc_bits = 12;
+        let moved = base.with_sensor(&two_thirds);
+        assert_eq!((moved.sensor.width_px, moved.sensor.adc_bits), (1392, 12));
     }
 
     #[test]
