@@ -48,7 +48,7 @@ fn eye_source(
     let segment = recognizer_pipeline(recognizer)?.config().segment.clone();
     match eye {
         None => {
-            let (enrolled, _, reference) = synthetic_pair(sources, seed);
+            let (enrolled, _, reference) = py.detach(|| synthetic_pair(sources, seed));
             Ok((enrolled, reference))
         }
         Some(e) => {
@@ -86,6 +86,15 @@ pub(crate) fn capture<'py>(
     let distances = distances_mm("distances_in", &distances_in)?;
     for &d in &distances {
         camera.check_distance(d).map_err(optics_error)?;
+    }
+    // One array per distance: a distance given twice would be one series written twice.
+    for (i, d) in distances.iter().enumerate() {
+        if distances[..i].contains(d) {
+            return Err(value_error(format!(
+                "distances_in: {} in is given twice",
+                d / MM_PER_IN
+            )));
+        }
     }
     let settings = settings_mm(distances, trials, "none", seed)?;
     settings.validate(1, 1, 0).map_err(experiment_error)?;

@@ -113,6 +113,7 @@ def test_a_decoded_capture_is_recognised_as_its_eye(casia, cubic):
         (np.full((280, 320), 0.5), [21.5], {}, ""),  # no eye in it
         (None, [float("nan")], {}, "finite"),
         (None, [], {}, "at least one"),
+        (None, [20, 20], {}, "twice"),
         (None, [21.5], {"trials": 0}, "trials"),
         (None, [21.5], {"iris_diameter_mm": -1.0}, "iris_diameter_mm"),
         (None, [21.5], {"sources": 0}, "sources"),

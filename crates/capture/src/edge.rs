@@ -170,7 +170,7 @@ pub fn integrated_aperture_um(camera: &Camera, detector: &Detector) -> f64 {
 }
 
 /// Sub-pixels per side that a pixel integrates ([`crate::blur`]'s pixel integration).
-pub(crate) fn active_subpixels(camera: &Camera, k: usize) -> usize {
+pub fn active_subpixels(camera: &Camera, k: usize) -> usize {
     ((k as f64 * camera.sensor().fill_factor.sqrt()).round() as usize).clamp(1, k)
 }
 

@@ -13,6 +13,8 @@ use wfiris_optics::{Camera, PsfEngine};
 
 /// A pixel at or above this (white = 1, the ADC's top code as read) is clipped: half a 10-bit ADC's step below 1.
 pub const SATURATED: f32 = 0.9995;
+/// The least overlap of predicted and observed clipped pixels for a fit to be taken (the tests see 0.75–0.85).
+const MIN_OVERLAP: f64 = 0.5;
 /// Clipped regions this close to the largest (px, Chebyshev) are pieces of the same reflection.
 const FRAGMENT_GAP_PX: usize = 3;
 /// Fewest saturated pixels taken for a reflection: a lone clipped pixel is left as it is.
@@ -64,6 +66,11 @@ impl ReflectionModel {
         subpixels: usize,
     ) -> wfiris_optics::Result<Self> {
         let k = subpixels.max(1);
+        // A pixel collects its central active × active sub-pixels (the fill factor), as the capture integrates it.
+        let active = wfiris_capture::edge::active_subpixels(camera, k);
+        let off = (k - active) / 2;
+        let collects =
+            |o: isize| (off..off + active).contains(&(o.rem_euclid(k as isize) as usize));
         let n = distances_mm.len();
         let picked: Vec<f64> = if n <= MAX_DISTANCES {
             distances_mm.to_vec()
@@ -90,11 +97,15 @@ impl ReflectionModel {
                 for phase_x in 0..k {
                     let mut kernel = vec![0.0f32; side * side];
                     for iy in 0..m {
-                        let py = (iy as isize - c + phase_y as isize).div_euclid(k as isize) + half;
+                        let sy = iy as isize - c + phase_y as isize;
+                        let py = sy.div_euclid(k as isize) + half;
                         for ix in 0..m {
-                            let px =
-                                (ix as isize - c + phase_x as isize).div_euclid(k as isize) + half;
-                            if (0..side as isize).contains(&px) && (0..side as isize).contains(&py)
+                            let sx = ix as isize - c + phase_x as isize;
+                            let px = sx.div_euclid(k as isize) + half;
+                            if collects(sx)
+                                && collects(sy)
+                                && (0..side as isize).contains(&px)
+                                && (0..side as isize).contains(&py)
                             {
                                 kernel[py as usize * side + px as usize] += psf.data()[iy * m + ix];
                             }
@@ -111,7 +122,8 @@ impl ReflectionModel {
         Ok(Self { side, kernels })
     }
 
-    /// The reflection fitted to `raw`'s saturated pixels, or `None` when fewer than a few are clipped.
+    /// The reflection fitted to `raw`'s saturated pixels; `None` when fewer than a few are clipped, when more are
+    /// clipped than a point of light spread by the PSF could clip, or when no fit overlaps half of them.
     pub fn fit(&self, raw: &GreyImage) -> Option<FittedReflection> {
         let (w, h) = (raw.width(), raw.height());
         let saturated = largest_clipped_region(raw);
@@ -120,6 +132,22 @@ impl ReflectionModel {
         }
         let background = ring_quantile(raw, &saturated, BACKGROUND_QUANTILE)?;
         let area = saturated.len();
+        // More clipped pixels than any kernel has taps within 10⁻⁴ of its peak: not a point of light the PSF
+        // spread (an overexposed frame, bright skin), so nothing is fitted.
+        let most = self
+            .kernels
+            .iter()
+            .map(|(_, sorted)| {
+                sorted
+                    .iter()
+                    .take_while(|&&v| v >= 1e-4 * sorted[0])
+                    .count()
+            })
+            .max()
+            .unwrap_or(0);
+        if area > most {
+            return None;
+        }
         let mut mask = vec![false; w * h];
         for &(x, y) in &saturated {
             mask[y * w + x] = true;
@@ -167,14 +195,17 @@ impl ReflectionModel {
                 }
             }
         }
-        best.map(|b| FittedReflection {
-            region: saturated.len(),
-            ..b
-        })
+        // A fit that explains under half of the clipped pixels is not the reflection.
+        best.filter(|b| b.overlap >= MIN_OVERLAP)
+            .map(|b| FittedReflection {
+                region: saturated.len(),
+                ..b
+            })
     }
 
     /// `raw` without its reflection: the fit subtracted, the saturated pixels set to the background under it (never
-    /// below 0). Unchanged (`None`) when nothing is clipped.
+    /// below 0). Unchanged (`None`) when nothing is clipped, or the clipped pixels are not a reflection the PSF
+    /// explains ([`Self::fit`]).
     pub fn remove(&self, raw: &GreyImage) -> Option<GreyImage> {
         let fit = self.fit(raw)?;
         let (w, h) = (raw.width(), raw.height());

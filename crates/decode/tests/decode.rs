@@ -345,6 +345,15 @@ fn the_corneal_reflection_is_fitted_and_taken_out_of_a_masked_cameras_frame() {
         assert_eq!(model.fit(&with).unwrap(), alone);
         let removed = model.remove(&with).unwrap();
         assert!((0..200).all(|i| removed.data()[(5 + i / 20) * w + 5 + i % 20] == 1.0));
+        // Clipped light no point source could make is left alone: an overexposed frame, a large clipped patch.
+        assert!(model.remove(&GreyImage::filled(300, 200, 1.0)).is_none());
+        let mut patch = GreyImage::filled(300, 200, 0.2);
+        for y in 20..180 {
+            for x in 20..280 {
+                patch.data_mut()[y * 300 + x] = 1.0;
+            }
+        }
+        assert!(model.remove(&patch).is_none());
         // A frame with nothing clipped is left alone.
         assert!(model.remove(&GreyImage::filled(64, 64, 0.5)).is_none());
     }

@@ -91,12 +91,26 @@ impl Photometry {
                 0.5,
                 "",
             )?,
-            cornea_radius_mm: length("illumination.cornea_radius", &light.cornea_radius, false)?,
+            // Human corneas are 7–9 mm; the bounds only refuse what is not an eye.
+            cornea_radius_mm: within(
+                "illumination.cornea_radius",
+                length("illumination.cornea_radius", &light.cornea_radius, false)?,
+                3.0,
+                20.0,
+                " mm",
+            )?,
             source_offset_mm: length("illumination.source_offset", &light.source_offset, true)?,
-            source_diameter_mm: length(
+            // An illuminator up to a metre across (a ring light or a lit panel).
+            source_diameter_mm: within(
                 "illumination.source_diameter",
-                &light.source_diameter,
-                false,
+                length(
+                    "illumination.source_diameter",
+                    &light.source_diameter,
+                    false,
+                )?,
+                0.0,
+                1000.0,
+                " mm",
             )?,
         })
     }

@@ -106,8 +106,20 @@ fn check_writable(path: &Path) -> Result<()> {
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| ReportError::io(dir, e))?;
-    let probe = dir.join(format!(".wfiris-write-check-{}", std::process::id()));
-    std::fs::File::create(&probe)
+    // A new file of a name no other run or thread uses (never through a link planted under that name).
+    static PROBES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = PROBES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    let probe = dir.join(format!(
+        ".wfiris-write-check-{}-{n}-{nanos}",
+        std::process::id()
+    ));
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
         .and_then(|_| std::fs::remove_file(&probe))
         .map_err(|e| ReportError::io(path, e))
 }
