@@ -225,23 +225,10 @@ fn fov(args: FovArgs) -> CliResult {
     print(&match args.format {
         Format::Json => to_json(&report),
         Format::Csv => {
-            let mut out = String::from(
-                "distance_in,magnification,width_mm,height_mm,width_in,height_in,diagonal_in,iris_px\n",
-            );
+            let mut out = wfiris_optics::FieldRow::COLUMNS.join(",") + "\n";
             for r in &rows {
-                writeln!(
-                    out,
-                    "{},{},{},{},{},{},{},{}",
-                    r.distance_in,
-                    r.magnification,
-                    r.width_mm,
-                    r.height_mm,
-                    r.width_in,
-                    r.height_in,
-                    r.diagonal_in,
-                    r.iris_px
-                )
-                .unwrap();
+                let v: Vec<String> = r.values().iter().map(|v| v.to_string()).collect();
+                writeln!(out, "{}", v.join(",")).unwrap();
             }
             out
         }
@@ -260,17 +247,10 @@ fn fov(args: FovArgs) -> CliResult {
                 "iris, px"
             );
             for r in &rows {
+                let [d, m, w_mm, h_mm, w_in, h_in, diag, iris] = r.values();
                 writeln!(
                     out,
-                    "{:>5.1} in {:>7.4} {:>7.1} × {:>7.1} {:>6.2} × {:>6.2} {:>9.2} {:>8.1}",
-                    r.distance_in,
-                    r.magnification,
-                    r.width_mm,
-                    r.height_mm,
-                    r.width_in,
-                    r.height_in,
-                    r.diagonal_in,
-                    r.iris_px
+                    "{d:>5.1} in {m:>7.4} {w_mm:>7.1} × {h_mm:>7.1} {w_in:>6.2} × {h_in:>6.2} {diag:>9.2} {iris:>8.1}"
                 )
                 .unwrap();
             }

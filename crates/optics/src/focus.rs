@@ -134,6 +134,34 @@ pub struct FieldRow {
     pub iris_px: f64,
 }
 
+impl FieldRow {
+    /// The row's columns in [`FieldRow::COLUMNS`]' order.
+    pub fn values(&self) -> [f64; 8] {
+        [
+            self.distance_in,
+            self.magnification,
+            self.width_mm,
+            self.height_mm,
+            self.width_in,
+            self.height_in,
+            self.diagonal_in,
+            self.iris_px,
+        ]
+    }
+
+    /// The names of [`FieldRow::values`].
+    pub const COLUMNS: [&'static str; 8] = [
+        "distance_in",
+        "magnification",
+        "width_mm",
+        "height_mm",
+        "width_in",
+        "height_in",
+        "diagonal_in",
+        "iris_px",
+    ];
+}
+
 /// The field of view through focus: at each distance the sensor's extent at the object (its size / m) and the
 /// pixels an iris of `iris_mm` spans (`iris_mm`·m/pitch).
 pub fn field_table(camera: &Camera, distances_mm: &[f64], iris_mm: f64) -> Result<Vec<FieldRow>> {
