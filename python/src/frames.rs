@@ -96,7 +96,7 @@ pub(crate) fn capture<'py>(
             )));
         }
     }
-    let settings = settings_mm(distances, trials, "none", seed)?;
+    let settings = settings_mm(distances, None, trials, "none", seed)?;
     settings.validate(1, 1, 0).map_err(experiment_error)?;
     let pipeline = recognizer_pipeline(recognizer)?;
     let (eye, _) = eye_source(py, eye, recognizer, iris_diameter_mm, sources, seed)?;

@@ -897,6 +897,7 @@ fn cameras(optics: Option<Vec<String>>, distances_mm: &[f64]) -> PyResult<Vec<Ca
 
 fn settings(
     distances_in: Option<Vec<f64>>,
+    design_distances_in: Option<Vec<f64>>,
     trials: usize,
     decode: &str,
     seed: u64,
@@ -906,12 +907,17 @@ fn settings(
         None => parse_distances_mm("distances_in", DEFAULT_DISTANCES_IN, LengthUnit::Inch)
             .map_err(optics_error)?,
     };
-    settings_mm(distances, trials, decode, seed)
+    let design = design_distances_in
+        .map(|d| distances_mm("design_distances_in", &d))
+        .transpose()?;
+    settings_mm(distances, design, trials, decode, seed)
 }
 
-/// The experiment's settings (the paper's protocol) at `distances_mm`, as `wfiris simulate` builds them.
+/// The experiment's settings (the paper's protocol) at `distances_mm`, as `wfiris simulate` builds them; the filters
+/// designed over `design_mm` (the paper's 18–28 in when `None`, as `--design-distances-in`'s default).
 fn settings_mm(
     distances_mm: Vec<f64>,
+    design_mm: Option<Vec<f64>>,
     trials: usize,
     decode: &str,
     seed: u64,
@@ -921,10 +927,12 @@ fn settings_mm(
             "decode: unknown mode '{decode}' (none, single, bank3, oracle)"
         ))
     })?;
+    let paper = Settings::paper_with(distances_mm, trials);
     Ok(Settings {
         decode,
         seed,
-        ..Settings::paper_with(distances_mm, trials)
+        design_distances_mm: design_mm.unwrap_or_else(|| paper.design_distances_mm.clone()),
+        ..paper
     })
 }
 
@@ -953,7 +961,7 @@ fn recognizer_pipeline(recognizer: Option<&PyRecognizer>) -> PyResult<Pipeline> 
 /// The imaging-volume experiment for the synthetic pair of eyes (`wfiris simulate`): iris score against distance
 /// for each camera. Returns the dict `wfiris simulate --format json` prints, for the same arguments and seed.
 #[pyfunction]
-#[pyo3(signature = (optics = None, distances_in = None, trials = 10, decode = "bank3", seed = 2005, sources = 3, recognizer = None))]
+#[pyo3(signature = (optics = None, distances_in = None, trials = 10, decode = "bank3", seed = 2005, sources = 3, recognizer = None, design_distances_in = None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -964,10 +972,11 @@ fn simulate<'py>(
     seed: u64,
     sources: u32,
     recognizer: Option<PyRef<'_, PyRecognizer>>,
+    design_distances_in: Option<Vec<f64>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let pipeline = recognizer_pipeline(recognizer.as_deref())?;
     wfiris_experiment::check_sources(sources).map_err(experiment_error)?;
-    let settings = settings(distances_in, trials, decode, seed)?;
+    let settings = settings(distances_in, design_distances_in, trials, decode, seed)?;
     let cameras = cameras(optics, &settings.distances_mm)?;
     let results = py
         .detach(|| {
@@ -989,7 +998,7 @@ fn simulate<'py>(
 /// or a folder of real eyes (the evaluate layout). Returns the dict `wfiris simulate --population … --format json`
 /// prints: per camera and distance the FNMR at `fmr`, and the range where it stays ≤ `max_fnmr`.
 #[pyfunction]
-#[pyo3(signature = (population, optics = None, distances_in = None, trials = 10, decode = "bank3", seed = 2005, sources = 3, fmr = 1e-3, max_fnmr = 0.01, enrol_captures = 1, iris_diameter_mm = 11.0, recognizer = None))]
+#[pyo3(signature = (population, optics = None, distances_in = None, trials = 10, decode = "bank3", seed = 2005, sources = 3, fmr = 1e-3, max_fnmr = 0.01, enrol_captures = 1, iris_diameter_mm = 11.0, recognizer = None, design_distances_in = None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate_population<'py>(
     py: Python<'py>,
@@ -1005,10 +1014,11 @@ fn simulate_population<'py>(
     enrol_captures: usize,
     iris_diameter_mm: f64,
     recognizer: Option<PyRef<'_, PyRecognizer>>,
+    design_distances_in: Option<Vec<f64>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let pipeline = recognizer_pipeline(recognizer.as_deref())?;
     wfiris_experiment::check_sources(sources).map_err(experiment_error)?;
-    let settings = settings(distances_in, trials, decode, seed)?;
+    let settings = settings(distances_in, design_distances_in, trials, decode, seed)?;
     let cameras = cameras(optics, &settings.distances_mm)?;
     let criteria = Criteria { fmr, max_fnmr };
     criteria.validate().map_err(experiment_error)?;
@@ -1052,6 +1062,7 @@ struct SweepRecipe {
     iris_diameter_mm_bits: u64,
     cameras_toml: Vec<String>,
     distances_mm_bits: Vec<u64>,
+    design_distances_mm_bits: Vec<u64>,
     trials: usize,
     decode: String,
     fmr_bits: u64,
@@ -1223,7 +1234,18 @@ impl PyPopulationSweep {
             .iter()
             .map(|b| f64::from_bits(*b))
             .collect();
-        let settings = settings_mm(distances, recipe.trials, &recipe.decode, recipe.seed)?;
+        let design: Vec<f64> = recipe
+            .design_distances_mm_bits
+            .iter()
+            .map(|b| f64::from_bits(*b))
+            .collect();
+        let settings = settings_mm(
+            distances,
+            Some(design),
+            recipe.trials,
+            &recipe.decode,
+            recipe.seed,
+        )?;
         let cameras = recipe
             .cameras_toml
             .iter()
@@ -1314,7 +1336,7 @@ impl PyPopulationSweep {
 impl PyPopulationSweep {
     /// The sweep `simulate_population` runs with the same arguments (every eye enrolled now, once).
     #[new]
-    #[pyo3(signature = (population, optics = None, distances_in = None, trials = 10, decode = "bank3", seed = 2005, sources = 3, fmr = 1e-3, max_fnmr = 0.01, enrol_captures = 1, iris_diameter_mm = 11.0, recognizer = None))]
+    #[pyo3(signature = (population, optics = None, distances_in = None, trials = 10, decode = "bank3", seed = 2005, sources = 3, fmr = 1e-3, max_fnmr = 0.01, enrol_captures = 1, iris_diameter_mm = 11.0, recognizer = None, design_distances_in = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -1330,9 +1352,10 @@ impl PyPopulationSweep {
         enrol_captures: usize,
         iris_diameter_mm: f64,
         recognizer: Option<PyRef<'_, PyRecognizer>>,
+        design_distances_in: Option<Vec<f64>>,
     ) -> PyResult<Self> {
         let pipeline = recognizer_pipeline(recognizer.as_deref())?;
-        let settings = settings(distances_in, trials, decode, seed)?;
+        let settings = settings(distances_in, design_distances_in, trials, decode, seed)?;
         let cameras = cameras(optics, &settings.distances_mm)?;
         let recipe = SweepRecipe {
             eyes: population_spec(population)?,
@@ -1342,6 +1365,11 @@ impl PyPopulationSweep {
             iris_diameter_mm_bits: iris_diameter_mm.to_bits(),
             cameras_toml: cameras.iter().map(|c| c.spec().to_toml()).collect(),
             distances_mm_bits: settings.distances_mm.iter().map(|d| d.to_bits()).collect(),
+            design_distances_mm_bits: settings
+                .design_distances_mm
+                .iter()
+                .map(|d| d.to_bits())
+                .collect(),
             trials,
             decode: decode.to_string(),
             fmr_bits: fmr.to_bits(),

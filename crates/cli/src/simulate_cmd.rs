@@ -41,6 +41,15 @@ pub struct SimulateArgs {
         allow_hyphen_values = true
     )]
     distances: String,
+    /// Object distances the decoding filters are designed over, inches: the camera's design range, which the sweep
+    /// does not change (the ends filter serves distances past it, as `wfiris decode` does). `--decode oracle`
+    /// designs a filter per swept distance instead.
+    #[arg(
+        long = "design-distances-in",
+        default_value = "18:28:0.5",
+        allow_hyphen_values = true
+    )]
+    design_distances: String,
     #[arg(long, default_value_t = 10)]
     trials: usize,
     /// none, single, bank3 or oracle (applies to cameras with a phase mask; plain lenses are not decoded).
@@ -231,6 +240,7 @@ pub fn run(args: SimulateArgs) -> CliResult {
             args.trials,
         )
     };
+    settings.design_distances_mm = distances_mm("--design-distances-in", &args.design_distances)?;
     settings.filter.remove_reflection = !args.keep_reflection;
     let bar = bar();
     let progress = |p: wfiris_experiment::Progress| show(&bar, p.stage, p.done, p.total);

@@ -78,6 +78,21 @@ fn sizes_beyond_their_limits_are_refused_before_any_allocation() {
         ]),
         "--trials",
     );
+    // The design range is read, and bounded, as the sweep's is.
+    assert_bad_input(
+        &wfiris(&[
+            "simulate",
+            "--optics",
+            "wfc-cubic",
+            "--distances-in",
+            "20",
+            "--design-distances-in",
+            "1:1e20:1",
+            "--trials",
+            "1",
+        ]),
+        "--design-distances-in",
+    );
     for range in ["1:1e20:1", "18:28:0.000125"] {
         assert_bad_input(
             &wfiris(&[

@@ -81,10 +81,12 @@ impl Task {
     }
 }
 
-/// The paper's protocol at `distances_mm`, `trials` captures, with the design's seed.
+/// The paper's protocol at `distances_mm`, `trials` captures, with the design's seed; the filters designed over the
+/// same distances, the range the design is for.
 fn settings(distances_mm: Vec<f64>, trials: usize, seed: u64) -> Settings {
     Settings {
         seed,
+        design_distances_mm: distances_mm.clone(),
         ..Settings::paper_with(distances_mm, trials)
     }
 }

@@ -147,7 +147,8 @@ pub struct Rig<'a> {
 }
 
 /// What a [`Rig`] builds for one camera and settings — the detector, the capture PSF engine (sized over all the
-/// settings' distances) and the decoder (designed over them) — apart from the rig, so that a sweep run in parts builds
+/// settings' distances, swept and designed over) and the decoder (designed over
+/// [`Settings::filter_distances_mm`]) — apart from the rig, so that a sweep run in parts builds
 /// them once per camera and process ([`Rig::from_parts`]). Cheap to clone: the filters and plans are shared.
 #[derive(Clone)]
 pub struct RigParts {
@@ -159,12 +160,18 @@ pub struct RigParts {
 impl RigParts {
     pub fn new(camera: &Camera, settings: &Settings) -> Result<Self, ExperimentError> {
         let detector = settings.detector.for_camera(camera);
-        let engine = capture_engine_over(camera, &detector, &settings.distances_mm)?;
+        // The engine serves the design range too when there are filters to design (a plain lens's captures, or raw
+        // ones, are made exactly as without it).
+        let mut over = settings.distances_mm.clone();
+        if settings.decode.for_camera(camera) != DecodeMode::None {
+            over.extend_from_slice(settings.filter_distances_mm());
+        }
+        let engine = capture_engine_over(camera, &detector, &over)?;
         let decoder = Decoder::new(
             camera,
             &engine,
             settings.decode,
-            &settings.distances_mm,
+            settings.filter_distances_mm(),
             &detector,
             &settings.filter,
         )?;
@@ -379,5 +386,44 @@ impl AtDistance<'_> {
             codes.push(rig.probe(&decoder, as_read(raw, det), d)?);
         }
         Ok(codes)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wfiris_decode::DecodingFilter;
+    use wfiris_optics::units::MM_PER_IN;
+
+    #[test]
+    fn the_decoder_does_not_depend_on_how_far_the_sweep_reaches() {
+        // Before the design range was the camera's, the bank's filters were designed over the swept distances: a
+        // sweep of 12–40 in instead of 16–30 in took wfc-designed's FNMR at 26 in from 3.3 % to 31.7 % (30 synthetic
+        // eyes). Now the filter serving 27 in (the ends filter) and the distance scout respond the same whatever else
+        // is swept, to the capture engine's sampling (a wider sweep samples the pupil more finely: 4 % of the
+        // response at most); designed over the swept distances the ends filter moved by 69 %.
+        let camera = Camera::preset("wfc-designed").unwrap();
+        let decoder = |sweep_in: &[f64]| {
+            let settings =
+                Settings::paper_with(sweep_in.iter().map(|v| v * MM_PER_IN).collect(), 1);
+            RigParts::new(&camera, &settings).unwrap().decoder
+        };
+        let (near, wide) = (decoder(&[27.0]), decoder(&[12.0, 27.0, 40.0]));
+        let freqs: Vec<f64> = (1..=45).map(|i| i as f64 * 0.01).collect();
+        let worst = |a: &DecodingFilter, b: &DecodingFilter| {
+            let (ra, rb) = (a.response_x(&freqs), b.response_x(&freqs));
+            ra.iter()
+                .zip(&rb)
+                .map(|(x, y)| (x - y).norm() / x.norm().max(1e-3))
+                .fold(0.0f64, f64::max)
+        };
+        let d = 27.0 * MM_PER_IN;
+        let ends = worst(near.filter_for(d).unwrap(), wide.filter_for(d).unwrap());
+        let scout = worst(near.scout().unwrap(), wide.scout().unwrap());
+        assert!(
+            ends < 0.1,
+            "the ends filter moved by {ends} of its response"
+        );
+        assert!(scout < 0.1, "the scout moved by {scout} of its response");
     }
 }

@@ -20,10 +20,25 @@ pub const MAX_CAPTURES: f64 = 5e6;
 /// Most comparisons one population run scores (captures × enrolled eyes).
 pub const MAX_COMPARISONS: f64 = 1e10;
 
+/// The paper's distances, 18–28 in every 0.5 in, mm.
+fn paper_distances_mm() -> Vec<f64> {
+    let (start, stop, step) = PAPER_DISTANCES_IN;
+    let n = ((stop - start) / step).round() as usize;
+    (0..=n)
+        .map(|i| (start + step * i as f64) * MM_PER_IN)
+        .collect()
+}
+
 /// Experiment settings: where, how often, how decoded, with what detector.
 #[derive(Debug, Clone)]
 pub struct Settings {
+    /// The object distances captured and scored.
     pub distances_mm: Vec<f64>,
+    /// The object distances the decoding filters (`single`, `bank3` and its distance scout) and the corneal-reflection
+    /// model are designed over: the camera's design range, not the sweep's, so that sweeping further does not change
+    /// the filters a camera decodes with (as `wfiris decode --design-distances-in`). `oracle` designs one filter per
+    /// swept distance instead. Default: the paper's 18–28 in every 0.5 in (Sec. 5.D, the range its bank serves).
+    pub design_distances_mm: Vec<f64>,
     pub trials: usize,
     pub decode: DecodeMode,
     pub detector: Detector,
@@ -35,12 +50,9 @@ impl Settings {
     /// The paper's protocol: every 0.5 in over 18–28 in, ten captures per eye and distance, the three-filter bank
     /// for masked cameras, the default detector and filter design, seed 2005.
     pub fn paper() -> Self {
-        let (start, stop, step) = PAPER_DISTANCES_IN;
-        let n = ((stop - start) / step).round() as usize;
         Self {
-            distances_mm: (0..=n)
-                .map(|i| (start + step * i as f64) * MM_PER_IN)
-                .collect(),
+            distances_mm: paper_distances_mm(),
+            design_distances_mm: paper_distances_mm(),
             trials: PAPER_TRIALS,
             decode: DecodeMode::Bank3,
             detector: Detector::default(),
@@ -90,7 +102,17 @@ impl Settings {
         Ok(())
     }
 
-    /// The paper's protocol at other distances and with another number of captures.
+    /// The distances the decoder's filters are designed over for this decode mode: the swept ones for `oracle` (a
+    /// filter per true distance), the design range otherwise.
+    pub fn filter_distances_mm(&self) -> &[f64] {
+        match self.decode {
+            DecodeMode::Oracle => &self.distances_mm,
+            _ => &self.design_distances_mm,
+        }
+    }
+
+    /// The paper's protocol at other distances and with another number of captures (the filters still designed over
+    /// the paper's 18–28 in).
     pub fn paper_with(distances_mm: Vec<f64>, trials: usize) -> Self {
         Self {
             distances_mm,

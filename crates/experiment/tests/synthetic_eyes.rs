@@ -28,12 +28,9 @@ fn eyes(seed: u64) -> Vec<KnownEye> {
         .collect()
 }
 
-fn run(camera: &str, distances_in: &[f64], sweep_in: (f64, f64)) -> Vec<LocalisationRow> {
-    // The bank's filters are laid out over the sweep's range, so the distances scored are taken from a sweep
-    // whose ends are those of the paper's protocol.
-    let mut d: Vec<f64> = distances_in.to_vec();
-    d.extend([sweep_in.0, sweep_in.1]);
-    let settings = Settings::paper_with(d.iter().map(|v| v * MM_PER_IN).collect(), 1);
+fn run(camera: &str, distances_in: &[f64]) -> Vec<LocalisationRow> {
+    // The bank's filters are designed over the paper's 18–28 in whatever the distances scored.
+    let settings = Settings::paper_with(distances_in.iter().map(|v| v * MM_PER_IN).collect(), 1);
     let pipeline = Pipeline::new(IrisConfig::default()).unwrap();
     let camera = Camera::preset(camera).unwrap();
     let e = eyes(settings.seed);
@@ -57,11 +54,7 @@ fn defocused_eyes_through_the_plain_lens_are_localised_not_refused() {
     // hold it. With the PSF scaled by the working F-number (10 % larger, docs/optics.md) and the eyes before their
     // calibration against CASIA, 25.0 in localised 9 of 12 (the blurred pupil's radius 5–9 % small); with the
     // calibrated eyes 11.
-    let rows = run(
-        "traditional",
-        &[18.5, 19.5, 20.0, 23.0, 24.0, 25.0],
-        (18.0, 28.0),
-    );
+    let rows = run("traditional", &[18.5, 19.5, 20.0, 23.0, 24.0, 25.0]);
     for (d, at_least) in [
         (20.0, 11),
         (23.0, 11),
@@ -89,7 +82,7 @@ fn decoded_cubic_frames_are_localised_across_the_paper_range() {
     // neighbouring range's filter, which does not take out the cubic's defocus-dependent shift: the whole decoded
     // frame moves by 2–4 px. The truth is carried by that displacement (`decoded_shift_px`, from the optics alone);
     // against the truth not carried, two of the twelve at 28 in were "missed" by ≈ (−3, −3) px.
-    let rows = run("wfc-cubic", &[23.0], (18.0, 28.0));
+    let rows = run("wfc-cubic", &[18.0, 23.0, 28.0]);
     assert_eq!(rows.len(), 3);
     for r in &rows {
         assert!(
@@ -100,12 +93,18 @@ fn decoded_cubic_frames_are_localised_across_the_paper_range() {
         );
     }
     let far = rows.iter().find(|r| r.distance_in > 27.0).unwrap();
+    // The ends filter's own residual shift at 28 in is 1.7 px a side (2.4 px); a neighbouring range's is 2.7 px a
+    // side (3.8 px).
     let moved: Vec<_> = far
         .outcomes
         .iter()
         .flatten()
-        .filter(|o| o.system_shift_px.0.hypot(o.system_shift_px.1) > 2.0)
+        .filter(|o| o.system_shift_px.0.hypot(o.system_shift_px.1) > 3.0)
         .collect();
+    for o in far.outcomes.iter().flatten() {
+        let off = (o.found.1.x - o.truth.1.x).hypot(o.found.1.y - o.truth.1.y);
+        assert!(off < 3.0, "limbus {off} px off the displaced truth");
+    }
     assert!(
         !moved.is_empty(),
         "no frame at 28 in decoded with a neighbouring filter"
