@@ -38,6 +38,31 @@ pub enum OpticsCommand {
     EdgeMtf(EdgeMtfArgs),
     /// The field of view through focus: the sensor's extent at the eye, and the pixels an iris spans.
     Fov(FovArgs),
+    /// The optics across the field at one distance: field aberrations (a camera file's `[lens.field]`), relative
+    /// illumination and the tangential and sagittal MTF at the sensor's centre, edges and corner.
+    OffAxis(OffAxisArgs),
+}
+
+#[derive(Args)]
+pub struct OffAxisArgs {
+    /// Preset name or camera file.
+    #[arg(long, default_value = "traditional")]
+    optics: String,
+    /// Put the camera on a built-in sensor instead of its own: icx204 (1/3-in, the presets') or icx285 (2/3-in).
+    #[arg(long)]
+    sensor: Option<String>,
+    /// The object distance; inches unless a unit follows.
+    #[arg(
+        long = "distance-in",
+        default_value = "21.5",
+        allow_hyphen_values = true
+    )]
+    distance: String,
+    /// The MTF's frequency on the sensor, cycles/mm.
+    #[arg(long = "freq-lpmm", default_value_t = 40.0, allow_hyphen_values = true)]
+    freq_lpmm: f64,
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
 }
 
 #[derive(Args)]
@@ -194,15 +219,125 @@ pub fn run(command: OpticsCommand) -> CliResult {
         OpticsCommand::Plot(args) => plot(args),
         OpticsCommand::EdgeMtf(args) => edge_mtf(args),
         OpticsCommand::Fov(args) => fov(args),
+        OpticsCommand::OffAxis(args) => off_axis(args),
     }
 }
 
-fn fov(args: FovArgs) -> CliResult {
-    let mut camera = Camera::resolve(&args.optics)?;
-    if let Some(name) = &args.sensor {
-        let sensor = wfiris_optics::spec::SensorSpec::preset(name)?;
-        camera = Camera::from_spec(&camera.spec().clone().with_sensor(&sensor))?;
+/// The camera of `optics`, on the built-in `sensor` if one is named.
+fn camera_on(optics: &str, sensor: Option<&str>) -> CliResult<Camera> {
+    let camera = Camera::resolve(optics)?;
+    Ok(match sensor {
+        Some(name) => {
+            let sensor = wfiris_optics::spec::SensorSpec::preset(name)?;
+            Camera::from_spec(&camera.spec().clone().with_sensor(&sensor))?
+        }
+        None => camera,
+    })
+}
+
+fn off_axis(args: OffAxisArgs) -> CliResult {
+    let camera = camera_on(&args.optics, args.sensor.as_deref())?;
+    let d = match distances_mm("--distance-in", &args.distance)?.as_slice() {
+        [d] => *d,
+        _ => return Err(CliError::input("--distance-in: one distance")),
+    };
+    if !(args.freq_lpmm.is_finite()
+        && args.freq_lpmm >= 0.0
+        && args.freq_lpmm <= camera.cutoff_lpmm())
+    {
+        return Err(CliError::input(format!(
+            "--freq-lpmm: must be in [0, {:.0}] (the optics' cut-off), got {}",
+            camera.cutoff_lpmm(),
+            args.freq_lpmm
+        )));
     }
+    let rows = wfiris_optics::off_axis_table(&camera, d, args.freq_lpmm)?;
+    #[derive(Serialize)]
+    struct Report<'a> {
+        optics: &'a str,
+        distance_in: f64,
+        freq_lpmm: f64,
+        field_model: bool,
+        rows: &'a [wfiris_optics::OffAxisRow],
+    }
+    let field_model = camera.spec().lens.field.is_some();
+    print(&match args.format {
+        Format::Json => to_json(&Report {
+            optics: camera.name(),
+            distance_in: d / MM_PER_IN,
+            freq_lpmm: args.freq_lpmm,
+            field_model,
+            rows: &rows,
+        }),
+        Format::Csv => {
+            let mut out = "point,image_x_mm,image_y_mm,object_x_mm,object_y_mm,w131_waves,w222_waves,w220_waves,\
+                           w311_waves,relative_illumination,mtf_tangential,mtf_sagittal\n"
+                .to_string();
+            for r in &rows {
+                writeln!(
+                    out,
+                    "{},{},{},{},{},{},{},{},{},{},{},{}",
+                    r.point,
+                    r.image_mm.0,
+                    r.image_mm.1,
+                    r.object_mm.0,
+                    r.object_mm.1,
+                    r.w131_waves,
+                    r.w222_waves,
+                    r.w220_waves,
+                    r.w311_waves,
+                    r.relative_illumination,
+                    r.mtf_tangential,
+                    r.mtf_sagittal
+                )
+                .unwrap();
+            }
+            out
+        }
+        Format::Table => {
+            let mut out = format!(
+                "{} at {:.1} in{}; MTF at {} lp/mm (optics, not decoded)\n{:>7} {:>15} {:>15} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}\n",
+                camera.name(),
+                d / MM_PER_IN,
+                if field_model { "" } else { " (no [lens.field]: a lens corrected over the field)" },
+                args.freq_lpmm,
+                "point",
+                "image, mm",
+                "object, mm",
+                "W131",
+                "W222",
+                "W220",
+                "W311",
+                "RI",
+                "MTF t",
+                "MTF s"
+            );
+            for r in &rows {
+                writeln!(
+                    out,
+                    "{:>7} {:>7.2},{:>7.2} {:>7.1},{:>7.1} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.3} {:>6.3} {:>6.3}",
+                    r.point,
+                    r.image_mm.0,
+                    r.image_mm.1,
+                    r.object_mm.0,
+                    r.object_mm.1,
+                    r.w131_waves,
+                    r.w222_waves,
+                    r.w220_waves,
+                    r.w311_waves,
+                    r.relative_illumination,
+                    r.mtf_tangential,
+                    r.mtf_sagittal
+                )
+                .unwrap();
+            }
+            out
+        }
+    })
+}
+
+fn fov(args: FovArgs) -> CliResult {
+    let camera = camera_on(&args.optics, args.sensor.as_deref())?;
     let distances = distances_mm("--distances-in", &args.distances)?;
     let iris_mm = wfiris_experiment::NOMINAL_IRIS_DIAMETER_MM;
     let rows = wfiris_optics::field_table(&camera, &distances, iris_mm)?;

@@ -310,3 +310,55 @@ fn the_field_of_view_on_either_sensor_is_its_size_over_the_magnification() {
         "focal length",
     );
 }
+
+#[test]
+fn off_axis_reports_the_thin_lens_astigmatism_and_the_cos4_fall_off() {
+    let dir = scratch("off-axis");
+    let shown = wfiris(&["optics", "show", "traditional"]);
+    assert!(shown.status.success());
+    let toml = String::from_utf8(shown.stdout).unwrap().replacen(
+        "\n[sensor]",
+        "\n[lens.field]\nmodel = \"thin-lens\"\n\n[sensor]",
+        1,
+    );
+    let path = dir.join("singlet.toml");
+    std::fs::write(&path, toml).unwrap();
+    let out = wfiris(&[
+        "optics",
+        "off-axis",
+        "--optics",
+        path.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    let (centre, corner) = (&rows[0], &rows[3]);
+    assert_eq!(centre["relative_illumination"], 1.0);
+    assert_eq!(centre["w222_waves"], 0.0);
+    // By hand at 21.5 in: the corner 2.976 mm off the axis sees an object point 29.52 mm off it (m = 0.10082); the
+    // chief ray's slope 0.05406 and y = 7.1429 mm give H = 0.3862 mm, W222 = −H²K/2λ = −1.912 waves, and the
+    // undeviated chief ray leaves the lens at 2.976/55.04 = 0.05406: cos⁴ = 0.99418.
+    let w222 = corner["w222_waves"].as_f64().unwrap();
+    assert!((w222 + 1.912).abs() < 0.005, "{w222}");
+    let ri = corner["relative_illumination"].as_f64().unwrap();
+    assert!((ri - 0.99418).abs() < 2e-4, "{ri}");
+    // Astigmatism costs the corner's MTF; the centre keeps the lens's own.
+    assert!(
+        corner["mtf_tangential"].as_f64().unwrap()
+            < 0.5 * centre["mtf_tangential"].as_f64().unwrap()
+    );
+    assert_bad_input(
+        &wfiris(&["optics", "off-axis", "--distance-in", "18,28"]),
+        "one distance",
+    );
+    assert_bad_input(
+        &wfiris(&["optics", "off-axis", "--freq-lpmm", "1000"]),
+        "--freq-lpmm",
+    );
+}

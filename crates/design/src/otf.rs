@@ -44,7 +44,7 @@ impl PupilModel {
                         .map(|(k, c)| (k * k.saturating_sub(1)) as f64 * c.abs())
                         .sum::<f64>();
                 }
-                t @ PhaseTerm::Zernike(_) => {
+                t @ (PhaseTerm::Zernike(_) | PhaseTerm::Field { .. }) => {
                     other = true;
                     curvature += sampled_curvature(|x, y| t.waves(x, y));
                 }

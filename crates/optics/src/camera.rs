@@ -10,7 +10,8 @@ use crate::otf::{pixel_mtf, OtfEngine};
 use crate::photometry::Photometry;
 use crate::psf::{Psf, PsfEngine};
 use crate::pupil::{PhaseTerm, PupilPhase};
-use crate::spec::{CameraSpec, MaskKind, MaskSpec, MaskUnit, SphericalSpec};
+use crate::seidel::{FieldAberrations, ThinLens};
+use crate::spec::{CameraSpec, FieldModel, FieldSpec, MaskKind, MaskSpec, MaskUnit, SphericalSpec};
 use crate::units::{format_length, parse_length_mm, LengthUnit};
 use crate::zernike::ZernikeSeries;
 
@@ -30,6 +31,9 @@ pub struct Camera {
     wavelength_nm: f64,
     focus_distance_mm: f64,
     spherical: Spherical,
+    /// The equivalent thin lens whose Seidel sums give the field aberrations, if the file models them, and its clear
+    /// aperture's diameter, mm (if the file gives one).
+    field_lens: Option<(ThinLens, Option<f64>)>,
     mask: Option<Mask>,
     sensor: Sensor,
     photometry: Photometry,
@@ -143,6 +147,11 @@ impl Camera {
             ));
         }
         let spherical = parse_spherical(&lens.spherical)?;
+        let field_lens = lens
+            .field
+            .as_ref()
+            .map(|f| parse_field(f, efl_mm, efl_mm / f_number))
+            .transpose()?;
         let mask = spec
             .mask
             .as_ref()
@@ -208,6 +217,7 @@ impl Camera {
             wavelength_nm,
             focus_distance_mm,
             spherical,
+            field_lens,
             mask,
             sensor: crate::camera::Sensor {
                 width_px: s.width_px,
@@ -346,6 +356,81 @@ impl Camera {
         })
     }
 
+    /// The field aberrations of an object point at `distance_mm` and `field_mm` (x, y) off the axis in the object
+    /// plane, waves: the thin lens's Seidel sums (the stop where the file puts it), or none when the file models no
+    /// field aberrations. The field's direction in the pupil is that of (x, y).
+    pub fn field_aberrations(
+        &self,
+        distance_mm: f64,
+        field_mm: (f64, f64),
+    ) -> Result<(FieldAberrations, (f64, f64))> {
+        let d = self.check_distance(distance_mm)?;
+        let height_mm = field_mm.0.hypot(field_mm.1);
+        if !height_mm.is_finite() || height_mm > d {
+            return Err(OpticsError::field(
+                "field",
+                format!("an object point must lie within 45° of the axis, got {height_mm} mm off it at {d} mm"),
+            ));
+        }
+        let direction = if height_mm > 0.0 {
+            (field_mm.0 / height_mm, field_mm.1 / height_mm)
+        } else {
+            (1.0, 0.0)
+        };
+        let Some((lens, _)) = &self.field_lens else {
+            return Ok((FieldAberrations::default(), direction));
+        };
+        let sums = lens.seidel(d, self.chief_slope(lens, d, height_mm));
+        Ok((sums.field_waves(self.wavelength_nm), direction))
+    }
+
+    /// The chief ray's slope from an object point `height_mm` off the axis at `d` mm to the stop's centre.
+    fn chief_slope(&self, lens: &ThinLens, d: f64, height_mm: f64) -> f64 {
+        -height_mm / (d - lens.stop_before_mm)
+    }
+
+    /// The image irradiance at the image of an object point `field_mm` off the axis at `distance_mm`, relative to
+    /// the axis': cos⁴ of the chief ray's angle behind the lens (Slater 1951; Kingslake, *Lens Design Fundamentals*
+    /// §1.10) times the fraction of the beam the lens's clear aperture passes, over the axis' fraction. Without a field model the stop is at the
+    /// lens: cos⁴ alone.
+    pub fn relative_illumination(&self, distance_mm: f64, field_mm: (f64, f64)) -> Result<f64> {
+        self.field_aberrations(distance_mm, field_mm)?;
+        let d = self.check_distance(distance_mm)?;
+        let height_mm = field_mm.0.hypot(field_mm.1);
+        let at_lens = ThinLens {
+            efl_mm: self.efl_mm,
+            index: crate::seidel::THIN_LENS_INDEX,
+            shape: 0.0,
+            stop_before_mm: 0.0,
+            stop_diameter_mm: self.epd_mm(),
+        };
+        let (lens, clear) = match &self.field_lens {
+            Some((lens, clear)) => (lens, *clear),
+            None => (&at_lens, None),
+        };
+        let slope = self.chief_slope(lens, d, height_mm);
+        let cos2 = 1.0 / (1.0 + lens.image_side_slope(slope).powi(2));
+        // Relative to the axis, which a lens narrower than the beam clips too.
+        let kept = clear.map_or(1.0, |c| {
+            lens.unvignetted_fraction(d, slope, c) / lens.unvignetted_fraction(d, 0.0, c)
+        });
+        Ok(cos2 * cos2 * kept)
+    }
+
+    /// The pupil phase at `distance_mm` and `field_mm` off the axis: [`Self::pupil_phase`] and the field
+    /// aberrations there ([`Self::field_aberrations`]); the mask, at the stop, is the same for every field point.
+    pub fn pupil_phase_at(&self, distance_mm: f64, field_mm: (f64, f64)) -> Result<PupilPhase> {
+        let mut phase = self.pupil_phase(distance_mm)?;
+        let (aberrations, direction) = self.field_aberrations(distance_mm, field_mm)?;
+        if aberrations != FieldAberrations::default() {
+            phase.terms.push(PhaseTerm::Field {
+                aberrations,
+                direction,
+            });
+        }
+        Ok(phase)
+    }
+
     /// The pupil phase at `distance_mm`: defocus, spherical aberration and the mask.
     pub fn pupil_phase(&self, distance_mm: f64) -> Result<PupilPhase> {
         let mut terms = vec![PhaseTerm::Defocus {
@@ -394,6 +479,12 @@ impl Camera {
         self.psf_engine.psf_checked(&self.pupil_phase(distance_mm)?)
     }
 
+    /// The PSF of an object point `field_mm` off the axis at `distance_mm` ([`Self::pupil_phase_at`]).
+    pub fn psf_at(&self, distance_mm: f64, field_mm: (f64, f64)) -> Result<Psf> {
+        self.psf_engine
+            .psf_checked(&self.pupil_phase_at(distance_mm, field_mm)?)
+    }
+
     /// MTF of the pixel aperture along one axis at `freq_lpmm`.
     pub fn pixel_mtf(&self, freq_lpmm: f64) -> f64 {
         pixel_mtf(freq_lpmm, self.sensor.aperture_um())
@@ -433,6 +524,45 @@ fn waves(field: &str, w: f64) -> Result<f64> {
         MAX_ABERRATION_WAVES,
         " waves",
     )
+}
+
+/// The field model's thin lens: the stop within ±10 focal lengths in front of or behind the lens, an index of glass.
+fn parse_field(f: &FieldSpec, efl_mm: f64, epd_mm: f64) -> Result<(ThinLens, Option<f64>)> {
+    let FieldModel::ThinLens = f.model;
+    let stop_before_mm = parse_length_mm("lens.field.stop_before", &f.stop_before, None)?;
+    if !stop_before_mm.is_finite() || stop_before_mm.abs() > 10.0 * efl_mm {
+        return Err(OpticsError::field(
+            "lens.field.stop_before",
+            format!(
+                "must be within ±10 focal lengths ({} mm) of the lens, got {stop_before_mm} mm",
+                10.0 * efl_mm
+            ),
+        ));
+    }
+    let index = within("lens.field.index", f.index, 1.2, 4.0, "")?;
+    let clear = f
+        .clear_aperture
+        .as_ref()
+        .map(|c| {
+            within(
+                "lens.field.clear_aperture",
+                parse_length_mm("lens.field.clear_aperture", c, None)?,
+                0.01,
+                10.0 * efl_mm,
+                " mm",
+            )
+        })
+        .transpose()?;
+    Ok((
+        ThinLens {
+            efl_mm,
+            index,
+            shape: ThinLens::best_form_shape(index),
+            stop_before_mm,
+            stop_diameter_mm: epd_mm,
+        },
+        clear,
+    ))
 }
 
 fn parse_spherical(s: &SphericalSpec) -> Result<Spherical> {
@@ -768,6 +898,123 @@ mod tests {
         for d in [0.0, -10.0, 50.0, f64::NAN] {
             assert!(c.w020_waves(d).is_err(), "{d}");
             assert!(c.magnification(d).is_err(), "{d}");
+        }
+    }
+
+    fn with_field(stop_before: &str) -> Camera {
+        let mut spec = CameraSpec::traditional();
+        spec.lens.field = Some(FieldSpec {
+            model: FieldModel::ThinLens,
+            stop_before: stop_before.into(),
+            index: 1.5,
+            clear_aperture: None,
+        });
+        Camera::from_spec(&spec).unwrap()
+    }
+
+    #[test]
+    fn the_thin_lens_field_model_gives_the_textbook_astigmatism_at_the_sensor_corner() {
+        // The 1/3-in sensor's corner is 2.98 mm off the axis; at 21.5 in (|m| = 50/496.1 = 0.1008) that is an object
+        // point 29.5 mm off it, a chief ray of slope 0.054. With the stop at the thin lens, H = ū·y = 0.386 mm,
+        // S_III = H²K = 2.98 µm and S_IV = S_III/n (Welford 1986 §7.4): W222 = S_III/2 = 1.91 waves at 780 nm and
+        // W220 = (S_III + S_IV)/4 = 1.59 waves, negative in our convention (the off-axis image falls short).
+        let camera = with_field("0 mm");
+        let d = 21.5 * MM_PER_IN;
+        let corner_mm = 0.5 * (4.7616f64.powi(2) + 3.5712f64.powi(2)).sqrt();
+        let m = camera.magnification(d).unwrap();
+        let eta = corner_mm / m;
+        let (a, direction) = camera.field_aberrations(d, (0.0, eta)).unwrap();
+        let h = eta / d * camera.epd_mm() / 2.0;
+        let s3 = h * h / 50.0;
+        assert!((a.w222_waves + s3 / 2.0 / 780e-6).abs() < 1e-9, "{a:?}");
+        assert!((a.w222_waves + 1.91).abs() < 0.01, "{a:?}");
+        assert!((a.w220_waves + (s3 + s3 / 1.5) / 4.0 / 780e-6).abs() < 1e-9);
+        assert!(
+            a.w311_waves.abs() < 1e-12,
+            "no distortion from a stop at the lens"
+        );
+        assert_eq!(direction, (0.0, 1.0));
+        // On the axis, and with no field model, nothing is added; the phase at the corner carries the term.
+        assert_eq!(
+            camera.field_aberrations(d, (0.0, 0.0)).unwrap().0,
+            FieldAberrations::default()
+        );
+        assert_eq!(
+            traditional().field_aberrations(d, (0.0, eta)).unwrap().0,
+            FieldAberrations::default()
+        );
+        assert_eq!(
+            camera.pupil_phase_at(d, (0.0, 0.0)).unwrap(),
+            camera.pupil_phase(d).unwrap()
+        );
+        assert_eq!(camera.pupil_phase_at(d, (0.0, eta)).unwrap().terms.len(), 3);
+        // A stop ahead of the lens brings distortion; the camera file round-trips the section.
+        let ahead = with_field("20 mm");
+        assert!(
+            ahead
+                .field_aberrations(d, (0.0, eta))
+                .unwrap()
+                .0
+                .w311_waves
+                .abs()
+                > 0.1
+        );
+        let again = CameraSpec::from_toml(&ahead.spec().to_toml(), "<test>").unwrap();
+        assert_eq!(&again, ahead.spec());
+    }
+
+    #[test]
+    fn the_corner_is_dimmer_by_cos4_and_by_what_the_lens_clips() {
+        // With the stop at the lens the chief ray is undeviated: at the 1/3-in corner, slope 2.98/55.08 = 0.0541 behind
+        // the lens (image distance 55.08 mm at 21.5 in), cos⁴ = 1/(1 + 0.0541²)² = 0.9942.
+        let d = 21.5 * MM_PER_IN;
+        let c = traditional();
+        let corner_mm = 0.5 * (4.7616f64.powi(2) + 3.5712f64.powi(2)).sqrt();
+        let eta = corner_mm / c.magnification(d).unwrap();
+        let ri = c.relative_illumination(d, (eta, 0.0)).unwrap();
+        let slope = eta / d;
+        assert!(
+            (ri - 1.0 / (1.0 + slope * slope).powi(2)).abs() < 1e-12,
+            "{ri}"
+        );
+        assert!((ri - 0.9942).abs() < 5e-4, "{ri}");
+        assert_eq!(c.relative_illumination(d, (0.0, 0.0)).unwrap(), 1.0);
+        // The stop 20 mm ahead and a lens only as wide as the stop: the beam (7.414 mm in radius at the lens, for a
+        // 7.143 mm stop at 546 mm) walks 20·ū = 1.1225 mm across the 7.143 mm lens, which keeps 0.9339 of what it keeps
+        // on the axis (the two-disk overlaps); the chief ray leaves the lens at 0.0337, cos⁴ = 0.9977: 0.9318.
+        let mut spec = CameraSpec::traditional();
+        spec.lens.field = Some(FieldSpec {
+            model: FieldModel::ThinLens,
+            stop_before: "20 mm".into(),
+            index: 1.5,
+            clear_aperture: Some(format!("{} mm", c.epd_mm())),
+        });
+        let clipped = Camera::from_spec(&spec).unwrap();
+        let ri = clipped.relative_illumination(d, (eta, 0.0)).unwrap();
+        assert!((ri - 0.9318).abs() < 1e-4, "{ri}");
+    }
+
+    #[test]
+    fn field_models_no_lens_could_have_are_refused() {
+        for (stop, index, field) in [
+            ("1 km", 1.5, "lens.field.stop_before"),
+            ("nan mm", 1.5, "lens.field.stop_before"),
+            ("0 mm", f64::NAN, "lens.field.index"),
+            ("0 mm", 0.9, "lens.field.index"),
+        ] {
+            let mut spec = CameraSpec::traditional();
+            spec.lens.field = Some(FieldSpec {
+                model: FieldModel::ThinLens,
+                stop_before: stop.into(),
+                index,
+                clear_aperture: None,
+            });
+            let e = Camera::from_spec(&spec).unwrap_err().to_string();
+            assert!(e.starts_with(field), "{stop} {index}: {e}");
+        }
+        let camera = with_field("0 mm");
+        for far in [(f64::NAN, 0.0), (0.0, 1e6)] {
+            assert!(camera.field_aberrations(546.1, far).is_err(), "{far:?}");
         }
     }
 }

@@ -185,3 +185,64 @@ pub fn field_table(camera: &Camera, distances_mm: &[f64], iris_mm: f64) -> Resul
         })
         .collect()
 }
+
+/// The optics at one field point ([`off_axis_table`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct OffAxisRow {
+    /// Where on the sensor: "centre", "edge-x", "edge-y" or "corner".
+    pub point: &'static str,
+    /// The image point on the sensor, mm from its centre, and the object point it sees, mm off the axis.
+    pub image_mm: (f64, f64),
+    pub object_mm: (f64, f64),
+    pub w131_waves: f64,
+    pub w222_waves: f64,
+    pub w220_waves: f64,
+    pub w311_waves: f64,
+    /// Image irradiance relative to the centre's ([`Camera::relative_illumination`]).
+    pub relative_illumination: f64,
+    /// The optics' MTF (mask included, not decoded) at the asked frequency, along the field's direction
+    /// (tangential) and across it (sagittal).
+    pub mtf_tangential: f64,
+    pub mtf_sagittal: f64,
+}
+
+/// The field aberrations, relative illumination and MTF at the sensor's centre, the middles of its edges and its
+/// corner, for an object plane at `distance_mm`, the MTF at `freq_lpmm` on the sensor.
+pub fn off_axis_table(
+    camera: &Camera,
+    distance_mm: f64,
+    freq_lpmm: f64,
+) -> Result<Vec<OffAxisRow>> {
+    let m = camera.magnification(distance_mm)?;
+    let s = camera.sensor();
+    let (hw, hh) = (
+        s.width_px as f64 * s.pitch_um * 5e-4,
+        s.height_px as f64 * s.pitch_um * 5e-4,
+    );
+    [
+        ("centre", (0.0, 0.0)),
+        ("edge-x", (hw, 0.0)),
+        ("edge-y", (0.0, hh)),
+        ("corner", (hw, hh)),
+    ]
+    .into_iter()
+    .map(|(point, image_mm)| {
+        let object_mm = (image_mm.0 / m, image_mm.1 / m);
+        let (a, (c, sn)) = camera.field_aberrations(distance_mm, object_mm)?;
+        let psf = camera.psf_at(distance_mm, object_mm)?;
+        Ok(OffAxisRow {
+            point,
+            image_mm,
+            object_mm,
+            // + 0.0: the axis' −0 printed as 0.
+            w131_waves: a.w131_waves + 0.0,
+            w222_waves: a.w222_waves + 0.0,
+            w220_waves: a.w220_waves + 0.0,
+            w311_waves: a.w311_waves + 0.0,
+            relative_illumination: camera.relative_illumination(distance_mm, object_mm)?,
+            mtf_tangential: psf.mtf_along([c, sn], &[freq_lpmm])[0],
+            mtf_sagittal: psf.mtf_along([-sn, c], &[freq_lpmm])[0],
+        })
+    })
+    .collect()
+}

@@ -37,12 +37,14 @@ pub mod zernike;
 
 pub use camera::{Camera, Mask, Sensor};
 pub use error::{OpticsError, Result};
-pub use focus::{field_table, mtf_table, through_focus, FieldRow, FocusPlane, MtfRow};
+pub use focus::{
+    field_table, mtf_table, off_axis_table, through_focus, FieldRow, FocusPlane, MtfRow, OffAxisRow,
+};
 pub use mask::{MaskPhase, MaskStats, SeparablePolynomial};
 pub use material::Material;
 pub use otf::{Otf2d, OtfEngine};
 pub use photometry::Photometry;
 pub use psf::{Psf, PsfEngine, PsfWorkspace};
 pub use pupil::{PhaseTerm, PupilPhase};
-pub use spec::{CameraSpec, MaskKind, MaskSpec, MaskUnit};
+pub use spec::{CameraSpec, FieldModel, FieldSpec, MaskKind, MaskSpec, MaskUnit};
 pub use zernike::ZernikeSeries;

@@ -1,6 +1,7 @@
 //! The pupil phase: a sum of aberration and mask terms over the normalised pupil (x, y), x² + y² ≤ 1.
 
 use crate::mask::SeparablePolynomial;
+use crate::seidel::FieldAberrations;
 use crate::zernike::ZernikeSeries;
 
 /// One term of the pupil phase, in waves.
@@ -14,6 +15,13 @@ pub enum PhaseTerm {
     Separable(SeparablePolynomial),
     /// A non-separable mask, Σ c_j Z_j.
     Zernike(ZernikeSeries),
+    /// The field aberrations of an off-axis point (coma, astigmatism, field curvature, distortion; waves, each with
+    /// its power of the field height), the field towards the unit `direction` (cos ψ, sin ψ) in the pupil:
+    /// W131·ρ²t + W222·t² + W220·ρ² + W311·t with t = x cos ψ + y sin ψ (Hopkins' coefficients).
+    Field {
+        aberrations: FieldAberrations,
+        direction: (f64, f64),
+    },
 }
 
 impl PhaseTerm {
@@ -27,6 +35,13 @@ impl PhaseTerm {
             }
             PhaseTerm::Separable(poly) => poly.waves(x, y),
             PhaseTerm::Zernike(z) => z.waves(x, y),
+            PhaseTerm::Field {
+                aberrations: a,
+                direction: (c, s),
+            } => {
+                let (r2, t) = (x * x + y * y, x * c + y * s);
+                a.w131_waves * r2 * t + a.w222_waves * t * t + a.w220_waves * r2 + a.w311_waves * t
+            }
         }
     }
 
@@ -53,7 +68,7 @@ impl PhaseTerm {
             PhaseTerm::Spherical { w040_waves } if *w040_waves == 0.0 => {
                 Some((Vec::new(), Vec::new()))
             }
-            PhaseTerm::Spherical { .. } | PhaseTerm::Zernike(_) => None,
+            PhaseTerm::Spherical { .. } | PhaseTerm::Zernike(_) | PhaseTerm::Field { .. } => None,
         }
     }
 }

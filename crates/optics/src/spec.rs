@@ -38,6 +38,44 @@ pub struct LensSpec {
     pub focus_distance: String,
     #[serde(default, skip_serializing_if = "SphericalSpec::is_zero")]
     pub spherical: SphericalSpec,
+    /// Aberrations off the axis; none (a lens corrected over the field) when left out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub field: Option<FieldSpec>,
+}
+
+/// The lens's aberrations off the axis: the Seidel sums of its equivalent thin lens with the stop where it is
+/// (`model = "thin-lens"`): coma, astigmatism, field curvature and distortion growing with the field, on top of the
+/// on-axis model (a singlet's, so the most a lens of this focal length and aperture could have uncorrected).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FieldSpec {
+    pub model: FieldModel,
+    /// The stop's (and the mask's) distance in front of the lens, a length with a unit (0: the stop at the lens).
+    #[serde(default = "zero_length")]
+    pub stop_before: String,
+    /// The thin lens's refractive index (its shape is the best form for an object at infinity).
+    #[serde(default = "default_index")]
+    pub index: f64,
+    /// The lens's clear aperture, a diameter with a unit: off-axis beams it clips are vignetted. Left out: no
+    /// vignetting (a lens large enough for every beam).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clear_aperture: Option<String>,
+}
+
+fn zero_length() -> String {
+    "0 mm".into()
+}
+
+fn default_index() -> f64 {
+    crate::seidel::THIN_LENS_INDEX
+}
+
+/// How the field aberrations are modelled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FieldModel {
+    /// The thin lens's Seidel sums ([`crate::seidel::ThinLens`]).
+    ThinLens,
 }
 
 /// Spherical aberration W040·ρ⁴: constant, or piecewise linear in object distance (clamped at the ends).
@@ -446,6 +484,7 @@ impl CameraSpec {
                 wavelength_nm: 780.0,
                 focus_distance: "21.5 in".into(),
                 spherical: conjugate_spherical(50.0, 3.5, 780.0),
+                field: None,
             },
             mask: None,
             sensor: SensorSpec {

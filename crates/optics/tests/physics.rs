@@ -441,3 +441,42 @@ fn the_pupil_phase_step_bound_is_the_analytic_slope_and_refuses_an_aliased_pupil
     // 28 in, the paper's far end, is resolved by the preset's 512 samples.
     assert!(camera.psf(28.0 * 25.4).is_ok());
 }
+
+#[test]
+fn an_astigmatic_psf_has_line_foci_w222_apart() {
+    // Astigmatism W222·t² with the field along x: the meridional (x) section is in focus where its curvature
+    // W020 + W222 vanishes, the sagittal (y) section at W020 = 0 (Mahajan, Optical Imaging and Aberrations I, §4.4).
+    // The two line foci are W222 waves of defocus apart, Δz' = 8·N²·λ·W222 behind the lens (W020 = δz/8N²).
+    let engine = engine(128);
+    let w222 = 2.0;
+    let field = PhaseTerm::Field {
+        aberrations: wfiris_optics::seidel::FieldAberrations {
+            w222_waves: w222,
+            ..Default::default()
+        },
+        direction: (1.0, 0.0),
+    };
+    let freq = 0.3 / (0.78e-3 * 3.5); // 0.3 of the cut-off, lp/mm
+    let scan: Vec<f64> = (0..=80).map(|i| -3.0 + 0.05 * i as f64).collect();
+    let mtf = |w020: f64, direction: [f64; 2]| {
+        let phase = PupilPhase::new(vec![PhaseTerm::Defocus { w020_waves: w020 }, field.clone()]);
+        engine.psf(&phase).mtf_along(direction, &[freq])[0]
+    };
+    // The peak of each section's MTF through focus, refined by a parabola through its three best samples.
+    let peak = |direction: [f64; 2]| {
+        let m: Vec<f64> = scan.iter().map(|&w| mtf(w, direction)).collect();
+        let i = (1..m.len() - 1)
+            .max_by(|&a, &b| m[a].total_cmp(&m[b]))
+            .unwrap();
+        let (a, b, c) = (m[i - 1], m[i], m[i + 1]);
+        scan[i] + 0.05 * 0.5 * (a - c) / (a - 2.0 * b + c)
+    };
+    let (tangential, sagittal) = (peak([1.0, 0.0]), peak([0.0, 1.0]));
+    assert!(
+        (tangential + w222).abs() < 0.02,
+        "tangential focus at W020 = {tangential}"
+    );
+    assert!(sagittal.abs() < 0.02, "sagittal focus at W020 = {sagittal}");
+    // At the sagittal focus the PSF is a line along x: the y section sharp, the x section spread.
+    assert!(mtf(0.0, [0.0, 1.0]) > 3.0 * mtf(0.0, [1.0, 0.0]));
+}
