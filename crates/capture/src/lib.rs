@@ -32,6 +32,7 @@
 
 mod convolve;
 pub mod edge;
+pub mod space_variant;
 
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal, Poisson, StandardNormal};
