@@ -38,8 +38,9 @@ pub enum OpticsCommand {
     EdgeMtf(EdgeMtfArgs),
     /// The field of view through focus: the sensor's extent at the eye, and the pixels an iris spans.
     Fov(FovArgs),
-    /// The optics across the field at one distance: field aberrations (a camera file's `[lens.field]`), relative
-    /// illumination and the tangential and sagittal MTF at the sensor's centre, edges and corner.
+    /// The optics across the field at one distance: field aberrations (a camera file's `[lens.field]`: the thin
+    /// lens's Seidel terms, and the RMS the field adds), relative illumination and the tangential and sagittal MTF
+    /// at the sensor's centre, edges and corner.
     OffAxis(OffAxisArgs),
 }
 
@@ -271,12 +272,12 @@ fn off_axis(args: OffAxisArgs) -> CliResult {
         }),
         Format::Csv => {
             let mut out = "point,image_x_mm,image_y_mm,object_x_mm,object_y_mm,w131_waves,w222_waves,w220_waves,\
-                           w311_waves,relative_illumination,mtf_tangential,mtf_sagittal\n"
+                           w311_waves,field_rms_waves,relative_illumination,mtf_tangential,mtf_sagittal\n"
                 .to_string();
             for r in &rows {
                 writeln!(
                     out,
-                    "{},{},{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{}",
                     r.point,
                     r.image_mm.0,
                     r.image_mm.1,
@@ -286,6 +287,7 @@ fn off_axis(args: OffAxisArgs) -> CliResult {
                     r.w222_waves,
                     r.w220_waves,
                     r.w311_waves,
+                    r.field_rms_waves,
                     r.relative_illumination,
                     r.mtf_tangential,
                     r.mtf_sagittal
@@ -296,7 +298,7 @@ fn off_axis(args: OffAxisArgs) -> CliResult {
         }
         Format::Table => {
             let mut out = format!(
-                "{} at {:.1} in{}; MTF at {} lp/mm (optics, not decoded)\n{:>7} {:>15} {:>15} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}\n",
+                "{} at {:.1} in{}; MTF at {} lp/mm (optics, not decoded)\n{:>7} {:>15} {:>15} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}\n",
                 camera.name(),
                 d / MM_PER_IN,
                 if field_model { "" } else { " (no [lens.field]: a lens corrected over the field)" },
@@ -308,6 +310,7 @@ fn off_axis(args: OffAxisArgs) -> CliResult {
                 "W222",
                 "W220",
                 "W311",
+                "rms",
                 "RI",
                 "MTF t",
                 "MTF s"
@@ -315,7 +318,7 @@ fn off_axis(args: OffAxisArgs) -> CliResult {
             for r in &rows {
                 writeln!(
                     out,
-                    "{:>7} {:>7.2},{:>7.2} {:>7.1},{:>7.1} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.3} {:>6.3} {:>6.3}",
+                    "{:>7} {:>7.2},{:>7.2} {:>7.1},{:>7.1} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.3} {:>6.3} {:>6.3}",
                     r.point,
                     r.image_mm.0,
                     r.image_mm.1,
@@ -325,6 +328,7 @@ fn off_axis(args: OffAxisArgs) -> CliResult {
                     r.w222_waves,
                     r.w220_waves,
                     r.w311_waves,
+                    r.field_rms_waves,
                     r.relative_illumination,
                     r.mtf_tangential,
                     r.mtf_sagittal

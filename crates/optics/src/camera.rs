@@ -11,9 +11,11 @@ use crate::photometry::Photometry;
 use crate::psf::{Psf, PsfEngine};
 use crate::pupil::{PhaseTerm, PupilPhase};
 use crate::seidel::{FieldAberrations, ThinLens};
-use crate::spec::{CameraSpec, FieldModel, FieldSpec, MaskKind, MaskSpec, MaskUnit, SphericalSpec};
+use crate::spec::{
+    CameraSpec, FieldModel, FieldSpec, MaskKind, MaskSpec, MaskUnit, SphericalSpec, ZernikeOrdering,
+};
 use crate::units::{format_length, parse_length_mm, LengthUnit};
-use crate::zernike::ZernikeSeries;
+use crate::zernike::{fringe_to_noll, rotate_noll, ZernikeSeries};
 
 /// Largest sensor side accepted, pixels.
 pub const MAX_SENSOR_SIDE_PX: u32 = 65_536;
@@ -34,6 +36,8 @@ pub struct Camera {
     /// The equivalent thin lens whose Seidel sums give the field aberrations, if the file models them, and its clear
     /// aperture's diameter, mm (if the file gives one).
     field_lens: Option<(ThinLens, Option<f64>)>,
+    /// A lens design's Zernike table over the field, if the file gives one.
+    field_table: Option<FieldTable>,
     mask: Option<Mask>,
     sensor: Sensor,
     photometry: Photometry,
@@ -147,11 +151,11 @@ impl Camera {
             ));
         }
         let spherical = parse_spherical(&lens.spherical)?;
-        let field_lens = lens
-            .field
-            .as_ref()
-            .map(|f| parse_field(f, efl_mm, efl_mm / f_number))
-            .transpose()?;
+        let (field_lens, field_table) = match &lens.field {
+            None => (None, None),
+            Some(f) if f.model == FieldModel::ZernikeTable => (None, Some(parse_field_table(f)?)),
+            Some(f) => (Some(parse_field(f, efl_mm, efl_mm / f_number)?), None),
+        };
         let mask = spec
             .mask
             .as_ref()
@@ -218,6 +222,7 @@ impl Camera {
             focus_distance_mm,
             spherical,
             field_lens,
+            field_table,
             mask,
             sensor: crate::camera::Sensor {
                 width_px: s.width_px,
@@ -418,7 +423,8 @@ impl Camera {
     }
 
     /// The pupil phase at `distance_mm` and `field_mm` off the axis: [`Self::pupil_phase`] and the field
-    /// aberrations there ([`Self::field_aberrations`]); the mask, at the stop, is the same for every field point.
+    /// aberrations there (the thin lens's, [`Self::field_aberrations`], or the Zernike table's); the mask, at the
+    /// stop, is the same for every field point.
     pub fn pupil_phase_at(&self, distance_mm: f64, field_mm: (f64, f64)) -> Result<PupilPhase> {
         let mut phase = self.pupil_phase(distance_mm)?;
         let (aberrations, direction) = self.field_aberrations(distance_mm, field_mm)?;
@@ -427,6 +433,18 @@ impl Camera {
                 aberrations,
                 direction,
             });
+        }
+        if let Some(table) = &self.field_table {
+            let image_mm = field_mm.0.hypot(field_mm.1) * self.magnification(distance_mm)?;
+            let coefficients = table.at(distance_mm, image_mm);
+            if coefficients.iter().any(|&c| c != 0.0) {
+                // The table's field points lie along +y; this one's azimuth is that of (x, y).
+                let azimuth = field_mm.1.atan2(field_mm.0);
+                let turned = rotate_noll(&coefficients, azimuth - std::f64::consts::FRAC_PI_2);
+                phase
+                    .terms
+                    .push(PhaseTerm::Zernike(ZernikeSeries::new(turned)));
+            }
         }
         Ok(phase)
     }
@@ -528,7 +546,16 @@ fn waves(field: &str, w: f64) -> Result<f64> {
 
 /// The field model's thin lens: the stop within ±10 focal lengths in front of or behind the lens, an index of glass.
 fn parse_field(f: &FieldSpec, efl_mm: f64, epd_mm: f64) -> Result<(ThinLens, Option<f64>)> {
-    let FieldModel::ThinLens = f.model;
+    if f.ordering.is_some()
+        || !f.field_heights.is_empty()
+        || !f.distances.is_empty()
+        || !f.coefficients_waves.is_empty()
+    {
+        return Err(OpticsError::field(
+            "lens.field.model",
+            "ordering, field_heights, distances and coefficients_waves belong to model = \"zernike-table\"",
+        ));
+    }
     let stop_before_mm = parse_length_mm("lens.field.stop_before", &f.stop_before, None)?;
     if !stop_before_mm.is_finite() || stop_before_mm.abs() > 10.0 * efl_mm {
         return Err(OpticsError::field(
@@ -563,6 +590,140 @@ fn parse_field(f: &FieldSpec, efl_mm: f64, epd_mm: f64) -> Result<(ThinLens, Opt
         },
         clear,
     ))
+}
+
+/// A lens design's wavefront over the field: Noll coefficients (waves) at each (distance, image height), the
+/// on-axis row subtracted.
+#[derive(Debug, Clone, PartialEq)]
+struct FieldTable {
+    distances_mm: Vec<f64>,
+    heights_mm: Vec<f64>,
+    /// Row d·heights + f.
+    rows: Vec<Vec<f64>>,
+}
+
+impl FieldTable {
+    /// The coefficients at `distance_mm` and image height `height_mm`: bilinear between the table's points,
+    /// clamped at its ends.
+    fn at(&self, distance_mm: f64, height_mm: f64) -> Vec<f64> {
+        let bracket = |axis: &[f64], v: f64| -> (usize, usize, f64) {
+            if axis.len() == 1 || v <= axis[0] {
+                return (0, 0, 0.0);
+            }
+            if v >= axis[axis.len() - 1] {
+                let last = axis.len() - 1;
+                return (last, last, 0.0);
+            }
+            let i = axis.partition_point(|&a| a <= v) - 1;
+            (i, i + 1, (v - axis[i]) / (axis[i + 1] - axis[i]))
+        };
+        let (d0, d1, td) = bracket(&self.distances_mm, distance_mm);
+        let (f0, f1, tf) = bracket(&self.heights_mm, height_mm);
+        let nf = self.heights_mm.len();
+        let len = self.rows.iter().map(|r| r.len()).max().unwrap_or(0);
+        let row =
+            |d: usize, f: usize, i: usize| self.rows[d * nf + f].get(i).copied().unwrap_or(0.0);
+        (0..len)
+            .map(|i| {
+                let near = row(d0, f0, i) * (1.0 - tf) + row(d0, f1, i) * tf;
+                let far = row(d1, f0, i) * (1.0 - tf) + row(d1, f1, i) * tf;
+                near * (1.0 - td) + far * td
+            })
+            .collect()
+    }
+}
+
+/// Most Zernike terms a table row may hold (Noll j ≤ 231, order 20).
+const MAX_TABLE_TERMS: usize = 231;
+
+fn parse_field_table(f: &FieldSpec) -> Result<FieldTable> {
+    let ordering = f.ordering.ok_or_else(|| {
+        OpticsError::field(
+            "lens.field.ordering",
+            "a Zernike table needs ordering = \"standard\" or \"fringe\"",
+        )
+    })?;
+    let ascending = |field: &str, values: &[String]| -> Result<Vec<f64>> {
+        let mut out = Vec::with_capacity(values.len());
+        for (i, v) in values.iter().enumerate() {
+            let name = format!("{field}[{i}]");
+            let mm = parse_length_mm(&name, v, None)?;
+            if !(0.0..=1e9).contains(&mm) || out.last().is_some_and(|&p| mm <= p) {
+                return Err(OpticsError::field(
+                    &name,
+                    format!("must be ascending, finite and ≥ 0, got {mm} mm"),
+                ));
+            }
+            out.push(mm);
+        }
+        Ok(out)
+    };
+    let heights_mm = ascending("lens.field.field_heights", &f.field_heights)?;
+    if heights_mm.first() != Some(&0.0) {
+        return Err(OpticsError::field(
+            "lens.field.field_heights",
+            "must start at 0 mm: the on-axis row is the reference the field's change is taken from",
+        ));
+    }
+    let mut distances_mm = ascending("lens.field.distances", &f.distances)?;
+    if distances_mm.is_empty() {
+        distances_mm.push(0.0);
+    }
+    let want = distances_mm.len() * heights_mm.len();
+    if f.coefficients_waves.len() != want {
+        return Err(OpticsError::field(
+            "lens.field.coefficients_waves",
+            format!(
+                "needs {want} rows ({} distances × {} field points), got {}",
+                distances_mm.len(),
+                heights_mm.len(),
+                f.coefficients_waves.len()
+            ),
+        ));
+    }
+    let mut rows = Vec::with_capacity(want);
+    for (r, row) in f.coefficients_waves.iter().enumerate() {
+        let name = format!("lens.field.coefficients_waves[{r}]");
+        if row.len() > MAX_TABLE_TERMS {
+            return Err(OpticsError::field(
+                &name,
+                format!("at most {MAX_TABLE_TERMS} terms, got {}", row.len()),
+            ));
+        }
+        for (i, &c) in row.iter().enumerate() {
+            if !(c.is_finite() && c.abs() <= 1000.0) {
+                return Err(OpticsError::field(
+                    &name,
+                    format!(
+                        "term {}: must be finite, within ±1000 waves, got {c}",
+                        i + 1
+                    ),
+                ));
+            }
+        }
+        rows.push(match ordering {
+            ZernikeOrdering::Standard => row.clone(),
+            ZernikeOrdering::Fringe => fringe_to_noll(row).ok_or_else(|| {
+                OpticsError::field(&name, format!("Fringe terms stop at 37, got {}", row.len()))
+            })?,
+        });
+    }
+    // Each distance's on-axis row taken off its field points.
+    let nf = heights_mm.len();
+    for d in 0..distances_mm.len() {
+        let axis = rows[d * nf].clone();
+        for row in &mut rows[d * nf..(d + 1) * nf] {
+            row.resize(row.len().max(axis.len()), 0.0);
+            for (c, a) in row.iter_mut().zip(&axis) {
+                *c -= a;
+            }
+        }
+    }
+    Ok(FieldTable {
+        distances_mm,
+        heights_mm,
+        rows,
+    })
 }
 
 fn parse_spherical(s: &SphericalSpec) -> Result<Spherical> {
@@ -908,6 +1069,7 @@ mod tests {
             stop_before: stop_before.into(),
             index: 1.5,
             clear_aperture: None,
+            ..FieldSpec::thin_lens()
         });
         Camera::from_spec(&spec).unwrap()
     }
@@ -988,6 +1150,7 @@ mod tests {
             stop_before: "20 mm".into(),
             index: 1.5,
             clear_aperture: Some(format!("{} mm", c.epd_mm())),
+            ..FieldSpec::thin_lens()
         });
         let clipped = Camera::from_spec(&spec).unwrap();
         let ri = clipped.relative_illumination(d, (eta, 0.0)).unwrap();
@@ -1008,6 +1171,7 @@ mod tests {
                 stop_before: stop.into(),
                 index,
                 clear_aperture: None,
+                ..FieldSpec::thin_lens()
             });
             let e = Camera::from_spec(&spec).unwrap_err().to_string();
             assert!(e.starts_with(field), "{stop} {index}: {e}");
@@ -1016,5 +1180,89 @@ mod tests {
         for far in [(f64::NAN, 0.0), (0.0, 1e6)] {
             assert!(camera.field_aberrations(546.1, far).is_err(), "{far:?}");
         }
+    }
+
+    #[test]
+    fn a_zernike_table_of_the_thin_lens_is_the_thin_lens() {
+        // The thin lens's field terms at three image heights written as Fringe terms, as a lens design program would
+        // export them (field along +y, t = ρ sin θ): W222·t² + W220·ρ² = (W220 + W222/2)·ρ² − (W222/2)·ρ²cos 2θ with
+        // ρ² = (Z4 + 1)/2 and Z5 = ρ²cos 2θ, so Z4 = (W220 + W222/2)/2, Z5 = −W222/2; W131·ρ²t + W311·t with
+        // Z3 = ρ sin θ and Z8 = (3ρ² − 2)ρ sin θ: Z8 = W131/3, Z3 = W311 + 2W131/3. An on-axis defocus row is added
+        // to every row, which the table takes off.
+        let thin = with_field("0 mm");
+        let d = 21.5 * MM_PER_IN;
+        let m = thin.magnification(d).unwrap();
+        let heights = [0.0, 1.5, 3.0];
+        let rows: Vec<Vec<f64>> = heights
+            .iter()
+            .map(|&h: &f64| {
+                let (a, _) = thin.field_aberrations(d, (0.0, h / m)).unwrap();
+                vec![
+                    0.0,
+                    0.0,
+                    a.w311_waves + 2.0 * a.w131_waves / 3.0,
+                    0.3 + (a.w220_waves + a.w222_waves / 2.0) / 2.0,
+                    -a.w222_waves / 2.0,
+                    0.0,
+                    0.0,
+                    a.w131_waves / 3.0,
+                ]
+            })
+            .collect();
+        let mut spec = CameraSpec::traditional();
+        spec.lens.field = Some(FieldSpec {
+            model: FieldModel::ZernikeTable,
+            ordering: Some(ZernikeOrdering::Fringe),
+            field_heights: heights.iter().map(|h| format!("{h} mm")).collect(),
+            coefficients_waves: rows,
+            ..FieldSpec::thin_lens()
+        });
+        let table = Camera::from_spec(&spec).unwrap();
+        // At the table's points, along +y and at 30° (the table turned), the phases agree up to piston.
+        for (h, azimuth) in [(1.5, 90f64), (3.0, 90.0), (3.0, 30.0), (0.0, 0.0)] {
+            let field = (
+                h / m * azimuth.to_radians().cos(),
+                h / m * azimuth.to_radians().sin(),
+            );
+            let (a, b) = (
+                thin.pupil_phase_at(d, field).unwrap(),
+                table.pupil_phase_at(d, field).unwrap(),
+            );
+            for &(x, y) in &[(0.3, 0.4), (-0.6, 0.2), (0.1, -0.9), (0.7, 0.0)] {
+                let (da, db) = (
+                    a.waves(x, y) - a.waves(0.0, 0.0),
+                    b.waves(x, y) - b.waves(0.0, 0.0),
+                );
+                assert!(
+                    (da - db).abs() < 1e-9,
+                    "{h} mm at {azimuth}°, ({x}, {y}): {da} vs {db}"
+                );
+            }
+        }
+        // Between the points the table is linear in height: at 2.25 mm, the mean of 1.5 and 3 mm's coefficients.
+        let mid = table.pupil_phase_at(d, (0.0, 2.25 / m)).unwrap();
+        let (lo, hi) = (
+            table.pupil_phase_at(d, (0.0, 1.5 / m)).unwrap(),
+            table.pupil_phase_at(d, (0.0, 3.0 / m)).unwrap(),
+        );
+        let rel = |p: &PupilPhase| p.waves(0.7, 0.0) - p.waves(0.0, 0.0);
+        assert!((rel(&mid) - (rel(&lo) + rel(&hi)) / 2.0).abs() < 1e-9);
+        // A table that does not start on the axis, or has the wrong number of rows, is refused by field.
+        let mut bad = spec.clone();
+        bad.lens.field.as_mut().unwrap().field_heights[0] = "0.5 mm".into();
+        let e = Camera::from_spec(&bad).unwrap_err().to_string();
+        assert!(e.starts_with("lens.field.field_heights"), "{e}");
+        let mut bad = spec.clone();
+        bad.lens.field.as_mut().unwrap().coefficients_waves.pop();
+        let e = Camera::from_spec(&bad).unwrap_err().to_string();
+        assert!(e.starts_with("lens.field.coefficients_waves"), "{e}");
+        let mut bad = spec.clone();
+        bad.lens.field.as_mut().unwrap().coefficients_waves[1][2] = f64::NAN;
+        let e = Camera::from_spec(&bad).unwrap_err().to_string();
+        assert!(e.starts_with("lens.field.coefficients_waves[1]"), "{e}");
+        let mut bad = spec;
+        bad.lens.field.as_mut().unwrap().ordering = None;
+        let e = Camera::from_spec(&bad).unwrap_err().to_string();
+        assert!(e.starts_with("lens.field.ordering"), "{e}");
     }
 }

@@ -198,6 +198,9 @@ pub struct OffAxisRow {
     pub w222_waves: f64,
     pub w220_waves: f64,
     pub w311_waves: f64,
+    /// RMS over the pupil of what the field adds to the axis' wavefront (piston removed), waves: the thin lens's
+    /// terms or a Zernike table's.
+    pub field_rms_waves: f64,
     /// Image irradiance relative to the centre's ([`Camera::relative_illumination`]).
     pub relative_illumination: f64,
     /// The optics' MTF (mask included, not decoded) at the asked frequency, along the field's direction
@@ -230,6 +233,18 @@ pub fn off_axis_table(
         let object_mm = (image_mm.0 / m, image_mm.1 / m);
         let (a, (c, sn)) = camera.field_aberrations(distance_mm, object_mm)?;
         let psf = camera.psf_at(distance_mm, object_mm)?;
+        let (on, off) = (
+            camera.pupil_phase(distance_mm)?,
+            camera.pupil_phase_at(distance_mm, object_mm)?,
+        );
+        let added: Vec<f64> = (0..64 * 64)
+            .map(|p| ((p % 64) as f64 / 31.5 - 1.0, (p / 64) as f64 / 31.5 - 1.0))
+            .filter(|(x, y)| x * x + y * y <= 1.0)
+            .map(|(x, y)| off.waves(x, y) - on.waves(x, y))
+            .collect();
+        let mean = added.iter().sum::<f64>() / added.len() as f64;
+        let field_rms_waves =
+            (added.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / added.len() as f64).sqrt();
         Ok(OffAxisRow {
             point,
             image_mm,
@@ -239,6 +254,7 @@ pub fn off_axis_table(
             w222_waves: a.w222_waves + 0.0,
             w220_waves: a.w220_waves + 0.0,
             w311_waves: a.w311_waves + 0.0,
+            field_rms_waves,
             relative_illumination: camera.relative_illumination(distance_mm, object_mm)?,
             mtf_tangential: psf.mtf_along([c, sn], &[freq_lpmm])[0],
             mtf_sagittal: psf.mtf_along([-sn, c], &[freq_lpmm])[0],

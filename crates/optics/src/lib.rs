@@ -46,5 +46,5 @@ pub use otf::{Otf2d, OtfEngine};
 pub use photometry::Photometry;
 pub use psf::{Psf, PsfEngine, PsfWorkspace};
 pub use pupil::{PhaseTerm, PupilPhase};
-pub use spec::{CameraSpec, FieldModel, FieldSpec, MaskKind, MaskSpec, MaskUnit};
+pub use spec::{CameraSpec, FieldModel, FieldSpec, MaskKind, MaskSpec, MaskUnit, ZernikeOrdering};
 pub use zernike::ZernikeSeries;

@@ -60,6 +60,46 @@ pub struct FieldSpec {
     /// vignetting (a lens large enough for every beam).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clear_aperture: Option<String>,
+    /// `zernike-table`: the coefficients' convention, `standard` (Noll's order, unit RMS: a lens design program's
+    /// "Zernike Standard") or `fringe` (University of Arizona order, unnormalised, up to term 37).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ordering: Option<ZernikeOrdering>,
+    /// `zernike-table`: image heights of the table's field points (along +y, as lens design programs export them),
+    /// lengths with a unit, ascending from 0 (the on-axis row, subtracted from every row: the table adds what
+    /// changes over the field to the camera's own defocus and spherical model).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub field_heights: Vec<String>,
+    /// `zernike-table`: object distances of the table, ascending (one distance, or none, for a single table).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub distances: Vec<String>,
+    /// `zernike-table`: one row of coefficients (waves at the working wavelength) per distance and field point,
+    /// distance-major: row d·(field points) + f.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub coefficients_waves: Vec<Vec<f64>>,
+}
+
+/// The convention of a Zernike table's coefficients.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ZernikeOrdering {
+    Standard,
+    Fringe,
+}
+
+impl FieldSpec {
+    /// The thin-lens model with the stop at the lens.
+    pub fn thin_lens() -> Self {
+        Self {
+            model: FieldModel::ThinLens,
+            stop_before: zero_length(),
+            index: default_index(),
+            clear_aperture: None,
+            ordering: None,
+            field_heights: Vec::new(),
+            distances: Vec::new(),
+            coefficients_waves: Vec::new(),
+        }
+    }
 }
 
 fn zero_length() -> String {
@@ -76,6 +116,9 @@ fn default_index() -> f64 {
 pub enum FieldModel {
     /// The thin lens's Seidel sums ([`crate::seidel::ThinLens`]).
     ThinLens,
+    /// A lens design's wavefront over the field and distance, as Zernike coefficients per field point,
+    /// interpolated (bilinear in distance and image height) and turned to each field point's azimuth.
+    ZernikeTable,
 }
 
 /// Spherical aberration W040·ρ⁴: constant, or piecewise linear in object distance (clamped at the ends).

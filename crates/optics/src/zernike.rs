@@ -59,6 +59,100 @@ pub struct ZernikeSeries {
     terms: Vec<Term>,
 }
 
+/// (n, m, cosine) of Fringe (University of Arizona) index `j` in 1..=37: group k holds n + m = 2k, m from k down
+/// to 0, a cosine then a sine term for m > 0; term 37 is (12, 0) (Wyant & Creath 1992, Table 2; Zemax's "Zernike
+/// Fringe"). `None` beyond 37.
+pub fn fringe_to_nm(j: usize) -> Option<(usize, usize, bool)> {
+    if j == 37 {
+        return Some((12, 0, true));
+    }
+    let mut index = 0;
+    for k in 0..=5 {
+        for m in (0..=k).rev() {
+            let n = 2 * k - m;
+            for cosine in if m == 0 {
+                &[true][..]
+            } else {
+                &[true, false][..]
+            } {
+                index += 1;
+                if index == j {
+                    return Some((n, m, *cosine));
+                }
+            }
+        }
+    }
+    None
+}
+
+/// The Noll index of (n, m) and the cosine (or sine) term.
+fn noll_index(n: usize, m: usize, cosine: bool) -> usize {
+    let first = n * (n + 1) / 2 + 1;
+    (first..first + n + 1)
+        .find(|&j| noll_to_nm(j) == (n, m) && (m == 0 || j.is_multiple_of(2) == cosine))
+        .expect("every (n, m) with n − m even has its Noll terms")
+}
+
+/// Fringe coefficients (unnormalised R_n^m·cos/sin mθ, waves; `fringe[i]` multiplies Z_{i+1}) as Noll ones
+/// (unit RMS): c_Noll = c_Fringe / √(n + 1) for m = 0, / √(2(n + 1)) otherwise. `None` past term 37.
+pub fn fringe_to_noll(fringe: &[f64]) -> Option<Vec<f64>> {
+    let mut noll = Vec::new();
+    for (i, &c) in fringe.iter().enumerate() {
+        let (n, m, cosine) = fringe_to_nm(i + 1)?;
+        let j = noll_index(n, m, cosine);
+        if noll.len() < j {
+            noll.resize(j, 0.0);
+        }
+        let norm = if m == 0 {
+            (n + 1) as f64
+        } else {
+            2.0 * (n + 1) as f64
+        }
+        .sqrt();
+        noll[j - 1] += c / norm;
+    }
+    Some(noll)
+}
+
+/// Noll coefficients of the same wavefront turned by `angle` radians about the axis (counter-clockwise, from +x
+/// towards +y): W'(ρ, θ) = W(ρ, θ − angle). Each (cos mθ, sin mθ) pair (a, b) becomes
+/// (a cos mα − b sin mα, a sin mα + b cos mα).
+pub fn rotate_noll(coefficients: &[f64], angle: f64) -> Vec<f64> {
+    let mut out = coefficients.to_vec();
+    for (i, &c) in coefficients.iter().enumerate() {
+        let j = i + 1;
+        let (n, m) = noll_to_nm(j);
+        if m == 0 || !j.is_multiple_of(2) {
+            continue;
+        }
+        // j even is the cosine term; its sine partner is the odd index of the same (n, m).
+        let partner = noll_index(n, m, false);
+        let b = coefficients.get(partner - 1).copied().unwrap_or(0.0);
+        let (sin, cos) = (m as f64 * angle).sin_cos();
+        out[i] = c * cos - b * sin;
+        if partner > out.len() {
+            out.resize(partner, 0.0);
+        }
+        out[partner - 1] = c * sin + b * cos;
+    }
+    // Sine terms whose cosine partner lies beyond the list.
+    for (i, &b) in coefficients.iter().enumerate() {
+        let j = i + 1;
+        let (n, m) = noll_to_nm(j);
+        if m == 0 || j.is_multiple_of(2) {
+            continue;
+        }
+        let partner = noll_index(n, m, true);
+        if partner > coefficients.len() {
+            let (sin, cos) = (m as f64 * angle).sin_cos();
+            out.resize(out.len().max(partner), 0.0);
+            out[partner - 1] = -b * sin;
+            out[i] = b * cos;
+        }
+    }
+    out
+}
+
 #[derive(Debug, Clone, PartialEq)]
 struct Term {
     m: usize,
@@ -202,5 +296,65 @@ mod tests {
                 s / count as f64
             );
         }
+    }
+
+    #[test]
+    fn fringe_terms_are_the_noll_terms_unnormalised() {
+        // Fringe Z4 = 2ρ² − 1 (defocus), Z5 = ρ²cos 2θ, Z9 = 6ρ⁴ − 6ρ² + 1, Z8 = (3ρ³ − 2ρ) sin θ: as Noll Z4/√3,
+        // Z6/√6, Z11/√5 and Z7/√8 (Noll's Z6 is the cos 2θ term, Z7 the sin θ coma).
+        let pts = [(0.3, 0.4), (-0.6, 0.2), (0.1, -0.9)];
+        for (j, want) in [
+            (
+                4usize,
+                Box::new(|x: f64, y: f64| 2.0 * (x * x + y * y) - 1.0)
+                    as Box<dyn Fn(f64, f64) -> f64>,
+            ),
+            (5, Box::new(|x: f64, y: f64| x * x - y * y)),
+            (
+                9,
+                Box::new(|x: f64, y: f64| {
+                    let r2 = x * x + y * y;
+                    6.0 * r2 * r2 - 6.0 * r2 + 1.0
+                }),
+            ),
+            (
+                8,
+                Box::new(|x: f64, y: f64| (3.0 * (x * x + y * y) - 2.0) * y),
+            ),
+        ] {
+            let mut fringe = vec![0.0; j];
+            fringe[j - 1] = 1.0;
+            let series = ZernikeSeries::new(fringe_to_noll(&fringe).unwrap());
+            for &(x, y) in &pts {
+                assert!(
+                    (series.waves(x, y) - want(x, y)).abs() < 1e-12,
+                    "Fringe Z{j} at ({x}, {y})"
+                );
+            }
+        }
+        assert_eq!(fringe_to_nm(36), Some((10, 0, true)));
+        assert_eq!(fringe_to_nm(37), Some((12, 0, true)));
+        assert!(fringe_to_noll(&[0.0; 38]).is_none());
+    }
+
+    #[test]
+    fn a_rotated_series_is_the_wavefront_turned() {
+        let c = vec![0.0, 0.3, -0.2, 0.5, 0.7, -0.4, 0.25, 0.6, 0.1, -0.3, 0.2];
+        let angle = 0.7;
+        let (turned, original) = (
+            ZernikeSeries::new(rotate_noll(&c, angle)),
+            ZernikeSeries::new(c.clone()),
+        );
+        for &(x, y) in &[(0.3, 0.4), (-0.6, 0.2), (0.1, -0.9)] {
+            // W'(p) = W(R(−α)p).
+            let (xr, yr) = (
+                x * angle.cos() + y * angle.sin(),
+                -x * angle.sin() + y * angle.cos(),
+            );
+            assert!((turned.waves(x, y) - original.waves(xr, yr)).abs() < 1e-12);
+        }
+        // A lone sine term (Noll Z3) turned by 90°: −Z2.
+        let t = rotate_noll(&[0.0, 0.0, 1.0], std::f64::consts::FRAC_PI_2);
+        assert!((t[1] + 1.0).abs() < 1e-12 && t[2].abs() < 1e-12, "{t:?}");
     }
 }
