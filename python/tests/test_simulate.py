@@ -16,6 +16,20 @@ def test_simulate_equals_the_cli_for_the_same_seed(cli):
     assert wfiris.simulate(**{**args, "seed": 8}) != got
 
 
+def test_the_design_range_is_the_clis(cli):
+    # The filters are designed over the camera's design range (default the paper's 18-28 in), whatever is swept;
+    # another design range is another camera.
+    args = dict(optics=["wfc-cubic"], distances_in=[27], trials=1, seed=3, design_distances_in=[26, 27, 28])
+    got = wfiris.simulate(**args)
+    expected = json.loads(cli("simulate", "--optics", "wfc-cubic", "--distances-in", "27", "--trials", "1",
+                              "--seed", "3", "--design-distances-in", "26,27,28", "--format", "json"))
+    assert got == expected
+    default = wfiris.simulate(optics=["wfc-cubic"], distances_in=[27], trials=1, seed=3)
+    assert default == json.loads(cli("simulate", "--optics", "wfc-cubic", "--distances-in", "27", "--trials", "1",
+                                     "--seed", "3", "--format", "json"))
+    assert default != got
+
+
 def test_a_population_equals_the_cli(cli):
     got = wfiris.simulate_population(3, optics=["traditional"], distances_in=[21.5, 24], trials=1, sources=2)
     expected = json.loads(cli("simulate", "--population", "3", "--optics", "traditional", "--distances-in",
