@@ -1062,6 +1062,9 @@ struct SweepRecipe {
     iris_diameter_mm_bits: u64,
     cameras_toml: Vec<String>,
     distances_mm_bits: Vec<u64>,
+    /// The filters' design range; empty in recipes from before it existed, whose filters were designed over the
+    /// swept distances.
+    #[serde(default)]
     design_distances_mm_bits: Vec<u64>,
     trials: usize,
     decode: String,
@@ -1234,11 +1237,15 @@ impl PyPopulationSweep {
             .iter()
             .map(|b| f64::from_bits(*b))
             .collect();
-        let design: Vec<f64> = recipe
-            .design_distances_mm_bits
-            .iter()
-            .map(|b| f64::from_bits(*b))
-            .collect();
+        let design: Vec<f64> = if recipe.design_distances_mm_bits.is_empty() {
+            distances.clone()
+        } else {
+            recipe
+                .design_distances_mm_bits
+                .iter()
+                .map(|b| f64::from_bits(*b))
+                .collect()
+        };
         let settings = settings_mm(
             distances,
             Some(design),

@@ -7,6 +7,46 @@
 //! sum, every source pixel spreading its own PSF.
 
 use crate::convolve::Convolver;
+use crate::{CaptureError, Result};
+
+/// Most nodes along a side of the grid.
+pub const MAX_GRID_SIDE: usize = 64;
+
+fn invalid(field: &'static str, reason: String) -> CaptureError {
+    CaptureError::Invalid { field, reason }
+}
+
+/// The frame is `width` × `height` pixels with that many values, the kernel side odd and at most 4095.
+fn check_frame(image: &[f32], width: usize, height: usize, size: usize) -> Result<()> {
+    if width == 0 || height == 0 || width.checked_mul(height) != Some(image.len()) {
+        return Err(invalid(
+            "image",
+            format!("{} values for a {width} × {height} frame", image.len()),
+        ));
+    }
+    if size.is_multiple_of(2) || size > 4095 {
+        return Err(invalid(
+            "kernel",
+            format!("the side must be odd and ≤ 4095, got {size}"),
+        ));
+    }
+    Ok(())
+}
+
+/// A kernel from `kernel_at`, checked to be `size`² finite values.
+fn kernel(kernel_at: &KernelAt<'_>, x: f64, y: f64, size: usize) -> Result<Vec<f32>> {
+    let k = kernel_at(x, y);
+    if k.len() != size * size || k.iter().any(|v| !v.is_finite()) {
+        return Err(invalid(
+            "kernel",
+            format!(
+                "the PSF at ({x}, {y}) has {} values (not all finite?), not {size}²",
+                k.len()
+            ),
+        ));
+    }
+    Ok(k)
+}
 
 /// A PSF as a centred `size` × `size` kernel (row-major), sampled on the frame's pixels.
 pub type KernelAt<'a> = dyn Fn(f64, f64) -> Vec<f32> + Sync + 'a;
@@ -50,8 +90,18 @@ pub fn space_variant_blur(
     size: usize,
     grid: (usize, usize),
     kernel_at: &KernelAt<'_>,
-) -> Vec<f32> {
-    let (nx, ny) = (grid.0.max(1), grid.1.max(1));
+) -> Result<Vec<f32>> {
+    check_frame(image, width, height, size)?;
+    if !(1..=MAX_GRID_SIDE).contains(&grid.0) || !(1..=MAX_GRID_SIDE).contains(&grid.1) {
+        return Err(invalid(
+            "grid",
+            format!(
+                "each side in 1..={MAX_GRID_SIDE}, got {} × {}",
+                grid.0, grid.1
+            ),
+        ));
+    }
+    let (nx, ny) = grid;
     let (cx, cy) = (centres(width, nx), centres(height, ny));
     let wx: Vec<Vec<f64>> = (0..width).map(|x| tent(&cx, x as f64)).collect();
     let wy: Vec<Vec<f64>> = (0..height).map(|y| tent(&cy, y as f64)).collect();
@@ -65,13 +115,13 @@ pub fn space_variant_blur(
             if share.iter().all(|&v| v == 0.0) {
                 continue;
             }
-            let blurred = conv.convolve(&share, &kernel_at(xc, yc));
+            let blurred = conv.convolve(&share, &kernel(kernel_at, xc, yc, size)?);
             for (o, b) in out.iter_mut().zip(&blurred) {
                 *o += b;
             }
         }
     }
-    out
+    Ok(out)
 }
 
 /// The reference for [`space_variant_blur`]: out(x) = Σ_ξ in(ξ)·k_ξ(x − ξ), each source pixel ξ (the frame
@@ -82,7 +132,8 @@ pub fn space_variant_direct(
     height: usize,
     size: usize,
     kernel_at: &KernelAt<'_>,
-) -> Vec<f32> {
+) -> Result<Vec<f32>> {
+    check_frame(image, width, height, size)?;
     let half = (size / 2) as isize;
     let (w, h) = (width as isize, height as isize);
     let mut out = vec![0.0f32; width * height];
@@ -93,7 +144,7 @@ pub fn space_variant_direct(
             if v == 0.0 {
                 continue;
             }
-            let k = kernel_at(ex as f64, ey as f64);
+            let k = kernel(kernel_at, ex as f64, ey as f64, size)?;
             for j in -half..=half {
                 let y = sy + j;
                 if !(0..h).contains(&y) {
@@ -109,7 +160,7 @@ pub fn space_variant_direct(
             }
         }
     }
-    out
+    Ok(out)
 }
 
 /// The default `tolerance` of [`patch_grid_for`]: 10 % of a PSF's L1 at the worst midpoint. Chosen on an
@@ -128,7 +179,17 @@ pub fn patch_grid_for(
     kernel_at: &KernelAt<'_>,
     tolerance: f64,
     max_side: usize,
-) -> (usize, usize) {
+) -> Result<(usize, usize)> {
+    if width == 0 || height == 0 || !(1..=MAX_GRID_SIDE).contains(&max_side) || !(tolerance >= 0.0)
+    {
+        return Err(invalid(
+            "grid",
+            format!("a {width} × {height} frame, max_side in 1..={MAX_GRID_SIDE}, tolerance ≥ 0; got {max_side}, {tolerance}"),
+        ));
+    }
+    // Every PSF asked for has the first one's size.
+    let size = (kernel_at(0.0, 0.0).len() as f64).sqrt().round() as usize;
+    let kernel_at = |x: f64, y: f64| kernel(kernel_at, x, y, size);
     let l1 = |a: &[f32], b: &[f32]| {
         a.iter()
             .zip(b)
@@ -142,39 +203,44 @@ pub fn patch_grid_for(
             .collect()
     };
     let (wl, hl) = (width as f64 - 1.0, height as f64 - 1.0);
-    for n in 1..=max_side.max(1) {
+    for n in 1..=max_side {
         let worst = if n == 1 {
-            let c = kernel_at(wl / 2.0, hl / 2.0);
-            [
+            let c = kernel_at(wl / 2.0, hl / 2.0)?;
+            let mut worst = 0.0f64;
+            for (x, y) in [
                 (0.0, 0.0),
                 (wl, 0.0),
                 (0.0, hl),
                 (wl, hl),
                 (wl / 2.0, 0.0),
                 (0.0, hl / 2.0),
-            ]
-            .iter()
-            .map(|&(x, y)| l1(&c, &kernel_at(x, y)))
-            .fold(0.0, f64::max)
+            ] {
+                worst = worst.max(l1(&c, &kernel_at(x, y)?));
+            }
+            worst
         } else {
             let (cx, cy) = (centres(width, n), centres(height, n));
             let k: Vec<Vec<Vec<f32>>> = cy
                 .iter()
-                .map(|&y| cx.iter().map(|&x| kernel_at(x, y)).collect())
-                .collect();
+                .map(|&y| {
+                    cx.iter()
+                        .map(|&x| kernel_at(x, y))
+                        .collect::<Result<Vec<_>>>()
+                })
+                .collect::<Result<_>>()?;
             let mut worst = 0.0f64;
             for j in 0..n {
                 for i in 0..n {
                     if i + 1 < n {
-                        let mid = kernel_at((cx[i] + cx[i + 1]) / 2.0, cy[j]);
+                        let mid = kernel_at((cx[i] + cx[i + 1]) / 2.0, cy[j])?;
                         worst = worst.max(l1(&mid, &mix(&[&k[j][i], &k[j][i + 1]])));
                     }
                     if j + 1 < n {
-                        let mid = kernel_at(cx[i], (cy[j] + cy[j + 1]) / 2.0);
+                        let mid = kernel_at(cx[i], (cy[j] + cy[j + 1]) / 2.0)?;
                         worst = worst.max(l1(&mid, &mix(&[&k[j][i], &k[j + 1][i]])));
                     }
                     if i + 1 < n && j + 1 < n {
-                        let mid = kernel_at((cx[i] + cx[i + 1]) / 2.0, (cy[j] + cy[j + 1]) / 2.0);
+                        let mid = kernel_at((cx[i] + cx[i + 1]) / 2.0, (cy[j] + cy[j + 1]) / 2.0)?;
                         let corners = [&k[j][i], &k[j][i + 1], &k[j + 1][i], &k[j + 1][i + 1]];
                         worst = worst.max(l1(&mid, &mix(&corners)));
                     }
@@ -183,10 +249,10 @@ pub fn patch_grid_for(
             worst
         };
         if worst <= tolerance {
-            return (n, n);
+            return Ok((n, n));
         }
     }
-    (max_side.max(1), max_side.max(1))
+    Ok((max_side, max_side))
 }
 
 #[cfg(test)]
@@ -240,15 +306,15 @@ mod tests {
             gaussian(size, 0.7 + 2.2 * r2, 0.7 + 0.9 * r2)
         };
         let img = frame(w, h);
-        let direct = space_variant_direct(&img, w, h, size, &kernel_at);
-        let grid = patch_grid_for(w, h, &kernel_at, PATCH_TOLERANCE, 16);
-        let patched = space_variant_blur(&img, w, h, size, grid, &kernel_at);
+        let direct = space_variant_direct(&img, w, h, size, &kernel_at).unwrap();
+        let grid = patch_grid_for(w, h, &kernel_at, PATCH_TOLERANCE, 16).unwrap();
+        let patched = space_variant_blur(&img, w, h, size, grid, &kernel_at).unwrap();
         let err: Vec<f32> = patched.iter().zip(&direct).map(|(a, b)| a - b).collect();
         let rel = rms(&err) / rms(&direct);
         assert!(rel < 0.01, "grid {grid:?}: {rel} RMS");
         assert!(grid.0 > 1, "the blur changes across the field: {grid:?}");
         // One patch (the centre's PSF everywhere) misses by far more: the test can tell.
-        let one = space_variant_blur(&img, w, h, size, (1, 1), &kernel_at);
+        let one = space_variant_blur(&img, w, h, size, (1, 1), &kernel_at).unwrap();
         let err1: Vec<f32> = one.iter().zip(&direct).map(|(a, b)| a - b).collect();
         assert!(
             rms(&err1) / rms(&direct) > 3.0 * rel,
@@ -267,9 +333,9 @@ mod tests {
             shifted_gaussian(size, 0.8 + 1.8 * t, 0.8 + 0.6 * t, 2.0 * t)
         };
         let img = frame(w, h);
-        let direct = space_variant_direct(&img, w, h, size, &kernel_at);
-        let grid = patch_grid_for(w, h, &kernel_at, PATCH_TOLERANCE, 16);
-        let patched = space_variant_blur(&img, w, h, size, grid, &kernel_at);
+        let direct = space_variant_direct(&img, w, h, size, &kernel_at).unwrap();
+        let grid = patch_grid_for(w, h, &kernel_at, PATCH_TOLERANCE, 16).unwrap();
+        let patched = space_variant_blur(&img, w, h, size, grid, &kernel_at).unwrap();
         let err: Vec<f32> = patched.iter().zip(&direct).map(|(a, b)| a - b).collect();
         // Measured: a 5 × 5 grid, 0.61 % RMS.
         let rel = rms(&err) / rms(&direct);
@@ -284,13 +350,21 @@ mod tests {
         let img = frame(w, h);
         let plain = Convolver::new(w, h, size).convolve(&img, &k);
         for grid in [(1, 1), (3, 2), (5, 5)] {
-            let patched = space_variant_blur(&img, w, h, size, grid, &kernel_at);
+            let patched = space_variant_blur(&img, w, h, size, grid, &kernel_at).unwrap();
             for (a, b) in patched.iter().zip(&plain) {
                 assert!((a - b).abs() < 1e-4, "{grid:?}");
             }
         }
-        assert_eq!(patch_grid_for(w, h, &kernel_at, 1e-6, 8), (1, 1));
-        let direct = space_variant_direct(&img, w, h, size, &kernel_at);
+        assert_eq!(patch_grid_for(w, h, &kernel_at, 1e-6, 8).unwrap(), (1, 1));
+        // Bad input is an error, not a panic.
+        assert!(space_variant_blur(&img[1..], w, h, size, (2, 2), &kernel_at).is_err());
+        assert!(space_variant_blur(&img, w, h, size + 1, (2, 2), &kernel_at).is_err());
+        assert!(space_variant_blur(&img, w, h, size, (0, 2), &kernel_at).is_err());
+        let short = |_: f64, _: f64| vec![1.0f32; 3];
+        assert!(space_variant_direct(&img, w, h, size, &short).is_err());
+        assert!(space_variant_blur(&img, w, h, size, (2, 2), &short).is_err());
+        assert!(patch_grid_for(w, h, &kernel_at, f64::NAN, 8).is_err());
+        let direct = space_variant_direct(&img, w, h, size, &kernel_at).unwrap();
         for (a, b) in direct.iter().zip(&plain) {
             assert!((a - b).abs() < 1e-4);
         }

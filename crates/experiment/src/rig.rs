@@ -146,9 +146,8 @@ pub struct Rig<'a> {
     decoder: Decoder,
 }
 
-/// What a [`Rig`] builds for one camera and settings — the detector, the capture PSF engine (sized over all the
-/// settings' distances, swept and designed over) and the decoder (designed over
-/// [`Settings::filter_distances_mm`]) — apart from the rig, so that a sweep run in parts builds
+/// What a [`Rig`] builds for one camera and settings — the detector, the capture PSF engine (sized over the swept
+/// distances) and the decoder (designed over [`Settings::filter_distances_mm`] with an engine sized over them) — apart from the rig, so that a sweep run in parts builds
 /// them once per camera and process ([`Rig::from_parts`]). Cheap to clone: the filters and plans are shared.
 #[derive(Clone)]
 pub struct RigParts {
@@ -160,18 +159,21 @@ pub struct RigParts {
 impl RigParts {
     pub fn new(camera: &Camera, settings: &Settings) -> Result<Self, ExperimentError> {
         let detector = settings.detector.for_camera(camera);
-        // The engine serves the design range too when there are filters to design (a plain lens's captures, or raw
-        // ones, are made exactly as without it).
-        let mut over = settings.distances_mm.clone();
-        if settings.decode.for_camera(camera) != DecodeMode::None {
-            over.extend_from_slice(settings.filter_distances_mm());
-        }
-        let engine = capture_engine_over(camera, &detector, &over)?;
+        // Captures are made with an engine sampled for the swept distances, the filters designed with one sampled for
+        // their own: the frames do not depend on the design range (as `wfiris capture`'s), nor the filters on the
+        // sweep.
+        let engine = capture_engine_over(camera, &detector, &settings.distances_mm)?;
+        let filters = settings.filter_distances_mm();
+        let design_engine = if settings.decode.for_camera(camera) == DecodeMode::None {
+            engine.clone()
+        } else {
+            capture_engine_over(camera, &detector, filters)?
+        };
         let decoder = Decoder::new(
             camera,
-            &engine,
+            &design_engine,
             settings.decode,
-            settings.filter_distances_mm(),
+            filters,
             &detector,
             &settings.filter,
         )?;
@@ -399,9 +401,8 @@ mod tests {
     fn the_decoder_does_not_depend_on_how_far_the_sweep_reaches() {
         // Before the design range was the camera's, the bank's filters were designed over the swept distances: a
         // sweep of 12–40 in instead of 16–30 in took wfc-designed's FNMR at 26 in from 3.3 % to 31.7 % (30 synthetic
-        // eyes). Now the filter serving 27 in (the ends filter) and the distance scout respond the same whatever else
-        // is swept, to the capture engine's sampling (a wider sweep samples the pupil more finely: 4 % of the
-        // response at most); designed over the swept distances the ends filter moved by 69 %.
+        // eyes). Now the filter serving 27 in (the ends filter) and the distance scout are the same whatever else is
+        // swept; designed over the swept distances the ends filter moved by 69 % of its response.
         let camera = Camera::preset("wfc-designed").unwrap();
         let decoder = |sweep_in: &[f64]| {
             let settings =

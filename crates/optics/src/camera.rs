@@ -385,8 +385,23 @@ impl Camera {
         let Some((lens, _)) = &self.field_lens else {
             return Ok((FieldAberrations::default(), direction));
         };
+        self.check_beyond_stop(lens, d)?;
         let sums = lens.seidel(d, self.chief_slope(lens, d, height_mm));
         Ok((sums.field_waves(self.wavelength_nm), direction))
+    }
+
+    /// The object must lie a focal length or more beyond the stop, which sits in front of the lens.
+    fn check_beyond_stop(&self, lens: &ThinLens, d: f64) -> Result<()> {
+        if d - lens.stop_before_mm < self.efl_mm {
+            return Err(OpticsError::field(
+                "distance",
+                format!(
+                    "{d} mm: the object must lie beyond the stop ({} mm in front of the lens) by a focal length",
+                    lens.stop_before_mm
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// The chief ray's slope from an object point `height_mm` off the axis at `d` mm to the stop's centre.
@@ -413,6 +428,7 @@ impl Camera {
             Some((lens, clear)) => (lens, *clear),
             None => (&at_lens, None),
         };
+        self.check_beyond_stop(lens, d)?;
         let slope = self.chief_slope(lens, d, height_mm);
         let cos2 = 1.0 / (1.0 + lens.image_side_slope(slope).powi(2));
         // Relative to the axis, which a lens narrower than the beam clips too.
@@ -425,22 +441,29 @@ impl Camera {
     /// The pupil phase at `distance_mm` and `field_mm` off the axis: [`Self::pupil_phase`] and the field
     /// aberrations there (the thin lens's, [`Self::field_aberrations`], or the Zernike table's); the mask, at the
     /// stop, is the same for every field point.
+    ///
+    /// Frames are upright: the object point at `field_mm` is seen at +m·`field_mm` on the sensor as a frame shows
+    /// it (the readout turns the lens's inverted image round, as the captures render the scene). So the PSF this
+    /// phase gives is the physical one turned through 180°: the odd terms (coma, distortion) point along
+    /// −`field_mm`'s direction in the pupil, and a Zernike table (field points along object +y) is turned by its
+    /// azimuth + 90°.
     pub fn pupil_phase_at(&self, distance_mm: f64, field_mm: (f64, f64)) -> Result<PupilPhase> {
         let mut phase = self.pupil_phase(distance_mm)?;
-        let (aberrations, direction) = self.field_aberrations(distance_mm, field_mm)?;
+        let (aberrations, (c, s)) = self.field_aberrations(distance_mm, field_mm)?;
         if aberrations != FieldAberrations::default() {
             phase.terms.push(PhaseTerm::Field {
                 aberrations,
-                direction,
+                direction: (-c, -s),
             });
         }
         if let Some(table) = &self.field_table {
             let image_mm = field_mm.0.hypot(field_mm.1) * self.magnification(distance_mm)?;
             let coefficients = table.at(distance_mm, image_mm);
             if coefficients.iter().any(|&c| c != 0.0) {
-                // The table's field points lie along +y; this one's azimuth is that of (x, y).
+                // The table's field points lie along +y; this one's azimuth is that of (x, y), and the upright frame
+                // turns the image through 180°.
                 let azimuth = field_mm.1.atan2(field_mm.0);
-                let turned = rotate_noll(&coefficients, azimuth - std::f64::consts::FRAC_PI_2);
+                let turned = rotate_noll(&coefficients, azimuth + std::f64::consts::FRAC_PI_2);
                 phase
                     .terms
                     .push(PhaseTerm::Zernike(ZernikeSeries::new(turned)));
@@ -557,11 +580,13 @@ fn parse_field(f: &FieldSpec, efl_mm: f64, epd_mm: f64) -> Result<(ThinLens, Opt
         ));
     }
     let stop_before_mm = parse_length_mm("lens.field.stop_before", &f.stop_before, None)?;
-    if !stop_before_mm.is_finite() || stop_before_mm.abs() > 10.0 * efl_mm {
+    // In front of the lens the stop is the entrance pupil the trace takes the chief ray through; behind it, the
+    // entrance pupil would be the stop's image, which this model does not form.
+    if !(0.0..=10.0 * efl_mm).contains(&stop_before_mm) {
         return Err(OpticsError::field(
             "lens.field.stop_before",
             format!(
-                "must be within ±10 focal lengths ({} mm) of the lens, got {stop_before_mm} mm",
+                "must be in front of the lens, within 10 focal lengths (0–{} mm), got {stop_before_mm} mm",
                 10.0 * efl_mm
             ),
         ));
@@ -637,6 +662,14 @@ impl FieldTable {
 const MAX_TABLE_TERMS: usize = 231;
 
 fn parse_field_table(f: &FieldSpec) -> Result<FieldTable> {
+    // The table is the lens's own wavefront: the thin lens's settings do not apply to it.
+    let thin = FieldSpec::thin_lens();
+    if f.stop_before != thin.stop_before || f.index != thin.index || f.clear_aperture.is_some() {
+        return Err(OpticsError::field(
+            "lens.field.model",
+            "stop_before, index and clear_aperture belong to model = \"thin-lens\"; a Zernike table carries the lens's own wavefront",
+        ));
+    }
     let ordering = f.ordering.ok_or_else(|| {
         OpticsError::field(
             "lens.field.ordering",
@@ -1161,6 +1194,7 @@ mod tests {
     fn field_models_no_lens_could_have_are_refused() {
         for (stop, index, field) in [
             ("1 km", 1.5, "lens.field.stop_before"),
+            ("-5 mm", 1.5, "lens.field.stop_before"),
             ("nan mm", 1.5, "lens.field.stop_before"),
             ("0 mm", f64::NAN, "lens.field.index"),
             ("0 mm", 0.9, "lens.field.index"),
@@ -1180,6 +1214,48 @@ mod tests {
         for far in [(f64::NAN, 0.0), (0.0, 1e6)] {
             assert!(camera.field_aberrations(546.1, far).is_err(), "{far:?}");
         }
+        // An object at (or nearer than a focal length beyond) a stop 15 in ahead: an error, not NaN.
+        let ahead = with_field("15 in");
+        for d in [15.0 * MM_PER_IN, 16.5 * MM_PER_IN] {
+            assert!(ahead.field_aberrations(d, (0.0, 10.0)).is_err());
+            assert!(ahead.relative_illumination(d, (0.0, 10.0)).is_err());
+            assert!(ahead.pupil_phase_at(d, (0.0, 10.0)).is_err());
+        }
+        assert!(ahead
+            .field_aberrations(30.0 * MM_PER_IN, (0.0, 10.0))
+            .is_ok());
+    }
+
+    #[test]
+    fn a_stop_in_front_of_a_positive_lens_gives_barrel_distortion() {
+        // The textbook case (Hecht, Optics, §6.3.5; Kingslake, Lens Design Fundamentals, §8.1): the stop ahead of a
+        // positive lens draws off-axis images towards the axis. The PSF's centroid follows the wavefront's mean slope
+        // (its G-tilt): W311·t contributes W311 and coma W131·ρ²t contributes W131 (the mean of 3x² + y² over the
+        // unit disk is 1); astigmatism and defocus none. A mean tilt of T waves at the pupil's edge moves the image by
+        // T·λ·2N (N the working F-number). In the upright frame the corner's PSF must move towards the centre.
+        let camera = with_field("20 mm");
+        let d = 21.5 * MM_PER_IN;
+        let m = camera.magnification(d).unwrap();
+        let object = (2.38 / m, 1.79 / m);
+        let (a, _) = camera.field_aberrations(d, object).unwrap();
+        assert!(a.w311_waves > 1.0, "{a:?}");
+        let psf = camera.psf_at(d, object).unwrap();
+        let on_axis = camera.psf(d).unwrap().centroid_um();
+        let (cx, cy) = psf.centroid_um();
+        let (dx, dy) = (cx - on_axis.0, cy - on_axis.1);
+        let towards = -(dx * 2.38 + dy * 1.79) / 2.38f64.hypot(1.79);
+        assert!(
+            towards > 0.0,
+            "the corner's image moved away from the centre: ({dx}, {dy}) µm"
+        );
+        let expected_um = (a.w311_waves + a.w131_waves) * 0.78 * 2.0 * camera.working_f_number();
+        assert!(
+            (towards - expected_um).abs() < 0.03 * expected_um,
+            "{towards} µm towards the centre, {expected_um} µm expected"
+        );
+        // Sideways, nothing.
+        let across = (dx * 1.79 - dy * 2.38) / 2.38f64.hypot(1.79);
+        assert!(across.abs() < 0.01 * expected_um, "{across} µm sideways");
     }
 
     #[test]
@@ -1260,6 +1336,10 @@ mod tests {
         bad.lens.field.as_mut().unwrap().coefficients_waves[1][2] = f64::NAN;
         let e = Camera::from_spec(&bad).unwrap_err().to_string();
         assert!(e.starts_with("lens.field.coefficients_waves[1]"), "{e}");
+        let mut bad = spec.clone();
+        bad.lens.field.as_mut().unwrap().clear_aperture = Some("16 mm".into());
+        let e = Camera::from_spec(&bad).unwrap_err().to_string();
+        assert!(e.starts_with("lens.field.model"), "{e}");
         let mut bad = spec;
         bad.lens.field.as_mut().unwrap().ordering = None;
         let e = Camera::from_spec(&bad).unwrap_err().to_string();

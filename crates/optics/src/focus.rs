@@ -198,8 +198,8 @@ pub struct OffAxisRow {
     pub w222_waves: f64,
     pub w220_waves: f64,
     pub w311_waves: f64,
-    /// RMS over the pupil of what the field adds to the axis' wavefront (piston removed), waves: the thin lens's
-    /// terms or a Zernike table's.
+    /// RMS over the pupil of what the field adds to the axis' wavefront (piston and tilt removed: what blurs, not
+    /// what moves the image), waves: the thin lens's terms or a Zernike table's.
     pub field_rms_waves: f64,
     /// Image irradiance relative to the centre's ([`Camera::relative_illumination`]).
     pub relative_illumination: f64,
@@ -207,6 +207,29 @@ pub struct OffAxisRow {
     /// (tangential) and across it (sagittal).
     pub mtf_tangential: f64,
     pub mtf_sagittal: f64,
+}
+
+/// The RMS of `w` over the unit disk with piston and tilt taken out (least squares on a 64 × 64 grid): what blurs,
+/// not what moves the image.
+fn rms_without_tilt(w: impl Fn(f64, f64) -> f64) -> f64 {
+    let pts: Vec<(f64, f64, f64)> = (0..64 * 64)
+        .map(|p| ((p % 64) as f64 / 31.5 - 1.0, (p / 64) as f64 / 31.5 - 1.0))
+        .filter(|(x, y)| x * x + y * y <= 1.0)
+        .map(|(x, y)| (x, y, w(x, y)))
+        .collect();
+    let n = pts.len() as f64;
+    // The grid is symmetric, so 1, x and y are orthogonal over it: each coefficient is its own projection.
+    let (sxx, syy) = pts
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p.0 * p.0, b + p.1 * p.1));
+    let mean = pts.iter().map(|p| p.2).sum::<f64>() / n;
+    let bx = pts.iter().map(|p| p.0 * p.2).sum::<f64>() / sxx;
+    let by = pts.iter().map(|p| p.1 * p.2).sum::<f64>() / syy;
+    (pts.iter()
+        .map(|p| (p.2 - mean - bx * p.0 - by * p.1).powi(2))
+        .sum::<f64>()
+        / n)
+        .sqrt()
 }
 
 /// The field aberrations, relative illumination and MTF at the sensor's centre, the middles of its edges and its
@@ -237,14 +260,7 @@ pub fn off_axis_table(
             camera.pupil_phase(distance_mm)?,
             camera.pupil_phase_at(distance_mm, object_mm)?,
         );
-        let added: Vec<f64> = (0..64 * 64)
-            .map(|p| ((p % 64) as f64 / 31.5 - 1.0, (p / 64) as f64 / 31.5 - 1.0))
-            .filter(|(x, y)| x * x + y * y <= 1.0)
-            .map(|(x, y)| off.waves(x, y) - on.waves(x, y))
-            .collect();
-        let mean = added.iter().sum::<f64>() / added.len() as f64;
-        let field_rms_waves =
-            (added.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / added.len() as f64).sqrt();
+        let field_rms_waves = rms_without_tilt(|x, y| off.waves(x, y) - on.waves(x, y));
         Ok(OffAxisRow {
             point,
             image_mm,
@@ -261,4 +277,17 @@ pub fn off_axis_table(
         })
     })
     .collect()
+}
+
+#[cfg(test)]
+mod rms_tests {
+    use super::rms_without_tilt;
+
+    #[test]
+    fn tilt_does_not_count_and_astigmatism_has_its_textbook_rms() {
+        assert!(rms_without_tilt(|x, y| 3.0 + 2.0 * x - 0.5 * y) < 1e-12);
+        // a·x² over the unit disk: ⟨x⁴⟩ − ⟨x²⟩² = 1/8 − 1/16, RMS a/4 (to the 64 × 64 grid's sampling).
+        let rms = rms_without_tilt(|x, _| 2.0 * x * x + 0.7 * x);
+        assert!((rms - 0.5).abs() < 0.01, "{rms}");
+    }
 }

@@ -85,7 +85,7 @@ impl ThinLens {
     /// angle), by paraxial trace of the marginal ray (through the stop's edge) and the chief ray (through its centre)
     /// and Welford's surface contributions (1986, eqs. 6.36–6.40): with A = n(u + yc), Ā = n(ū + ȳc),
     /// H = n(ū·y − u·ȳ), S_I = −ΣA²yΔ(u/n), S_II = −ΣAĀyΔ(u/n), S_III = −ΣĀ²yΔ(u/n), S_IV = −ΣH²cΔ(1/n),
-    /// S_V = Σ(Ā/A)(S_III + S_IV) per surface.
+    /// S_V = Σ(Ā/A)(S_III + S_IV) per surface (in a form without the 1/A).
     pub fn seidel(&self, object_distance_mm: f64, field_slope: f64) -> SeidelSums {
         let (a, s) = (self.stop_diameter_mm / 2.0, self.stop_before_mm);
         // The marginal ray leaves the axial object point and passes the stop's edge; the chief ray passes the stop's
@@ -124,11 +124,13 @@ impl ThinLens {
             let s2 = -big_a * big_ab * m.y * d_u_n;
             let s3 = -big_ab * big_ab * m.y * d_u_n;
             let s4 = -h * h * c * (1.0 / n1 - 1.0 / n0);
-            let s5 = if big_a != 0.0 {
-                big_ab / big_a * (s3 + s4)
-            } else {
-                0.0
-            };
+            // S_V = (Ā/A)(S_III + S_IV) per surface, written without the 1/A (finite where A = 0, a plane surface
+            // facing an object at infinity): with Δ(u/n) = AΔ(1/n²) − ycΔ(1/n) and Āy − Aȳ = H,
+            // S_V = −Ā³yΔ(1/n²) + Ācȳ(Āy + H)Δ(1/n).
+            let d_inv_n2 = 1.0 / (n1 * n1) - 1.0 / (n0 * n0);
+            let d_inv_n = 1.0 / n1 - 1.0 / n0;
+            let s5 =
+                -big_ab.powi(3) * m.y * d_inv_n2 + big_ab * c * ch.y * (big_ab * m.y + h) * d_inv_n;
             sums.s1 += s1;
             sums.s2 += s2;
             sums.s3 += s3;
@@ -392,5 +394,23 @@ mod tests {
         );
         assert!(lens.unvignetted_fraction(f64::INFINITY, 0.06, lens.stop_diameter_mm) < 0.95);
         assert_eq!(paper_lens(0.0).unvignetted_fraction(546.1, 0.06, 14.3), 1.0);
+    }
+
+    #[test]
+    fn distortion_is_finite_and_continuous_where_a_surface_faces_the_object_flat() {
+        // B = −1: the first surface is plane, so for an object at infinity its A = 0 and (Ā/A)(S_III + S_IV) is 0/0.
+        let s5 = |shape: f64| {
+            ThinLens {
+                shape,
+                ..paper_lens(20.0)
+            }
+            .seidel(f64::INFINITY, 0.06)
+            .s5
+        };
+        let (at, near) = (s5(-1.0), s5(-1.0 + 1e-6));
+        assert!(
+            at.is_finite() && (at - near).abs() < 1e-6 * near.abs().max(1e-9),
+            "{at} vs {near}"
+        );
     }
 }
