@@ -180,7 +180,11 @@ pub fn patch_grid_for(
     tolerance: f64,
     max_side: usize,
 ) -> Result<(usize, usize)> {
-    if width == 0 || height == 0 || !(1..=MAX_GRID_SIDE).contains(&max_side) || !(tolerance >= 0.0)
+    if width == 0
+        || height == 0
+        || !(1..=MAX_GRID_SIDE).contains(&max_side)
+        || tolerance.is_nan()
+        || tolerance < 0.0
     {
         return Err(invalid(
             "grid",
