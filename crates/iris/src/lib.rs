@@ -34,6 +34,7 @@ pub mod crossval;
 pub mod encoder;
 pub mod error;
 pub mod evaluate;
+pub mod locate;
 pub mod metrics;
 pub mod normalize;
 pub mod pipeline;

@@ -8,6 +8,8 @@
 //! noise ([`CaptureVariation`]) — and returns it with its [`GroundTruth`]. The texture's spectrum and the variation
 //! are calibrated so that `wfiris evaluate` scores these eyes as it scores CASIA-IrisV1 (genuine mean, d′; a test in
 //! `crates/experiment/tests/synthetic_eyes.rs`). Everything is deterministic in (seed, identity, side, image index).
+//! [`periocular`] sets both eyes of a [`periocular::Face`] into skin, with brows and nostrils, anywhere in a frame
+//! larger than an eye: the scene the whole-frame eye search is tested on.
 //!
 //! ```
 //! use wfiris_synth::{render, EyeIdentity, SceneConfig, Side};
@@ -23,6 +25,8 @@
 //! // Deterministic: the same seed, eye and image index give the same pixels.
 //! assert_eq!(render(&EyeIdentity::new(scene.seed, 7, Side::Right), 1, &scene).0, img);
 //! ```
+
+pub mod periocular;
 
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};

@@ -3,7 +3,7 @@
 use wfiris_image::GreyImage;
 
 /// Per-pixel gradient of an image, in intensity per px; zero on the one-pixel border.
-pub(super) struct Gradients {
+pub(crate) struct Gradients {
     pub w: usize,
     pub h: usize,
     pub gx: Vec<f32>,
@@ -12,7 +12,7 @@ pub(super) struct Gradients {
 }
 
 /// The 3×3 Sobel operator, divided by its weight 8 so that a unit ramp has gradient 1.
-pub(super) fn sobel(img: &GreyImage) -> Gradients {
+pub(crate) fn sobel(img: &GreyImage) -> Gradients {
     let (w, h) = (img.width(), img.height());
     let d = img.data();
     let mut gx = vec![0.0; w * h];
@@ -41,7 +41,7 @@ impl Gradients {
 }
 
 /// The `q`-quantile of `values` (nearest rank, in [`f32::total_cmp`]'s order); 0 when empty.
-pub(super) fn percentile(values: &[f32], q: f32) -> f32 {
+pub(crate) fn percentile(values: &[f32], q: f32) -> f32 {
     if values.is_empty() {
         return 0.0;
     }

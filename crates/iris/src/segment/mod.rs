@@ -18,7 +18,7 @@ mod config;
 mod contour;
 mod eyelids;
 mod geometry;
-mod gradients;
+pub(crate) mod gradients;
 mod hough;
 mod iso;
 mod limbus;

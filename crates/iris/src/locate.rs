@@ -1,0 +1,404 @@
+//! Eyes found in a whole frame: the paper's first step, "locate the eye in the field of view" (Sec. 3.A), before
+//! segmentation.
+//!
+//! [`locate_eyes`] searches a frame of any size for up to [`LocateConfig::max_eyes`] eyes whose limbus radius lies
+//! in [`LocateConfig::iris_radius_px`] (for a camera: the human iris diameters × its magnification over its range of
+//! distances / the pixel pitch). Candidates come from a gradient-directed circular Hough transform of the whole frame
+//! at a scale where the smallest iris is ≈ 12 px across its radius: each edge pixel votes, 1/r per radius, for the
+//! centres its gradient points away from, so the concentric pupil and limbus of an eye pile their votes on one
+//! centre whatever their size. Each candidate is then *verified* by segmenting a window around it, and the window
+//! re-framed on the limbus found and segmented again: a brow, a nostril or a frame with no eye has no pupil inside a
+//! limbus and is refused there. The result is the [`FoundEye`]s, each with its [`Window`] and [`Segmentation`];
+//! none is "no eye".
+//!
+//! ```
+//! use wfiris_iris::locate::{locate_eyes, LocateConfig};
+//! use wfiris_iris::GreyImage;
+//! use wfiris_synth::periocular::{render_face, Face, FaceFrame, HeadPose};
+//! use wfiris_synth::SceneConfig;
+//!
+//! let face = Face::new(2005, 2);
+//! let frame = FaceFrame { width: 960, height: 480, px_per_mm: 8.0 };
+//! let (img, truth) = render_face(&face, 1, &HeadPose::default(), &frame, &SceneConfig::default());
+//! let found = locate_eyes(&img, &LocateConfig::for_iris_radius_px(35.0, 60.0)).unwrap();
+//! assert_eq!(found.len(), 2);
+//! for (eye, placed) in found.iter().zip(&truth.eyes) {
+//!     let (l, t) = (eye.limbus, placed.truth.limbus);
+//!     assert!((l.x - t.x).hypot(l.y - t.y) < 3.0 && (l.r / t.r - 1.0).abs() < 0.05);
+//! }
+//! // A frame with no eye in it: no eye, not an error.
+//! assert!(locate_eyes(&GreyImage::filled(960, 480, 0.6), &LocateConfig::default()).unwrap().is_empty());
+//! ```
+
+use crate::error::{IrisError, Result};
+use crate::segment::gradients::{percentile, sobel};
+use crate::segment::{segment, SegmentConfig, Segmentation};
+use serde::Serialize;
+use wfiris_image::{Circle, GreyImage};
+
+/// Largest frame searched, px (a 64-megapixel frame; the search's memory is a few times the frame's).
+pub const MAX_FRAME_PX: usize = 64 << 20;
+/// Most candidates verified per frame.
+pub const MAX_CANDIDATES: usize = 64;
+/// Coarse-scale px the smallest iris radius is searched at.
+const COARSE_RADIUS_PX: f32 = 12.0;
+/// A segmentation window's width and height, in limbus radii: the framing of CASIA-IrisV1's 320 × 280 images, whose
+/// iris radius is ≈ 105 px, which the segmenter's settings are made for.
+const WINDOW_RADII: (f32, f32) = (3.1, 2.7);
+
+/// How the whole frame is searched.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LocateConfig {
+    /// The smallest and largest limbus radius an eye can have in the frame, px.
+    pub iris_radius_px: (f32, f32),
+    /// Most eyes returned (2: a face).
+    pub max_eyes: usize,
+    /// How many of the Hough transform's strongest centres are verified by segmentation.
+    pub candidates: usize,
+    /// The segmentation of each candidate's window.
+    pub segment: SegmentConfig,
+}
+
+impl Default for LocateConfig {
+    /// Irises of 40–160 px radius (an iris camera's sampling, ISO/IEC 19794-6: ≥ 200 px across is good, ≥ 150
+    /// acceptable, 100 marginal), two eyes, eight candidates.
+    fn default() -> Self {
+        Self::for_iris_radius_px(40.0, 160.0)
+    }
+}
+
+impl LocateConfig {
+    /// Searches for irises of `min`–`max` px radius, with the other settings at their defaults.
+    pub fn for_iris_radius_px(min: f32, max: f32) -> Self {
+        Self {
+            iris_radius_px: (min, max),
+            max_eyes: 2,
+            candidates: 8,
+            segment: SegmentConfig::default(),
+        }
+    }
+
+    /// Refuses radii that are not finite, positive and ordered, a range wider than 4:1 (the segmenter's window is
+    /// framed for the largest), and candidate counts of 0 or above [`MAX_CANDIDATES`].
+    pub fn validate(&self) -> Result<()> {
+        let (lo, hi) = self.iris_radius_px;
+        let bad = |field: &str, reason: String| {
+            Err(IrisError::InvalidParameter {
+                field: field.into(),
+                reason,
+            })
+        };
+        if !(lo.is_finite() && hi.is_finite() && lo >= 8.0 && hi >= lo) {
+            return bad(
+                "iris_radius_px",
+                format!("must be finite, at least 8 px and ordered (got {lo}–{hi})"),
+            );
+        }
+        if hi > 4.0 * lo {
+            return bad(
+                "iris_radius_px",
+                format!("{lo}–{hi} px spans more than 4:1; search two ranges instead"),
+            );
+        }
+        if self.max_eyes == 0 {
+            return bad("max_eyes", "must be at least 1".into());
+        }
+        if self.candidates == 0 || self.candidates > MAX_CANDIDATES {
+            return bad(
+                "candidates",
+                format!("must be 1 to {MAX_CANDIDATES} (got {})", self.candidates),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// A rectangle of a frame, px.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Window {
+    pub x0: usize,
+    pub y0: usize,
+    pub width: usize,
+    pub height: usize,
+}
+
+impl Window {
+    /// The window of `width` × `height` centred as near (`cx`, `cy`) as the frame allows (smaller where the frame
+    /// is).
+    fn around(cx: f32, cy: f32, width: f32, height: f32, frame: &GreyImage) -> Self {
+        let place = |c: f32, size: f32, limit: usize| {
+            let size = (size.round() as usize).clamp(1, limit);
+            let start = (c - 0.5 * size as f32)
+                .round()
+                .clamp(0.0, (limit - size) as f32) as usize;
+            (start, size)
+        };
+        let (x0, width) = place(cx, width, frame.width());
+        let (y0, height) = place(cy, height, frame.height());
+        Self {
+            x0,
+            y0,
+            width,
+            height,
+        }
+    }
+
+    /// This window's pixels of `frame`.
+    pub fn crop(&self, frame: &GreyImage) -> GreyImage {
+        let w = frame.width();
+        let data = (self.y0..self.y0 + self.height)
+            .flat_map(|y| {
+                frame.data()[y * w + self.x0..y * w + self.x0 + self.width]
+                    .iter()
+                    .copied()
+            })
+            .collect();
+        GreyImage::new(self.width, self.height, data).expect("the window lies in the frame")
+    }
+
+    fn to_frame(&self, c: Circle) -> Circle {
+        Circle {
+            x: c.x + self.x0 as f32,
+            y: c.y + self.y0 as f32,
+            r: c.r,
+        }
+    }
+}
+
+/// An eye found in a frame.
+#[derive(Debug, Clone)]
+pub struct FoundEye {
+    /// The window it was segmented in: [`Window::crop`] gives the eye image to encode.
+    pub window: Window,
+    /// Its segmentation, in the window's px.
+    pub segmentation: Segmentation,
+    /// Its pupil and limbus in the frame's px.
+    pub pupil: Circle,
+    pub limbus: Circle,
+    /// The Hough transform's votes within 2 coarse px of its candidate centre, each edge pixel voting 1/(2πr) per
+    /// radius r: a strength to rank candidates by (every px of a boundary's edge band and every radius within 2 px
+    /// of the true one add to it), not a count of circles.
+    pub votes: f32,
+}
+
+/// Finds up to `cfg.max_eyes` eyes in `frame`, strongest candidate first, then ordered left to right. An empty list
+/// means no eye; errors are only for bad settings or a frame too large or too small to search.
+pub fn locate_eyes(frame: &GreyImage, cfg: &LocateConfig) -> Result<Vec<FoundEye>> {
+    cfg.validate()?;
+    let (w, h) = (frame.width(), frame.height());
+    if w * h > MAX_FRAME_PX {
+        return Err(IrisError::InvalidParameter {
+            field: "frame".into(),
+            reason: format!("{w}×{h} px is larger than the {MAX_FRAME_PX} px searched"),
+        });
+    }
+    let r_min = cfg.iris_radius_px.0;
+    if (w.min(h) as f32) < 2.0 * r_min {
+        return Err(IrisError::InvalidParameter {
+            field: "frame".into(),
+            reason: format!("{w}×{h} px cannot hold an iris of {r_min} px radius"),
+        });
+    }
+    let mut found: Vec<FoundEye> = Vec::new();
+    for (cx, cy, votes) in candidates(frame, cfg) {
+        if found.len() >= cfg.max_eyes {
+            break;
+        }
+        let near_found = |c: Circle| {
+            found
+                .iter()
+                .any(|e| (e.limbus.x - c.x).hypot(e.limbus.y - c.y) < e.limbus.r.max(c.r))
+        };
+        if near_found(Circle {
+            x: cx,
+            y: cy,
+            r: r_min,
+        }) {
+            continue;
+        }
+        let Some(eye) = verify(frame, cfg, cx, cy, votes) else {
+            continue;
+        };
+        if !near_found(eye.limbus) {
+            found.push(eye);
+        }
+    }
+    found.sort_by(|a, b| a.limbus.x.total_cmp(&b.limbus.x));
+    Ok(found)
+}
+
+/// The Hough transform's strongest local maxima, frame px, with their votes in whole circles.
+fn candidates(frame: &GreyImage, cfg: &LocateConfig) -> Vec<(f32, f32, f32)> {
+    let (r_min, r_max) = cfg.iris_radius_px;
+    let k = ((r_min / COARSE_RADIUS_PX).floor() as usize).max(1);
+    let coarse = frame.downscaled(k).blurred(1.0);
+    let g = sobel(&coarse);
+    let (cw, ch) = (g.w, g.h);
+    let mags: Vec<f32> = g.mag.iter().step_by(3).copied().collect();
+    // Edges: the strongest 15 % of the frame, and at least a 1 % step per px (a flat frame has none).
+    let threshold = percentile(&mags, 0.85).max(0.01);
+    // Radii from the smallest pupil (a fifth of the smallest limbus) to the largest limbus, coarse px.
+    let radii: Vec<f32> = {
+        let (lo, hi) = ((0.2 * r_min / k as f32).max(2.0), r_max / k as f32);
+        let n = (hi - lo).ceil() as usize + 1;
+        (0..n)
+            .map(|i| lo + i as f32 * (hi - lo) / (n - 1).max(1) as f32)
+            .collect()
+    };
+    let mut acc = vec![0.0f32; cw * ch];
+    for y in 1..ch.saturating_sub(1) {
+        for x in 1..cw.saturating_sub(1) {
+            let i = y * cw + x;
+            let m = g.mag[i];
+            if m < threshold {
+                continue;
+            }
+            // The gradient points from dark to bright: from a pupil or an iris outwards.
+            let (ux, uy) = (g.gx[i] / m, g.gy[i] / m);
+            for &r in &radii {
+                let (vx, vy) = (x as f32 - ux * r, y as f32 - uy * r);
+                if vx >= 0.0 && vy >= 0.0 && (vx as usize) < cw && (vy as usize) < ch {
+                    acc[vy as usize * cw + vx as usize] += 1.0 / (std::f32::consts::TAU * r);
+                }
+            }
+        }
+    }
+    let raw = acc;
+    let acc = GreyImage::new(cw, ch, raw.clone())
+        .expect("sizes match")
+        .blurred(1.0);
+    // Local maxima over a neighbourhood of the smallest pupil's radius.
+    let reach = ((0.3 * r_min / k as f32).round() as isize).max(1);
+    let a = acc.data();
+    let mut peaks: Vec<(f32, usize, usize)> = Vec::new();
+    for y in 0..ch {
+        for x in 0..cw {
+            let v = a[y * cw + x];
+            if v <= 0.05 {
+                continue;
+            }
+            let is_max = (-reach..=reach).all(|dy| {
+                (-reach..=reach).all(|dx| {
+                    let (xx, yy) = (x as isize + dx, y as isize + dy);
+                    xx < 0
+                        || yy < 0
+                        || xx >= cw as isize
+                        || yy >= ch as isize
+                        || (dx, dy) == (0, 0)
+                        || a[yy as usize * cw + xx as usize] < v
+                        || (a[yy as usize * cw + xx as usize] == v && (dy, dx) > (0, 0))
+                })
+            });
+            if is_max {
+                peaks.push((v, x, y));
+            }
+        }
+    }
+    peaks.sort_by(|p, q| q.0.total_cmp(&p.0));
+    // A centre's votes: the raw accumulator within 2 coarse px of the peak.
+    let votes_near = |x: usize, y: usize| {
+        let (x0, y0) = (x.saturating_sub(2), y.saturating_sub(2));
+        (y0..(y + 3).min(ch))
+            .flat_map(|yy| (x0..(x + 3).min(cw)).map(move |xx| yy * cw + xx))
+            .map(|i| raw[i])
+            .sum::<f32>()
+    };
+    peaks
+        .into_iter()
+        .take(cfg.candidates)
+        .map(|(_, x, y)| {
+            let c = |p: usize| (p as f32 + 0.5) * k as f32 - 0.5;
+            (c(x), c(y), votes_near(x, y))
+        })
+        .collect()
+}
+
+/// Segments a window around the candidate, then one framed on the limbus found; the eye if both agree with the
+/// search's radii.
+fn verify(frame: &GreyImage, cfg: &LocateConfig, cx: f32, cy: f32, votes: f32) -> Option<FoundEye> {
+    let (r_min, r_max) = cfg.iris_radius_px;
+    let first = Window::around(
+        cx,
+        cy,
+        WINDOW_RADII.0 * r_max,
+        WINDOW_RADII.1 * r_max,
+        frame,
+    );
+    let seg = segment(&first.crop(frame), &cfg.segment).ok()?;
+    let limbus = first.to_frame(seg.limbus);
+    // Re-framed as the segmenter's settings expect: the limbus at the window's centre, its radius in proportion.
+    let second = Window::around(
+        limbus.x,
+        limbus.y,
+        WINDOW_RADII.0 * limbus.r,
+        WINDOW_RADII.1 * limbus.r,
+        frame,
+    );
+    let (window, seg) = match segment(&second.crop(frame), &cfg.segment) {
+        Ok(s) => (second, s),
+        Err(_) => (first, seg),
+    };
+    let (pupil, limbus) = (window.to_frame(seg.pupil), window.to_frame(seg.limbus));
+    let in_range = limbus.r >= 0.8 * r_min && limbus.r <= 1.2 * r_max;
+    let near = (limbus.x - cx).hypot(limbus.y - cy) <= 0.6 * r_max;
+    (in_range && near).then_some(FoundEye {
+        window,
+        segmentation: seg,
+        pupil,
+        limbus,
+        votes,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_settings_and_frames_are_refused() {
+        let frame = GreyImage::filled(300, 200, 0.5);
+        for (lo, hi) in [(f32::NAN, 50.0), (50.0, 40.0), (4.0, 10.0), (20.0, 90.0)] {
+            let e = locate_eyes(&frame, &LocateConfig::for_iris_radius_px(lo, hi)).unwrap_err();
+            assert!(e.to_string().contains("iris_radius_px"), "{e}");
+        }
+        let cfg = LocateConfig {
+            candidates: 0,
+            ..LocateConfig::default()
+        };
+        assert!(locate_eyes(&frame, &cfg)
+            .unwrap_err()
+            .to_string()
+            .contains("candidates"));
+        // A frame too small for the smallest iris.
+        let e = locate_eyes(&frame, &LocateConfig::for_iris_radius_px(120.0, 200.0)).unwrap_err();
+        assert!(e.to_string().contains("cannot hold"), "{e}");
+    }
+
+    #[test]
+    fn a_dark_disc_in_a_bright_ring_votes_for_its_centre() {
+        // A pupil (r 20) in an iris (r 50) on sclera, at (170.0, 120.0): the strongest candidate is there.
+        let (w, h) = (340, 240);
+        let data = (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as f32 - 170.0, (i / w) as f32 - 120.0);
+                let d = x.hypot(y);
+                if d < 20.0 {
+                    0.08
+                } else if d < 50.0 {
+                    0.4
+                } else {
+                    0.75
+                }
+            })
+            .collect();
+        let frame = GreyImage::new(w, h, data).unwrap();
+        let c = candidates(&frame, &LocateConfig::for_iris_radius_px(40.0, 60.0));
+        let (x, y, votes) = c[0];
+        assert!(
+            (x - 170.0).abs() <= 3.0 && (y - 120.0).abs() <= 3.0,
+            "{c:?}"
+        );
+        // The concentric boundaries pile their votes there: at least twice any other centre's.
+        assert!(c[1..].iter().all(|&(_, _, v)| 2.0 * v < votes), "{c:?}");
+    }
+}

@@ -1,0 +1,393 @@
+//! A periocular scene: a face's two eyes with their brows, skin and nostrils, placed anywhere in a frame.
+//!
+//! A [`Face`] is a person: both [`EyeIdentity`]s and an interpupillary distance drawn from the adult distribution
+//! ([`HUMAN_IPD_MM`]). [`render_face`] draws one capture of it at a [`HeadPose`] (where the point between the eyes
+//! sits in the object plane, and the head's roll) into a [`FaceFrame`] of any size and scale, and returns each eye's
+//! [`GroundTruth`] in the frame's pixels. Each eye is [`render`]ed as the eye-sized images are (its texture,
+//! variation, lids, lashes) and set into the skin through a soft-edged opening; the brows (dark strands) and the
+//! nostrils (dark round blobs) are there to be mistaken for eyes. The subject faces the camera, so the right eye is
+//! on the frame's left.
+//!
+//! ```
+//! use wfiris_synth::periocular::{render_face, Face, FaceFrame, HeadPose};
+//! use wfiris_synth::SceneConfig;
+//! let face = Face::new(2005, 3);
+//! let frame = FaceFrame { width: 640, height: 360, px_per_mm: 6.0 };
+//! let (img, truth) = render_face(&face, 1, &HeadPose::default(), &frame, &SceneConfig::default());
+//! assert_eq!((img.width(), img.height()), (640, 360));
+//! // Both eyes are in the frame, IPD apart, each pupil dark.
+//! assert_eq!(truth.eyes.len(), 2);
+//! let (r, l) = (&truth.eyes[0], &truth.eyes[1]);
+//! assert!(r.iris_inside && l.iris_inside);
+//! let gap_mm = (l.truth.limbus.x - r.truth.limbus.x) as f64 / frame.px_per_mm;
+//! assert!((gap_mm - face.ipd_mm).abs() < 0.01);
+//! assert!(img.sample(r.truth.pupil.x, r.truth.pupil.y).unwrap() < 0.2);
+//! ```
+
+use crate::{render, rng_for, EyeIdentity, GroundTruth, SceneConfig, Side};
+use rand::Rng;
+use rand_distr::{Distribution, Normal};
+use serde::Serialize;
+use wfiris_image::{Circle, GreyImage};
+
+/// Adults' interpupillary distance, mean and standard deviation, mm: 63.36 ± 3.83 (Dodgson, "Variation and extrema
+/// of human interpupillary distance", Proc. SPIE 5291, 2004, from the 1988 ANSUR survey of 3,976 adults).
+pub const HUMAN_IPD_MM: (f64, f64) = (63.36, 3.83);
+
+/// The interpupillary distance at quantile `u` of [`HUMAN_IPD_MM`] taken as normal, truncated to its central 99 %
+/// (53.5–73.2 mm; Dodgson's range of adults is 52–78 mm), mm.
+pub fn human_ipd_mm(u: f64) -> f64 {
+    use statrs::distribution::{ContinuousCDF, Normal};
+    let (mean, sd) = HUMAN_IPD_MM;
+    Normal::new(mean, sd)
+        .expect("finite, positive sd")
+        .inverse_cdf(u.clamp(0.005, 0.995))
+}
+
+/// The eye opening a rendered eye is set into the skin through: half-width and half-height about the limbus
+/// centre, mm (the palpebral fissure is ≈ 30 × 10 mm in adults; the opening also takes in the lids' skin so that
+/// the blend lies on skin).
+const OPENING_HALF_MM: (f64, f64) = (17.0, 12.0);
+/// The width of the opening's soft edge, mm.
+const OPENING_FEATHER_MM: f64 = 3.0;
+/// The brow's centre above the pupil, its half-length and half-thickness, mm (anthropometric averages: the brow sits
+/// ≈ 15–20 mm above the pupil and is ≈ 50 mm long).
+const BROW_MM: (f64, f64, f64) = (17.0, 24.0, 3.5);
+/// The nostrils: below the eyes' midpoint, half their spacing, their half-width and half-height, mm.
+const NOSTRIL_MM: (f64, f64, f64, f64) = (52.0, 11.0, 5.0, 3.2);
+/// The face's outline about the eyes' midpoint: centre below it, half-width and half-height, mm.
+const FACE_MM: (f64, f64, f64) = (20.0, 72.0, 105.0);
+
+/// A person seen whole: both eyes and the distance between their pupils.
+#[derive(Debug, Clone)]
+pub struct Face {
+    pub person: u32,
+    pub seed: u64,
+    pub ipd_mm: f64,
+    pub right: EyeIdentity,
+    pub left: EyeIdentity,
+}
+
+impl Face {
+    /// Person `person`'s face: the same eyes as [`EyeIdentity::new`] gives them, its IPD drawn from
+    /// [`HUMAN_IPD_MM`] on a stream of its own.
+    pub fn new(seed: u64, person: u32) -> Self {
+        Self {
+            person,
+            seed,
+            ipd_mm: Self::ipd_mm_of(seed, person),
+            right: EyeIdentity::new(seed, person, Side::Right),
+            left: EyeIdentity::new(seed, person, Side::Left),
+        }
+    }
+}
+
+impl Face {
+    /// Person `person`'s interpupillary distance, mm, without making the eyes' textures.
+    pub fn ipd_mm_of(seed: u64, person: u32) -> f64 {
+        human_ipd_mm(rng_for(seed, person, Side::Right, 1 << 50).gen_range(0.0..1.0))
+    }
+}
+
+/// Where the head is: the point midway between the pupils in the object plane, mm from the optical axis (x to the
+/// frame's right, y down, as the frame's pixels), and the head's roll, degrees (positive turns the eyes' line
+/// clockwise in the frame).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct HeadPose {
+    pub x_mm: f64,
+    pub y_mm: f64,
+    pub roll_deg: f64,
+}
+
+/// The frame a face is drawn into: its size and the object-plane scale (for a camera: the sensor's pixels ×
+/// the magnification / the pitch, or finer, for a scene the camera then blurs and samples).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FaceFrame {
+    pub width: usize,
+    pub height: usize,
+    pub px_per_mm: f64,
+}
+
+/// One eye of a rendered face.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlacedEye {
+    /// The eye's geometry in the frame's pixels (eyelids as the eye was drawn, before the head's roll).
+    pub truth: GroundTruth,
+    /// Whether the whole limbus circle lies inside the frame.
+    pub iris_inside: bool,
+}
+
+/// What a rendered face holds: its eyes (right, then left), and the pose it was drawn at.
+#[derive(Debug, Clone, Serialize)]
+pub struct FaceTruth {
+    pub person: u32,
+    pub ipd_mm: f64,
+    pub pose: HeadPose,
+    pub eyes: Vec<PlacedEye>,
+}
+
+/// Draws capture number `image` of `face` at `pose` into `frame`. `scene` gives the eyes' variation, sensor noise,
+/// seed and specular spot ([`SceneConfig`]); its size and scale are replaced by the frame's.
+pub fn render_face(
+    face: &Face,
+    image: u32,
+    pose: &HeadPose,
+    frame: &FaceFrame,
+    scene: &SceneConfig,
+) -> (GreyImage, FaceTruth) {
+    let s = frame.px_per_mm;
+    let (w, h) = (frame.width, frame.height);
+    let (cos_r, sin_r) = {
+        let r = pose.roll_deg.to_radians();
+        (r.cos(), r.sin())
+    };
+    // Object-plane mm about the eyes' midpoint (in the head's own axes) → frame px.
+    let mid = (
+        0.5 * w as f64 + pose.x_mm * s,
+        0.5 * h as f64 + pose.y_mm * s,
+    );
+    let to_frame = |u_mm: f64, v_mm: f64| {
+        (
+            mid.0 + s * (u_mm * cos_r - v_mm * sin_r),
+            mid.1 + s * (u_mm * sin_r + v_mm * cos_r),
+        )
+    };
+    let to_head = |x: f64, y: f64| {
+        let (dx, dy) = ((x - mid.0) / s, (y - mid.1) / s);
+        (dx * cos_r + dy * sin_r, -dx * sin_r + dy * cos_r)
+    };
+    let mut rng = rng_for(
+        scene.seed,
+        face.person,
+        Side::Right,
+        (1 << 51) + image as u64,
+    );
+    let skin = rng.gen_range(0.6..0.74);
+    let background = rng.gen_range(0.08..0.2);
+    let brow_level = rng.gen_range(0.22..0.35);
+    // Skin shading: a few low-frequency waves (5–40 mm), ±3 % in all.
+    let waves: Vec<(f64, f64, f64, f64)> = (0..12)
+        .map(|_| {
+            let (lambda, dir) = (
+                rng.gen_range(5.0..40.0),
+                rng.gen_range(0.0..std::f64::consts::TAU),
+            );
+            let k = std::f64::consts::TAU / lambda;
+            (k * dir.cos(), k * dir.sin(), rng.gen_range(0.0..6.3), 0.01)
+        })
+        .collect();
+    // Brow strands: short dark dashes along each brow, in head mm.
+    let strands: Vec<(f64, f64, f64, f64)> = (0..260)
+        .map(|_| {
+            (
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-0.5..0.5),
+                rng.gen_range(0.5..1.0),
+            )
+        })
+        .collect();
+
+    // The eyes: each rendered eye-sized, its limbus centre put at its place in the head.
+    // `render` jitters the eye by up to 8 % of the image's width and 6 % of its height: a quarter more than the
+    // opening keeps the opening inside the rendered image.
+    let eye_scene = SceneConfig {
+        width: (2.5 * (OPENING_HALF_MM.0 + OPENING_FEATHER_MM) * s).ceil() as usize + 2,
+        height: (2.5 * (OPENING_HALF_MM.1 + OPENING_FEATHER_MM) * s).ceil() as usize + 2,
+        px_per_mm: s,
+        ..scene.clone()
+    };
+    let half_ipd = 0.5 * face.ipd_mm;
+    let eyes: Vec<(f64, GreyImage, GroundTruth)> =
+        [(&face.right, -half_ipd), (&face.left, half_ipd)]
+            .into_iter()
+            .map(|(eye, u_mm)| {
+                let (img, truth) = render(eye, image, &eye_scene);
+                (u_mm, img, truth)
+            })
+            .collect();
+
+    let noise = Normal::new(0.0, scene.noise_sigma.max(1e-9)).expect("finite sigma");
+    let mut data = vec![0.0f32; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let (u, v) = to_head(x as f64, y as f64);
+            // The face's outline.
+            let (fu, fv) = (u / FACE_MM.1, (v - FACE_MM.0) / FACE_MM.2);
+            let face_edge = (fu * fu + fv * fv).sqrt();
+            let on_face = 1.0 - ((face_edge - 1.0) * 20.0 + 0.5).clamp(0.0, 1.0);
+            let shade: f64 = waves
+                .iter()
+                .map(|&(kx, ky, ph, a)| a * (kx * u + ky * v + ph).sin())
+                .sum();
+            let mut val = skin * (1.0 + shade);
+            for side in [-1.0, 1.0] {
+                // Brows: a band above each eye, arched, made of strands.
+                let (bu, bv) = (
+                    (u - side * half_ipd) / BROW_MM.1,
+                    v + BROW_MM.0 - 4.0 * ((u - side * half_ipd) / BROW_MM.1).powi(2),
+                );
+                if bu.abs() < 1.0 && bv.abs() < 2.0 * BROW_MM.2 {
+                    let band = (-(bv / BROW_MM.2).powi(2) * 2.0).exp() * (1.0 - bu.powi(4));
+                    let hair: f64 = strands
+                        .iter()
+                        .map(|&(su, sv, slant, a)| {
+                            let du = bu * BROW_MM.1 - su * BROW_MM.1;
+                            let dv = bv - sv * BROW_MM.2 - slant * du;
+                            if du.abs() < 2.0 {
+                                a * (-(dv / 0.25).powi(2)).exp() * (1.0 - (du / 2.0).powi(2))
+                            } else {
+                                0.0
+                            }
+                        })
+                        .sum::<f64>()
+                        .min(1.0);
+                    val -= (skin - brow_level) * band * (0.5 + 0.5 * hair);
+                }
+                // Nostrils: dark, round, eye-sized blobs below the eyes.
+                let (nu, nv) = (
+                    (u - side * NOSTRIL_MM.1) / NOSTRIL_MM.2,
+                    (v - NOSTRIL_MM.0) / NOSTRIL_MM.3,
+                );
+                let dn = (nu * nu + nv * nv).sqrt();
+                let nostril = 1.0 - ((dn - 1.0) * 6.0 + 0.5).clamp(0.0, 1.0);
+                val = val * (1.0 - nostril) + 0.06 * nostril;
+            }
+            val = background * (1.0 - on_face) + val * on_face;
+            val += noise.sample(&mut rng);
+            // The eyes, through their openings.
+            for (u_mm, img, truth) in &eyes {
+                let (du, dv) = (u - u_mm, v);
+                let e =
+                    ((du / OPENING_HALF_MM.0).powi(2) + (dv / OPENING_HALF_MM.1).powi(2)).sqrt();
+                let feather = OPENING_FEATHER_MM / OPENING_HALF_MM.1;
+                let alpha = (1.0 - (e - 1.0) / feather).clamp(0.0, 1.0);
+                if alpha <= 0.0 {
+                    continue;
+                }
+                let px = truth.limbus.x as f64 + du * s;
+                let py = truth.limbus.y as f64 + dv * s;
+                if let Some(p) = img.sample(px as f32, py as f32) {
+                    val = val * (1.0 - alpha) + p as f64 * alpha;
+                }
+            }
+            data[y * w + x] = ((val.clamp(0.0, 1.0) * 255.0).round() / 255.0) as f32;
+        }
+    }
+    let placed = eyes
+        .into_iter()
+        .map(|(u_mm, _, t)| {
+            let (cx, cy) = to_frame(u_mm, 0.0);
+            let moved = |c: Circle| {
+                let (dx, dy) = ((c.x - t.limbus.x) as f64, (c.y - t.limbus.y) as f64);
+                Circle {
+                    x: (cx + dx * cos_r - dy * sin_r) as f32,
+                    y: (cy + dx * sin_r + dy * cos_r) as f32,
+                    r: c.r,
+                }
+            };
+            let shift = |lid: wfiris_image::Eyelid| wfiris_image::Eyelid {
+                apex_x: lid.apex_x + (cx as f32 - t.limbus.x),
+                apex_y: lid.apex_y + (cy as f32 - t.limbus.y),
+                ..lid
+            };
+            let truth = GroundTruth {
+                pupil: moved(t.pupil),
+                limbus: moved(t.limbus),
+                upper_lid: shift(t.upper_lid),
+                lower_lid: shift(t.lower_lid),
+                rotation_deg: t.rotation_deg + pose.roll_deg,
+                ..t
+            };
+            let l = truth.limbus;
+            let iris_inside = l.x - l.r >= 0.0
+                && l.y - l.r >= 0.0
+                && l.x + l.r <= (w - 1) as f32
+                && l.y + l.r <= (h - 1) as f32;
+            PlacedEye { truth, iris_inside }
+        })
+        .collect();
+    let img = GreyImage::new(w, h, data).expect("sizes match");
+    (
+        img,
+        FaceTruth {
+            person: face.person,
+            ipd_mm: face.ipd_mm,
+            pose: *pose,
+            eyes: placed,
+        },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ipd_follows_dodgsons_adults() {
+        let ipds: Vec<f64> = (0..400).map(|p| Face::ipd_mm_of(9, p)).collect();
+        let n = ipds.len() as f64;
+        let mean = ipds.iter().sum::<f64>() / n;
+        let sd = (ipds.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
+        // 400 draws: the mean's standard error is 0.19 mm.
+        assert!((mean - HUMAN_IPD_MM.0).abs() < 0.6, "{mean}");
+        assert!((sd - HUMAN_IPD_MM.1).abs() < 0.5, "{sd}");
+        assert!(ipds.iter().all(|v| (53.0..74.0).contains(v)));
+    }
+
+    #[test]
+    fn the_eyes_are_where_the_pose_puts_them() {
+        let face = Face::new(2005, 11);
+        let frame = FaceFrame {
+            width: 900,
+            height: 700,
+            px_per_mm: 8.0,
+        };
+        let pose = HeadPose {
+            x_mm: 6.0,
+            y_mm: -4.0,
+            roll_deg: 20.0,
+        };
+        let (img, truth) = render_face(&face, 2, &pose, &frame, &SceneConfig::default());
+        let (r, l) = (truth.eyes[0].truth.limbus, truth.eyes[1].truth.limbus);
+        // The midpoint is the pose's, the line between the eyes turned by the roll.
+        let (mx, my) = (0.5 * (r.x + l.x) as f64, 0.5 * (r.y + l.y) as f64);
+        assert!((mx - (450.0 + 6.0 * 8.0)).abs() < 0.01 && (my - (350.0 - 4.0 * 8.0)).abs() < 0.01);
+        let angle = ((l.y - r.y) as f64).atan2((l.x - r.x) as f64).to_degrees();
+        assert!((angle - 20.0).abs() < 1e-3, "{angle}");
+        // The right eye (on the frame's left) has its pupil dark and its iris brighter than the pupil.
+        let p = truth.eyes[0].truth.pupil;
+        let at = |x: f32, y: f32| img.sample(x, y).unwrap();
+        assert!(at(p.x, p.y) < 0.2);
+        assert!(at(p.x + 0.5 * (p.r + r.r), p.y) > at(p.x, p.y) + 0.1);
+        // Skin away from the eyes, brow above them darker.
+        let skin = at(mx as f32, my as f32 + 25.0 * 8.0);
+        assert!(skin > 0.5, "{skin}");
+    }
+
+    #[test]
+    fn an_eye_past_the_edge_is_not_inside() {
+        let face = Face::new(2005, 4);
+        let frame = FaceFrame {
+            width: 400,
+            height: 300,
+            px_per_mm: 8.0,
+        };
+        // The midpoint at the frame's centre: at 8 px/mm the eyes (±31.7 mm) sit at x ≈ 200 ± 253 px, outside.
+        let (_, truth) = render_face(
+            &face,
+            1,
+            &HeadPose::default(),
+            &frame,
+            &SceneConfig::default(),
+        );
+        assert!(truth.eyes.iter().all(|e| !e.iris_inside));
+        // Moved so that the right eye is at the centre, it alone is inside.
+        let pose = HeadPose {
+            x_mm: 0.5 * face.ipd_mm,
+            ..HeadPose::default()
+        };
+        let (_, truth) = render_face(&face, 1, &pose, &frame, &SceneConfig::default());
+        assert!(truth.eyes[0].iris_inside && !truth.eyes[1].iris_inside);
+    }
+}
