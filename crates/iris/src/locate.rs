@@ -7,9 +7,10 @@
 //! at a scale where the smallest iris is ≈ 12 px across its radius: each edge pixel votes, 1/r per radius, for the
 //! centres its gradient points away from, so the concentric pupil and limbus of an eye pile their votes on one
 //! centre whatever their size. Each candidate is then *verified* by segmenting a window around it, and the window
-//! re-framed on the limbus found and segmented again: a brow, a nostril or a frame with no eye has no pupil inside a
-//! limbus and is refused there. The result is the [`FoundEye`]s, each with its [`Window`] and [`Segmentation`];
-//! none is "no eye".
+//! re-framed on the limbus found and segmented again, and the segmentation must then look like an eye by the ISO/IEC
+//! 29794-6 metrics of [`LocateConfig::eye_policy`] (a pupil darker than its iris, in proportion to it): a brow, a
+//! nostril or a frame with no eye is refused there. The result is the [`FoundEye`]s, each with its [`Window`],
+//! [`Segmentation`] and [`IsoQuality`]; none is "no eye".
 //!
 //! ```
 //! use wfiris_iris::locate::{locate_eyes, LocateConfig};
@@ -32,7 +33,9 @@
 
 use crate::error::{IrisError, Result};
 use crate::segment::gradients::{percentile, sobel};
-use crate::segment::{segment, SegmentConfig, Segmentation};
+use crate::segment::{
+    iso_quality, segment, IsoQuality, QualityPolicy, SegmentConfig, Segmentation,
+};
 use serde::Serialize;
 use wfiris_image::{Circle, GreyImage};
 
@@ -57,6 +60,8 @@ pub struct LocateConfig {
     pub candidates: usize,
     /// The segmentation of each candidate's window.
     pub segment: SegmentConfig,
+    /// What a verified candidate's segmentation must pass to be an eye ([`LocateConfig::eye_policy`] by default).
+    pub policy: QualityPolicy,
 }
 
 impl Default for LocateConfig {
@@ -75,6 +80,20 @@ impl LocateConfig {
             max_eyes: 2,
             candidates: 8,
             segment: SegmentConfig::default(),
+            policy: Self::eye_policy(),
+        }
+    }
+
+    /// The test that a segmented candidate is an eye: the limits ISO/IEC 29794-6:2015 recommends for the iris–pupil
+    /// contrast (≥ 30 %, 6.2.3) and the pupil–iris ratio (20–70 %, 6.2.7), as restated in biqt-iris' README
+    /// (docs/quality.md). A brow's or a nostril's "pupil" is barely darker than its "iris" (≈ 19 % in the whole-frame
+    /// test, eyes ≥ 69 %); decoded eyes far from their filter's range keep ≥ 42 % (docs/quality.md).
+    pub fn eye_policy() -> QualityPolicy {
+        QualityPolicy {
+            min_iris_pupil_contrast_pct: Some(30.0),
+            min_pupil_iris_ratio_pct: Some(20.0),
+            max_pupil_iris_ratio_pct: Some(70.0),
+            ..QualityPolicy::none()
         }
     }
 
@@ -109,7 +128,7 @@ impl LocateConfig {
                 format!("must be 1 to {MAX_CANDIDATES} (got {})", self.candidates),
             );
         }
-        Ok(())
+        self.policy.validate()
     }
 }
 
@@ -156,7 +175,7 @@ impl Window {
         GreyImage::new(self.width, self.height, data).expect("the window lies in the frame")
     }
 
-    fn to_frame(&self, c: Circle) -> Circle {
+    fn to_frame(self, c: Circle) -> Circle {
         Circle {
             x: c.x + self.x0 as f32,
             y: c.y + self.y0 as f32,
@@ -179,6 +198,8 @@ pub struct FoundEye {
     /// radius r: a strength to rank candidates by (every px of a boundary's edge band and every radius within 2 px
     /// of the true one add to it), not a count of circles.
     pub votes: f32,
+    /// Its ISO/IEC 29794-6 quality in the window, which passed [`LocateConfig::policy`].
+    pub iso: IsoQuality,
 }
 
 /// Finds up to `cfg.max_eyes` eyes in `frame`, strongest candidate first, then ordered left to right. An empty list
@@ -313,8 +334,8 @@ fn candidates(frame: &GreyImage, cfg: &LocateConfig) -> Vec<(f32, f32, f32)> {
         .collect()
 }
 
-/// Segments a window around the candidate, then one framed on the limbus found; the eye if both agree with the
-/// search's radii.
+/// Segments a window around the candidate, then one framed on the limbus found; the eye if its limbus agrees with
+/// the search's radii and its quality passes the eye policy.
 fn verify(frame: &GreyImage, cfg: &LocateConfig, cx: f32, cy: f32, votes: f32) -> Option<FoundEye> {
     let (r_min, r_max) = cfg.iris_radius_px;
     let first = Window::around(
@@ -341,12 +362,17 @@ fn verify(frame: &GreyImage, cfg: &LocateConfig, cx: f32, cy: f32, votes: f32) -
     let (pupil, limbus) = (window.to_frame(seg.pupil), window.to_frame(seg.limbus));
     let in_range = limbus.r >= 0.8 * r_min && limbus.r <= 1.2 * r_max;
     let near = (limbus.x - cx).hypot(limbus.y - cy) <= 0.6 * r_max;
-    (in_range && near).then_some(FoundEye {
+    if !(in_range && near) {
+        return None;
+    }
+    let iso = iso_quality(&window.crop(frame), &seg).ok()?;
+    cfg.policy.check(&iso).is_empty().then_some(FoundEye {
         window,
         segmentation: seg,
         pupil,
         limbus,
         votes,
+        iso,
     })
 }
 
@@ -372,6 +398,66 @@ mod tests {
         // A frame too small for the smallest iris.
         let e = locate_eyes(&frame, &LocateConfig::for_iris_radius_px(120.0, 200.0)).unwrap_err();
         assert!(e.to_string().contains("cannot hold"), "{e}");
+    }
+
+    /// A pupil (r 20) of level `pupil` in an iris (r 50, level 0.4, a faint texture) on sclera, at (170, 120).
+    fn disc_eye(pupil: f32) -> GreyImage {
+        let (w, h) = (340, 240);
+        let data = (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as f32 - 170.0, (i / w) as f32 - 120.0);
+                let d = x.hypot(y);
+                if d < 20.0 {
+                    pupil
+                } else if d < 50.0 {
+                    0.4 + 0.03 * (0.9 * x).sin() * (1.1 * y).cos()
+                } else {
+                    0.75
+                }
+            })
+            .collect();
+        GreyImage::new(w, h, data).unwrap()
+    }
+
+    #[test]
+    fn a_pupil_barely_darker_than_its_iris_is_no_eye() {
+        let cfg = LocateConfig::for_iris_radius_px(40.0, 60.0);
+        let found = locate_eyes(&disc_eye(0.08), &cfg).unwrap();
+        assert_eq!(found.len(), 1);
+        assert!(
+            found[0].iso.iris_pupil_contrast_pct >= 30.0,
+            "{:?}",
+            found[0].iso
+        );
+        // 8-bit levels 102 and 76.5: Weber (102 − 76.5)/(20 + 76.5) ≈ 0.26, an ISO iris–pupil contrast of ≈ 26 %.
+        let faint = disc_eye(0.30);
+        assert!(locate_eyes(&faint, &cfg).unwrap().is_empty());
+        // It is the policy that refuses it: with no limits the same disc is segmented and returned.
+        let lax = LocateConfig {
+            policy: QualityPolicy::none(),
+            ..cfg.clone()
+        };
+        let found = locate_eyes(&faint, &lax).unwrap();
+        assert_eq!(
+            found.len(),
+            1,
+            "the segmenter refused the faint disc itself"
+        );
+        assert!(
+            found[0].iso.iris_pupil_contrast_pct < 30.0,
+            "{:?}",
+            found[0].iso
+        );
+        // A policy that cannot be met is a settings error.
+        let bad = LocateConfig {
+            policy: QualityPolicy {
+                min_iris_pupil_contrast_pct: Some(f32::NAN),
+                ..QualityPolicy::none()
+            },
+            ..cfg
+        };
+        let e = locate_eyes(&faint, &bad).unwrap_err();
+        assert!(e.to_string().contains("min_iris_pupil_contrast_pct"), "{e}");
     }
 
     #[test]
