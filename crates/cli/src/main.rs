@@ -11,6 +11,7 @@ mod optics_cmd;
 mod output;
 mod simulate_cmd;
 mod synth_cmd;
+mod volume_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -53,6 +54,9 @@ enum Command {
     Identify(gallery_cmd::IdentifyArgs),
     /// The imaging-volume experiment: iris score against object distance per camera.
     Simulate(simulate_cmd::SimulateArgs),
+    /// Where in (x, y, z) a person is recognised by each camera: whole face frames over a grid of head positions,
+    /// each decoded, searched for eyes, encoded and scored; the recognised volume in in³ and cm³ with its interval.
+    Volume(volume_cmd::VolumeArgs),
     /// Optimises a phase mask and its decoding filters for iris recognition; writes a camera file and a report.
     Design(design_cmd::DesignArgs),
     /// Writes the simulation's raw frames of an eye through a camera at distances (one PNG, or a series with a
@@ -95,6 +99,7 @@ fn run(cli: Cli) -> CliResult<Decision> {
         Command::Identify(args) => gallery_cmd::identify(args),
         Command::Gallery { command } => done(gallery_cmd::gallery(command)),
         Command::Simulate(args) => done(simulate_cmd::run(args)),
+        Command::Volume(args) => done(volume_cmd::run(args)),
         Command::Design(args) => done(design_cmd::run(args)),
         Command::Capture(args) => done(frames_cmd::capture(args)),
         Command::Decode(args) => done(frames_cmd::decode(args)),

@@ -225,7 +225,7 @@ pub fn run(command: OpticsCommand) -> CliResult {
 }
 
 /// The camera of `optics`, on the built-in `sensor` if one is named.
-fn camera_on(optics: &str, sensor: Option<&str>) -> CliResult<Camera> {
+pub(crate) fn camera_on(optics: &str, sensor: Option<&str>) -> CliResult<Camera> {
     let camera = Camera::resolve(optics)?;
     Ok(match sensor {
         Some(name) => {

@@ -80,6 +80,53 @@ impl DistanceEstimator for IrisDiameter {
     }
 }
 
+/// The paper's estimator for a whole frame (a face, not an eye-sized image): find the eyes
+/// ([`wfiris_iris::locate::locate_eyes`]), take the strongest one's limbus diameter, and invert the magnification for
+/// an iris of an assumed size. `None` where no eye is found.
+#[derive(Debug, Clone)]
+pub struct LocatedIris {
+    sensor_distance_mm: f64,
+    pitch_um: f64,
+    locate: wfiris_iris::locate::LocateConfig,
+    assumed_iris_diameter_mm: f64,
+}
+
+impl LocatedIris {
+    /// For frames of `camera`, searched with `locate`, assuming irises of `assumed_iris_diameter_mm`.
+    pub fn new(
+        camera: &Camera,
+        locate: wfiris_iris::locate::LocateConfig,
+        assumed_iris_diameter_mm: f64,
+    ) -> Self {
+        Self {
+            sensor_distance_mm: camera.sensor_distance_mm(),
+            pitch_um: camera.sensor().pitch_um,
+            locate,
+            assumed_iris_diameter_mm,
+        }
+    }
+}
+
+impl DistanceEstimator for LocatedIris {
+    fn estimate_mm(&self, frame: &GreyImage) -> Option<f64> {
+        let found = wfiris_iris::locate::locate_eyes(frame, &self.locate).ok()?;
+        let strongest = found.iter().max_by(|a, b| a.votes.total_cmp(&b.votes))?;
+        Some(distance_at_size_mm(
+            self.sensor_distance_mm,
+            self.pitch_um,
+            2.0 * strongest.limbus.r as f64,
+            self.assumed_iris_diameter_mm,
+        ))
+    }
+
+    fn describe(&self) -> String {
+        format!(
+            "iris diameter of the strongest eye in the frame (assumed {} mm)",
+            self.assumed_iris_diameter_mm
+        )
+    }
+}
+
 /// A distance known without looking at the frame: a rangefinder's reading, or — in a simulation — the truth (an
 /// oracle: say so in what is reported).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -5,7 +5,7 @@
 //! noise ([`FilterDesign`]). A [`Decoder`], built once per camera and [`DecodeMode`], owns the filters — one
 //! (`single`), the paper's bank of three by distance range (`bank3`, [`FilterBank`]), or one per distance
 //! (`oracle`) — the scout filter that gives a first look, a [`DistanceEstimator`] ([`IrisDiameter`], the paper's
-//! Fig. 17, or a [`KnownDistance`]) and the FFT plans of each filter for each image size it has met. The same
+//! Fig. 17, [`LocatedIris`] for whole frames, or a [`KnownDistance`]) and the FFT plans of each filter for each image size it has met. The same
 //! decoder decodes simulated and real frames — a [`FrameDecoder`] reads a camera's frame files (bit depth, black
 //! level, size) into it; a plain lens is never decoded ([`DecodeMode::for_camera`]).
 //! [`decoded_otf_x`] gives the decoded system's transfer function (Figs. 18 and 20).
@@ -47,7 +47,9 @@ pub mod wiener;
 
 pub use bank::{gap_mm, FilterBank, BANK3_RANGES_IN};
 pub use decoder::{Decoded, Decoder, FilterChoice};
-pub use distance::{distance_from_iris_mm, DistanceEstimator, IrisDiameter, KnownDistance};
+pub use distance::{
+    distance_from_iris_mm, DistanceEstimator, IrisDiameter, KnownDistance, LocatedIris,
+};
 pub use error::DecodeError;
 pub use filter::{design, pixel_psf, DecodingFilter, FilterDesign, PlannedFilter};
 pub use frames::{FrameDecoder, FrameReader, FrameSettings};

@@ -42,6 +42,7 @@ pub mod rig;
 pub mod settings;
 pub mod sweep;
 pub mod texture;
+pub mod volume;
 
 pub use captures::{capture_series, CaptureRecord, Role};
 pub use error::ExperimentError;
@@ -67,3 +68,4 @@ pub use settings::Settings;
 pub use sweep::{
     depth_of_field, run_camera, run_cameras, run_synthetic, CameraResult, Row, SweepReport,
 };
+pub use volume::{run_volume, VolumeCell, VolumeGrid, VolumeReport, VolumeResult, VolumeSpec};

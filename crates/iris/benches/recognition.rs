@@ -1,11 +1,13 @@
 //! Issue 3's speed figures: segment + normalise + encode one 320×280 image on one core (a synthetic eye, and a
 //! CASIA-IrisV1 image when ../shared is present), the same from the image file (JPEG decoding included, the
 //! "Recognition that generalises" issue's end-to-end figure), and 1:N matching of 2048-bit masked codes, without and
-//! with ±8 shifts.
+//! with ±8 shifts; and issue 15's whole-frame eye search (`locate_eyes`) on a face in a 1/3-in and a 2/3-in frame.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use wfiris_iris::code::compare_words;
+use wfiris_iris::locate::{locate_eyes, LocateConfig};
 use wfiris_iris::{GreyImage, IrisCode, IrisConfig, MatchConfig, Pipeline, Probe};
+use wfiris_synth::periocular::{render_face, Face, FaceFrame, HeadPose};
 use wfiris_synth::{render, EyeIdentity, SceneConfig, Side};
 
 /// The CLI's allocator, so that the figures are what `wfiris` runs.
@@ -81,5 +83,46 @@ fn matching(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, pipeline, matching);
+/// A face at 21.5 in through the presets' 50 mm lens (m = 0.1008): on the 1/3-in sensor (4.65 µm, 21.7 px/mm at
+/// the eye) its right eye at the frame's centre, on the 2/3-in one (6.45 µm, 15.6 px/mm) both eyes. The search is
+/// for the human limbus radii, 0.9 × 5.3 mm to 1.1 × 6.4 mm, as the whole-frame test's.
+fn locate(c: &mut Criterion) {
+    let face = Face::new(2005, 1);
+    for (name, width, height, px_per_mm, x_mm) in [
+        (
+            "locate_1024x768_one_eye",
+            1024,
+            768,
+            0.1008 / 4.65e-3,
+            0.5 * face.ipd_mm,
+        ),
+        (
+            "locate_1392x1040_two_eyes",
+            1392,
+            1040,
+            0.1008 / 6.45e-3,
+            0.0,
+        ),
+    ] {
+        let frame = FaceFrame {
+            width,
+            height,
+            px_per_mm,
+        };
+        let pose = HeadPose {
+            x_mm,
+            ..HeadPose::default()
+        };
+        let (img, truth) = render_face(&face, 1, &pose, &frame, &SceneConfig::default());
+        let r = |mm: f64| (0.5 * mm * px_per_mm) as f32;
+        let cfg = LocateConfig::for_iris_radius_px(0.9 * r(10.6), 1.1 * r(12.8));
+        let inside = truth.eyes.iter().filter(|e| e.iris_inside).count();
+        assert_eq!(locate_eyes(&img, &cfg).unwrap().len(), inside, "{name}");
+        c.bench_function(name, |b| {
+            b.iter(|| black_box(locate_eyes(&img, &cfg).unwrap()))
+        });
+    }
+}
+
+criterion_group!(benches, pipeline, matching, locate);
 criterion_main!(benches);

@@ -41,6 +41,11 @@ use wfiris_image::{Circle, GreyImage};
 
 /// Largest frame searched, px (a 64-megapixel frame; the search's memory is a few times the frame's).
 pub const MAX_FRAME_PX: usize = 64 << 20;
+/// The widest range of limbus radii one search may cover (its largest radius over its smallest).
+pub const MAX_RADIUS_RATIO: f32 = 16.0;
+/// The widest range one pass of the Hough transform covers: wider ranges are searched in bands of at most this
+/// ratio, each at its own coarse scale and window (the segmenter's window is framed for a band's largest radius).
+pub const BAND_RADIUS_RATIO: f32 = 4.0;
 /// Most candidates verified per frame.
 pub const MAX_CANDIDATES: usize = 64;
 /// Coarse-scale px the smallest iris radius is searched at.
@@ -97,8 +102,8 @@ impl LocateConfig {
         }
     }
 
-    /// Refuses radii that are not finite, positive and ordered, a range wider than 4:1 (the segmenter's window is
-    /// framed for the largest), and candidate counts of 0 or above [`MAX_CANDIDATES`].
+    /// Refuses radii that are not finite, positive and ordered, a range wider than [`MAX_RADIUS_RATIO`]:1, and
+    /// candidate counts of 0 or above [`MAX_CANDIDATES`].
     pub fn validate(&self) -> Result<()> {
         let (lo, hi) = self.iris_radius_px;
         let bad = |field: &str, reason: String| {
@@ -113,10 +118,10 @@ impl LocateConfig {
                 format!("must be finite, at least 8 px and ordered (got {lo}–{hi})"),
             );
         }
-        if hi > 4.0 * lo {
+        if hi > MAX_RADIUS_RATIO * lo {
             return bad(
                 "iris_radius_px",
-                format!("{lo}–{hi} px spans more than 4:1; search two ranges instead"),
+                format!("{lo}–{hi} px spans more than {MAX_RADIUS_RATIO}:1"),
             );
         }
         if self.max_eyes == 0 {
@@ -221,6 +226,33 @@ pub fn locate_eyes(frame: &GreyImage, cfg: &LocateConfig) -> Result<Vec<FoundEye
         });
     }
     let mut found: Vec<FoundEye> = Vec::new();
+    for band in bands(cfg.iris_radius_px) {
+        let cfg = LocateConfig {
+            iris_radius_px: band,
+            ..cfg.clone()
+        };
+        search_band(frame, &cfg, &mut found);
+    }
+    found.sort_by(|a, b| a.limbus.x.total_cmp(&b.limbus.x));
+    Ok(found)
+}
+
+/// `lo`–`hi` split geometrically into the fewest bands of at most [`BAND_RADIUS_RATIO`]:1.
+fn bands((lo, hi): (f32, f32)) -> Vec<(f32, f32)> {
+    let n = ((hi / lo).ln() / BAND_RADIUS_RATIO.ln()).ceil().max(1.0) as usize;
+    let step = (hi / lo).powf(1.0 / n as f32);
+    (0..n)
+        .map(|i| {
+            let a = lo * step.powi(i as i32);
+            (a, if i + 1 == n { hi } else { a * step })
+        })
+        .collect()
+}
+
+/// Adds to `found` the eyes of one band of radii (`cfg.iris_radius_px` within [`BAND_RADIUS_RATIO`]:1), up to
+/// `cfg.max_eyes` in all, skipping any where an eye already is.
+fn search_band(frame: &GreyImage, cfg: &LocateConfig, found: &mut Vec<FoundEye>) {
+    let r_min = cfg.iris_radius_px.0;
     for (cx, cy, votes) in candidates(frame, cfg) {
         if found.len() >= cfg.max_eyes {
             break;
@@ -244,8 +276,6 @@ pub fn locate_eyes(frame: &GreyImage, cfg: &LocateConfig) -> Result<Vec<FoundEye
             found.push(eye);
         }
     }
-    found.sort_by(|a, b| a.limbus.x.total_cmp(&b.limbus.x));
-    Ok(found)
 }
 
 /// The Hough transform's strongest local maxima, frame px, with their votes in whole circles.
@@ -383,7 +413,7 @@ mod tests {
     #[test]
     fn bad_settings_and_frames_are_refused() {
         let frame = GreyImage::filled(300, 200, 0.5);
-        for (lo, hi) in [(f32::NAN, 50.0), (50.0, 40.0), (4.0, 10.0), (20.0, 90.0)] {
+        for (lo, hi) in [(f32::NAN, 50.0), (50.0, 40.0), (4.0, 10.0), (20.0, 330.0)] {
             let e = locate_eyes(&frame, &LocateConfig::for_iris_radius_px(lo, hi)).unwrap_err();
             assert!(e.to_string().contains("iris_radius_px"), "{e}");
         }
@@ -417,6 +447,32 @@ mod tests {
             })
             .collect();
         GreyImage::new(w, h, data).unwrap()
+    }
+
+    #[test]
+    fn a_wide_range_is_searched_in_bands_that_cover_it() {
+        assert_eq!(bands((40.0, 60.0)), vec![(40.0, 60.0)]);
+        let b = bands((20.0, 200.0));
+        assert_eq!(b.len(), 2);
+        assert_eq!((b[0].0, b[1].1), (20.0, 200.0));
+        assert!((b[0].1 - b[1].0).abs() < 1e-3 && b.iter().all(|(l, h)| h / l <= 4.0 + 1e-4));
+        // An eye of 50 px radius is found by a search from 20 to 200 px as by one of 40–60 px.
+        let found = locate_eyes(
+            &disc_eye(0.08),
+            &LocateConfig::for_iris_radius_px(20.0, 200.0),
+        )
+        .unwrap();
+        assert_eq!(
+            found.len(),
+            1,
+            "{:?}",
+            found.iter().map(|f| f.limbus).collect::<Vec<_>>()
+        );
+        let l = found[0].limbus;
+        assert!(
+            (l.x - 170.0).abs() < 3.0 && (l.y - 120.0).abs() < 3.0 && (l.r - 50.0).abs() < 2.5,
+            "{l:?}"
+        );
     }
 
     #[test]

@@ -1,0 +1,222 @@
+//! `wfiris volume`: where in (x, y, z) a person is recognised by each camera (issue 15), from whole face frames.
+
+use std::fmt::Write as _;
+
+use clap::Args;
+use wfiris_decode::DecodeMode;
+use wfiris_experiment::volume::{VolumeGrid, VolumeReport, VolumeSpec};
+use wfiris_experiment::{run_volume, Settings};
+use wfiris_optics::range::parse_number_list;
+use wfiris_optics::units::MM_PER_IN;
+
+use crate::error::{CliError, CliResult};
+use crate::iris_cmd::RecognitionArgs;
+use crate::optics_cmd::{camera_on, distances_mm};
+use crate::output::{bar, print, show, to_json, Format};
+use crate::simulate_cmd::as_option;
+
+#[derive(Args)]
+pub struct VolumeArgs {
+    /// Cameras: preset names or camera files, comma-separated.
+    #[arg(
+        long,
+        default_value = "traditional,commercial-f8,wfc-cubic,wfc-designed"
+    )]
+    optics: String,
+    /// Put every camera on this sensor preset (icx204: the paper's 1/3-in; icx285: 2/3-in); default the camera's.
+    #[arg(long)]
+    sensor: Option<String>,
+    /// The enrolled eye's horizontal positions in the object plane, mm from the axis (list or START:STOP:STEP). The
+    /// default grid reaches past the 1/3-in sensor's field and past every preset's depth of field, and runs in
+    /// minutes (docs/benchmarks.md); refine it for a finer volume.
+    #[arg(long = "x-mm", default_value = "-45:45:15", allow_hyphen_values = true)]
+    x_mm: String,
+    /// Its vertical positions, mm from the axis (down is positive).
+    #[arg(long = "y-mm", default_value = "-30:30:15", allow_hyphen_values = true)]
+    y_mm: String,
+    /// Object distances, inches: past every camera's depth of field on both sides by default.
+    #[arg(
+        long = "distances-in",
+        default_value = "12.5:42.5:3",
+        allow_hyphen_values = true
+    )]
+    distances: String,
+    /// Distances the decoding filters are designed over, inches (the camera's design range).
+    #[arg(
+        long = "design-distances-in",
+        default_value = "18:28:0.5",
+        allow_hyphen_values = true
+    )]
+    design_distances: String,
+    /// Captures of the face per position.
+    #[arg(long, default_value_t = 2)]
+    trials: usize,
+    /// Other people's enrolled eyes every eye found is also scored against.
+    #[arg(long, default_value_t = 5)]
+    impostors: usize,
+    /// none, single, bank3 or oracle (masked cameras; plain lenses are not decoded).
+    #[arg(long, default_value = "bank3")]
+    decode: String,
+    #[arg(long, default_value_t = 2005)]
+    seed: u64,
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
+    #[command(flatten)]
+    recognition: RecognitionArgs,
+}
+
+fn axis_mm(option: &str, text: &str) -> CliResult<Vec<f64>> {
+    parse_number_list(option, text).map_err(|e| CliError::input(e.to_string()))
+}
+
+pub fn run(args: VolumeArgs) -> CliResult {
+    let pipeline = args.recognition.pipeline()?;
+    let decode = DecodeMode::parse(&args.decode).ok_or_else(|| {
+        CliError::input(format!(
+            "--decode: unknown mode '{}' (none, single, bank3, oracle)",
+            args.decode
+        ))
+    })?;
+    let grid = VolumeGrid {
+        xs_mm: axis_mm("--x-mm", &args.x_mm)?,
+        ys_mm: axis_mm("--y-mm", &args.y_mm)?,
+        distances_mm: distances_mm("--distances-in", &args.distances)?,
+    };
+    let cameras = args
+        .optics
+        .split(',')
+        .map(|name| camera_on(name.trim(), args.sensor.as_deref()))
+        .collect::<CliResult<Vec<_>>>()?;
+    for c in &cameras {
+        for &d in &grid.distances_mm {
+            c.check_distance(d)?;
+        }
+    }
+    let mut settings = Settings {
+        decode,
+        seed: args.seed,
+        ..Settings::paper_with(grid.distances_mm.clone(), args.trials)
+    };
+    settings.design_distances_mm = distances_mm("--design-distances-in", &args.design_distances)?;
+    let spec = VolumeSpec {
+        grid,
+        trials: args.trials,
+        impostors: args.impostors,
+        sources: 6,
+    };
+    spec.validate(cameras.len()).map_err(as_option)?;
+    let bar = bar();
+    let progress = |p: wfiris_experiment::Progress| show(&bar, p.stage, p.done, p.total);
+    let report = run_volume(&pipeline, &cameras, &settings, &spec, &progress).map_err(as_option)?;
+    bar.finish_and_clear();
+    match args.format {
+        Format::Json => print(&to_json(&report)),
+        Format::Csv => print(&csv(&report)),
+        Format::Table => print(&table(&report)),
+    }
+}
+
+fn csv(r: &VolumeReport) -> String {
+    let mut out = String::from(
+        "optics,x_mm,y_mm,distance_in,iris_inside,genuine_mean,impostor_max,no_eye,wrong_filter,recognised\n",
+    );
+    for c in &r.cameras {
+        for cell in &c.cells {
+            let imp = cell.impostor_max.iter().copied().fold(0.0, f64::max);
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{:.4},{:.4},{},{},{}",
+                c.optics,
+                cell.x_mm,
+                cell.y_mm,
+                cell.distance_in,
+                cell.iris_inside,
+                cell.genuine_mean,
+                imp,
+                cell.no_eye,
+                cell.wrong_filter,
+                cell.recognised
+            );
+        }
+    }
+    out
+}
+
+fn table(r: &VolumeReport) -> String {
+    let g = &r.grid;
+    let round = |v: f64| (v * 1e3).round() / 1e3;
+    let span = |v: &[f64]| format!("{}–{}", round(v[0]), round(v[v.len() - 1]));
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "Recognised volume: the enrolled eye at x {} mm × y {} mm × {} in ({} × {} × {} positions, {} captures \
+         each, {} impostor enrolments; a cell is {:.3} in³). Recognised: mean genuine ≥ {} and every impostor < {}.",
+        span(&g.xs_mm),
+        span(&g.ys_mm),
+        span(&g.distances_mm.iter().map(|d| d / MM_PER_IN).collect::<Vec<_>>()),
+        g.xs_mm.len(),
+        g.ys_mm.len(),
+        g.distances_mm.len(),
+        r.trials,
+        r.impostors,
+        r.cell_in3,
+        r.threshold,
+        r.threshold
+    );
+    let _ = writeln!(
+        out,
+        "\n{:<16} {:>10} {:>18} {:>10} {:>14} {:>8} {:>7}",
+        "camera", "volume in³", "95 % interval", "cm³", "iris in field", "no eye", "wrong"
+    );
+    for c in &r.cameras {
+        let iv = c
+            .volume_interval_in3
+            .map_or("—".to_string(), |i| format!("[{:.1}–{:.1}]", i.lo, i.hi));
+        let no_eye: usize = c
+            .cells
+            .iter()
+            .filter(|x| x.iris_inside)
+            .map(|x| x.no_eye)
+            .sum();
+        let inside = c.cells.iter().filter(|x| x.iris_inside).count() * r.trials;
+        let wrong: usize = c.cells.iter().map(|x| x.wrong_filter).sum();
+        let _ = writeln!(
+            out,
+            "{:<16} {:>10.2} {:>18} {:>10.1} {:>10.2} in³ {:>8} {:>7}{}",
+            c.optics,
+            c.volume_in3,
+            iv,
+            c.volume_cm3,
+            c.field_volume_in3,
+            format!("{no_eye}/{inside}"),
+            wrong,
+            if c.touches_grid_edge {
+                "  (reaches the grid's edge: a lower bound)"
+            } else {
+                ""
+            }
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nRecognised positions per distance (of {} each):",
+        g.xs_mm.len() * g.ys_mm.len()
+    );
+    let _ = write!(out, "{:<16}", "distance, in");
+    for d in &g.distances_mm {
+        let _ = write!(out, " {:>5}", (d / MM_PER_IN * 10.0).round() / 10.0);
+    }
+    out.push('\n');
+    for c in &r.cameras {
+        let _ = write!(out, "{:<16}", c.optics);
+        for n in &c.recognised_per_distance {
+            let _ = write!(out, " {n:>5}");
+        }
+        out.push('\n');
+    }
+    let _ = writeln!(
+        out,
+        "\nThe PSF is the axis' over the whole frame, and relative illumination is left out (docs/volume.md)."
+    );
+    out
+}

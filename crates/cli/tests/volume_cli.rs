@@ -1,0 +1,98 @@
+//! `wfiris volume`: its JSON on a small grid, judged against the optics (the plain lens's depth of field, the 1/3-in
+//! sensor's field of view), and bad input.
+
+mod common;
+
+use common::{assert_bad_input, wfiris};
+
+#[test]
+fn the_plain_lens_recognises_the_eye_in_focus_and_in_the_field_only() {
+    // traditional on its 1/3-in sensor: at 21.5 in the field is 47 × 36 mm, so an eye 40 mm off the axis is
+    // outside it; at 30 in the defocus is past the plain lens's ≈ 3 in depth of field (docs/simulation.md).
+    let out = wfiris(&[
+        "volume",
+        "--optics",
+        "traditional",
+        "--x-mm",
+        "0,40",
+        "--y-mm",
+        "0",
+        "--distances-in",
+        "21.5,30",
+        "--trials",
+        "2",
+        "--impostors",
+        "2",
+        "--format",
+        "json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cam = &v["cameras"][0];
+    assert_eq!(cam["optics"], "traditional");
+    let cell = |x: f64, d: f64| {
+        cam["cells"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| {
+                c["x_mm"].as_f64() == Some(x)
+                    && (c["distance_in"].as_f64().unwrap() - d).abs() < 1e-6
+            })
+            .unwrap()
+            .clone()
+    };
+    let focus = cell(0.0, 21.5);
+    assert_eq!(focus["iris_inside"], true);
+    assert_eq!(focus["no_eye"], 0, "{focus}");
+    assert_eq!(focus["recognised"], true, "{focus}");
+    let far = cell(0.0, 30.0);
+    assert_eq!(far["iris_inside"], true);
+    assert_eq!(far["recognised"], false, "{far}");
+    for d in [21.5, 30.0] {
+        let out_of_field = cell(40.0, d);
+        assert_eq!(out_of_field["iris_inside"], false, "{out_of_field}");
+        assert_eq!(out_of_field["recognised"], false, "{out_of_field}");
+    }
+    // Every impostor below the threshold; the volume is the one recognised cell: 40 mm × 1 mm × 8.5 in.
+    for c in cam["cells"].as_array().unwrap() {
+        assert!(
+            c["impostor_max"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|s| s.as_f64().unwrap() < 0.3),
+            "{c}"
+        );
+    }
+    let cell_in3 = 40.0 / 25.4 * (1.0 / 25.4) * 8.5;
+    assert!((v["cell_in3"].as_f64().unwrap() - cell_in3).abs() < 1e-9);
+    assert!(
+        (cam["volume_in3"].as_f64().unwrap() - cell_in3).abs() < 1e-9,
+        "{cam}"
+    );
+    assert!((cam["field_volume_in3"].as_f64().unwrap() - 2.0 * cell_in3).abs() < 1e-9);
+    assert!((cam["volume_cm3"].as_f64().unwrap() - cell_in3 * 16.387064).abs() < 1e-6);
+}
+
+#[test]
+fn bad_grids_are_one_line_and_exit_2() {
+    for (args, needle) in [
+        (&["volume", "--x-mm", "0,5,7"][..], "evenly spaced"),
+        (&["volume", "--y-mm", "nan"][..], "--y-mm"),
+        (
+            &["volume", "--x-mm", "0:999:1", "--y-mm", "0:999:1"][..],
+            "more than",
+        ),
+        (&["volume", "--sensor", "icx999"][..], "icx999"),
+        (&["volume", "--trials", "0"][..], "--trials"),
+        (&["volume", "--impostors", "0"][..], "--impostors"),
+        (&["volume", "--decode", "magic"][..], "--decode"),
+    ] {
+        assert_bad_input(&wfiris(args), needle);
+    }
+}

@@ -1,0 +1,774 @@
+//! The imaging volume (paper Sec. 1 and 6; issue 15): over a grid of head positions — the enrolled eye at (x, y) mm
+//! from the optical axis in the object plane at distance z — a whole face is imaged through each camera, decoded
+//! as the camera decodes, searched for eyes ([`wfiris_iris::locate::locate_eyes`]), and every eye found is encoded
+//! and scored against the enrolment. A position is *recognised* by the depth of field's criterion: the mean genuine
+//! score ≥ the threshold and every impostor score below it. The volume is the recognised cells × the cell's volume.
+//!
+//! The face is person 1 of the seed ([`Face::new`]); its left eye is the synthetic pair's enrolled eye, enrolled as
+//! the sweep enrols it (a best-focus capture of its eye-sized image 0 through `traditional`, [`enroll`]). Impostor
+//! scores are every eye found compared with the enrolments of other people's left eyes (persons 2, 3, …), and the
+//! face's own right eye with the enrolled left one. `bank3` estimates the distance from the strongest eye's iris
+//! diameter in the scout-decoded frame, assuming the nominal 11.71 mm ([`LocatedIris`]): no estimator sees the
+//! truth. Each position's scene is drawn once (its probe image cycling with the position) and blurred once per
+//! camera; its trials are new sensor noise on that frame. The search looks for the human iris sizes over the grid's distances (the device's working range), not
+//! for the frame's true size.
+//!
+//! The enrolled eye's corneal reflection is drawn by the camera at its true radiance, blurred before the sensor
+//! clips it, and fitted and taken out by the decoder, as in the sweep; the other eye has none (a `Scene` holds one).
+//! Not modelled yet (docs/volume.md): the PSF is the axis' over the whole frame (the space-variant blur is built but
+//! not wired in), relative illumination, and head yaw and pitch.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+
+use rayon::prelude::*;
+use serde::Serialize;
+use wfiris_capture::{blur, Exposure, Scene};
+use wfiris_decode::{DecodeMode, FilterChoice, KnownDistance, LocatedIris};
+use wfiris_iris::locate::{locate_eyes, LocateConfig};
+use wfiris_iris::{IrisCode, Pipeline};
+use wfiris_optics::units::MM_PER_IN;
+use wfiris_optics::Camera;
+use wfiris_synth::periocular::{render_face, Face, FaceFrame, FaceTruth, HeadPose};
+use wfiris_synth::{EyeIdentity, SceneConfig, Side};
+
+use crate::error::ExperimentError;
+use crate::eyes::{synthetic_eye, synthetic_scene, NOMINAL_IRIS_DIAMETER_MM};
+use crate::intervals::{percentile_interval, resample_indices, Interval};
+use crate::intervals::{BOOTSTRAP_REPLICATES, CONFIDENCE};
+use crate::progress::Progress;
+use crate::rig::{enroll, trial_seed, Rig, RigParts};
+use crate::settings::Settings;
+
+/// The face scene's sampling in the object plane, px/mm: finer than any preset sensor's at ≥ 12 in (the 1/3-in
+/// sensor's is 21.7 px/mm at 21.5 in, 32 px/mm at 14 in — there the scene is drawn at the sensor's sampling × 1.25).
+pub const SCENE_PX_PER_MM: f64 = 26.0;
+/// The human limbus diameters the search looks for, mm: below the 1st and above the 99th percentile of adults
+/// (11.71 ± 0.42 mm, Rüfer et al. 2005), with a 10 % margin for blur on each side.
+pub const SEARCH_IRIS_DIAMETER_MM: (f64, f64) = (0.9 * 10.6, 1.1 * 12.8);
+/// Most frames a volume run may capture (cameras × cells × trials).
+pub const MAX_VOLUME_FRAMES: usize = 200_000;
+/// Most impostor identities.
+pub const MAX_IMPOSTORS: usize = 50;
+
+/// Where the enrolled eye is put: every (x, y) at every distance, mm (x to the frame's right, y down, from the
+/// optical axis in the object plane).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VolumeGrid {
+    pub xs_mm: Vec<f64>,
+    pub ys_mm: Vec<f64>,
+    pub distances_mm: Vec<f64>,
+}
+
+impl VolumeGrid {
+    /// Refuses an axis that is empty, not finite, not strictly increasing or not evenly spaced (a cell's volume
+    /// is the product of the steps), and distances nearer than 100 mm.
+    pub fn validate(&self) -> Result<(), ExperimentError> {
+        for (field, axis) in [
+            ("x_mm", &self.xs_mm),
+            ("y_mm", &self.ys_mm),
+            ("distances_in", &self.distances_mm),
+        ] {
+            let invalid = |reason: String| Err(ExperimentError::Invalid { field, reason });
+            if axis.is_empty() {
+                return invalid("has no value".into());
+            }
+            if axis.iter().any(|v| !v.is_finite()) {
+                return invalid(format!("has a value that is not finite: {axis:?}"));
+            }
+            if axis.windows(2).any(|w| w[1] <= w[0]) {
+                return invalid(format!("must be strictly increasing: {axis:?}"));
+            }
+            let step = Self::step(axis);
+            if axis
+                .windows(2)
+                .any(|w| ((w[1] - w[0]) - step).abs() > 1e-6 * step.max(1.0))
+            {
+                return invalid(format!("must be evenly spaced: {axis:?}"));
+            }
+        }
+        if self.distances_mm[0] < 100.0 {
+            return Err(ExperimentError::Invalid {
+                field: "distances_in",
+                reason: format!(
+                    "must be at least 100 mm (got {:.1} mm)",
+                    self.distances_mm[0]
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// The cells: every (x, y, distance), distance-major.
+    pub fn cells(&self) -> usize {
+        self.xs_mm.len() * self.ys_mm.len() * self.distances_mm.len()
+    }
+
+    /// One axis' step; an axis of one value stands for a 1 mm slab (a slice's "volume" is then its area × 1 mm).
+    fn step(axis: &[f64]) -> f64 {
+        if axis.len() < 2 {
+            1.0
+        } else {
+            axis[1] - axis[0]
+        }
+    }
+
+    /// The volume each cell stands for, in³: the product of the three steps.
+    pub fn cell_in3(&self) -> f64 {
+        Self::step(&self.xs_mm) * Self::step(&self.ys_mm) * Self::step(&self.distances_mm)
+            / MM_PER_IN.powi(3)
+    }
+}
+
+/// A volume run: the grid, the captures per cell, and how many other people's enrolments score impostors.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VolumeSpec {
+    pub grid: VolumeGrid,
+    /// Captures of the face per cell (new noise each, cycling through the eye's probe images).
+    pub trials: usize,
+    /// Other people whose left eyes are enrolled as impostors (persons 2, 3, …).
+    pub impostors: usize,
+    /// Probe images per eye the trials cycle through (images 1..=sources; image 0 is enrolled).
+    pub sources: u32,
+}
+
+impl VolumeSpec {
+    /// Checks the grid, the trials (1..=[`crate::settings::MAX_TRIALS`]), impostors (1..=[`MAX_IMPOSTORS`]),
+    /// sources (≥ 1) and the frames to capture for `cameras` cameras (≤ [`MAX_VOLUME_FRAMES`]).
+    pub fn validate(&self, cameras: usize) -> Result<(), ExperimentError> {
+        self.grid.validate()?;
+        let invalid = |field, reason| Err(ExperimentError::Invalid { field, reason });
+        if !(1..=crate::settings::MAX_TRIALS).contains(&self.trials) {
+            return invalid(
+                "trials",
+                format!(
+                    "must be in 1..={}, got {}",
+                    crate::settings::MAX_TRIALS,
+                    self.trials
+                ),
+            );
+        }
+        if !(1..=MAX_IMPOSTORS).contains(&self.impostors) {
+            return invalid(
+                "impostors",
+                format!("must be in 1..={MAX_IMPOSTORS}, got {}", self.impostors),
+            );
+        }
+        if self.sources == 0 {
+            return invalid("sources", "must be at least 1".into());
+        }
+        let frames = (cameras as f64) * (self.grid.cells() as f64) * (self.trials as f64);
+        if frames > MAX_VOLUME_FRAMES as f64 {
+            return invalid(
+                "x-mm, --y-mm, --distances-in, --trials",
+                format!(
+                    "{frames} frames ({cameras} cameras × {} cells × {} trials) is more than the {MAX_VOLUME_FRAMES} \
+                     a run may capture",
+                    self.grid.cells(),
+                    self.trials
+                ),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// One position of the enrolled eye.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VolumeCell {
+    pub x_mm: f64,
+    pub y_mm: f64,
+    pub distance_in: f64,
+    /// False where no pixel of the enrolled iris reaches the sensor: such a cell is not recognised and is not
+    /// captured (its score lists are empty).
+    pub captured: bool,
+    /// Whether the enrolled eye's whole iris lies inside the frame.
+    pub iris_inside: bool,
+    /// Each capture's genuine score: the best of every eye found against the enrolment (0 when no eye was found).
+    pub genuine: Vec<f64>,
+    /// Each capture's highest impostor score.
+    pub impostor_max: Vec<f64>,
+    /// Captures in which no eye was found (failure to acquire).
+    pub no_eye: usize,
+    /// Captures for which `bank3` chose another range's filter than the true distance's.
+    pub wrong_filter: usize,
+    pub genuine_mean: f64,
+    pub recognised: bool,
+}
+
+/// One camera over the grid.
+#[derive(Debug, Clone, Serialize)]
+pub struct VolumeResult {
+    pub optics: String,
+    pub sensor: String,
+    pub decode: DecodeMode,
+    pub cells: Vec<VolumeCell>,
+    /// The recognised volume, in³ and cm³.
+    pub volume_in3: f64,
+    pub volume_cm3: f64,
+    /// Its bootstrap interval over each cell's captures ([`CONFIDENCE`], [`BOOTSTRAP_REPLICATES`]).
+    pub volume_interval_in3: Option<Interval>,
+    /// The volume of the cells whose enrolled iris lies wholly in the frame: the field of view's bound.
+    pub field_volume_in3: f64,
+    /// A recognised cell lies on the grid's boundary: the volume may be cut off by the grid (a lower bound).
+    pub touches_grid_edge: bool,
+    /// Recognised cells per distance, in the grid's order.
+    pub recognised_per_distance: Vec<usize>,
+}
+
+/// Every camera's result over one grid.
+#[derive(Debug, Clone, Serialize)]
+pub struct VolumeReport {
+    pub grid: VolumeGrid,
+    pub trials: usize,
+    pub impostors: usize,
+    pub threshold: f64,
+    pub cell_in3: f64,
+    pub cameras: Vec<VolumeResult>,
+}
+
+/// The search's settings for a camera over `distances_mm`: the human iris sizes ([`SEARCH_IRIS_DIAMETER_MM`]) at
+/// the nearest and farthest distance, in its pixels. Refuses a range wider than the search's
+/// [`wfiris_iris::locate::MAX_RADIUS_RATIO`]:1.
+pub fn locate_config_for(
+    camera: &Camera,
+    distances_mm: &[f64],
+    pipeline: &Pipeline,
+) -> Result<LocateConfig, ExperimentError> {
+    let radius_px = |d_mm: f64, iris_mm: f64| -> Result<f32, ExperimentError> {
+        Ok(
+            (0.5 * iris_mm * camera.magnification(d_mm)? / (camera.sensor().pitch_um * 1e-3))
+                as f32,
+        )
+    };
+    let (near, far) = (
+        distances_mm.iter().copied().fold(f64::INFINITY, f64::min),
+        distances_mm.iter().copied().fold(0.0, f64::max),
+    );
+    let (lo, hi) = (
+        radius_px(far, SEARCH_IRIS_DIAMETER_MM.0)?,
+        radius_px(near, SEARCH_IRIS_DIAMETER_MM.1)?,
+    );
+    let cfg = LocateConfig {
+        segment: pipeline.config().segment.clone(),
+        ..LocateConfig::for_iris_radius_px(lo, hi)
+    };
+    cfg.validate().map_err(|e| ExperimentError::Invalid {
+        field: "distances_in",
+        reason: format!(
+            "{:.1}–{:.1} in is too deep for one search of the whole frame ({e})",
+            near / MM_PER_IN,
+            far / MM_PER_IN
+        ),
+    })?;
+    Ok(cfg)
+}
+
+/// The face scene of the enrolled eye at (x, y) mm for `camera` at `distance_mm`: the field of view and a
+/// pixel's margin, drawn at [`SCENE_PX_PER_MM`] or 1.25 × the sensor's sampling at the eye, whichever is finer.
+fn face_scene(
+    camera: &Camera,
+    distance_mm: f64,
+    face: &Face,
+    image: u32,
+    (x_mm, y_mm): (f64, f64),
+    seed: u64,
+) -> Result<(Scene, FaceTruth), ExperimentError> {
+    let m = camera.magnification(distance_mm)?;
+    let sensor = camera.sensor();
+    let pitch_mm = sensor.pitch_um * 1e-3;
+    let px_per_mm = SCENE_PX_PER_MM.max(1.25 * m / pitch_mm);
+    let size = |px: u32| ((px as f64 + 1.0) * pitch_mm / m * px_per_mm).ceil() as usize;
+    let frame = FaceFrame {
+        width: size(sensor.width_px),
+        height: size(sensor.height_px),
+        px_per_mm,
+    };
+    // The left eye sits half the IPD to the right of the point between the eyes (the subject faces the camera).
+    let pose = HeadPose {
+        x_mm: x_mm - 0.5 * face.ipd_mm,
+        y_mm,
+        roll_deg: 0.0,
+    };
+    // The camera adds the enrolled (left) eye's corneal reflection at its true radiance, as the sweep's scenes
+    // (a Scene holds one: the right eye, a distractor here, has none).
+    let cfg = SceneConfig {
+        seed,
+        specular_spot: false,
+        ..SceneConfig::default()
+    };
+    let (image, truth) = render_face(face, image, &pose, &frame, &cfg);
+    let scene = Scene {
+        image,
+        mm_per_px: 1.0 / px_per_mm,
+        corneal_apex_px: None,
+    };
+    let scene = match truth.eyes.iter().find(|e| e.truth.side == Side::Left) {
+        Some(e) => scene.with_corneal_apex(e.truth.pupil.x as f64, e.truth.pupil.y as f64),
+        None => scene,
+    };
+    Ok((scene, truth))
+}
+
+/// What makes two cameras' scenes of one position the same: the magnification, the pitch and the sensor's size.
+type SceneKey = (u64, u64, u32, u32);
+
+/// Whether any of the iris of radius `r_mm` at (x, y) mm in the object plane at `distance_mm` falls on `camera`'s
+/// sensor (the image is upright: an object at +(x, y) is imaged at +m·(x, y) from the sensor's centre).
+fn iris_can_be_in_frame(
+    camera: &Camera,
+    distance_mm: f64,
+    (x_mm, y_mm): (f64, f64),
+    r_mm: f64,
+) -> Result<bool, ExperimentError> {
+    let m = camera.magnification(distance_mm)?;
+    let s = camera.sensor();
+    let (half_w, half_h) = (
+        0.5 * s.width_px as f64 * s.pitch_um * 1e-3,
+        0.5 * s.height_px as f64 * s.pitch_um * 1e-3,
+    );
+    let (dx, dy) = (
+        ((x_mm * m).abs() - half_w).max(0.0),
+        ((y_mm * m).abs() - half_h).max(0.0),
+    );
+    Ok(dx.hypot(dy) < r_mm * m)
+}
+
+/// Runs every camera over `spec`'s grid: each cell's scene is drawn once and imaged through every camera (the
+/// same scene, light, detector and recogniser). `settings` gives the detector, the decoding mode and filters and
+/// the seed; its distances are replaced by the grid's.
+pub fn run_volume(
+    pipeline: &Pipeline,
+    cameras: &[Camera],
+    settings: &Settings,
+    spec: &VolumeSpec,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<VolumeReport, ExperimentError> {
+    spec.validate(cameras.len())?;
+    let grid = &spec.grid;
+    let settings = Settings {
+        distances_mm: grid.distances_mm.clone(),
+        trials: spec.trials,
+        ..settings.clone()
+    };
+    let seed = settings.seed;
+    // The search's settings first: a grid too deep for one search is refused before any work.
+    let locates = cameras
+        .iter()
+        .map(|camera| locate_config_for(camera, &grid.distances_mm, pipeline))
+        .collect::<Result<Vec<_>, _>>()?;
+    let face = Face::new(seed, 1);
+    let scene_cfg = synthetic_scene(seed);
+    let enrol_of = |eye: &EyeIdentity| -> Result<IrisCode, ExperimentError> {
+        let (source, reference) = synthetic_eye(eye, 1, &scene_cfg);
+        enroll(
+            pipeline,
+            &crate::eyes::EyeSource {
+                scenes: vec![reference],
+                ..source
+            },
+            &settings,
+        )
+    };
+    let enrolled = enrol_of(&face.left)?;
+    let impostors: Vec<IrisCode> = (0..spec.impostors)
+        .into_par_iter()
+        .map(|k| enrol_of(&EyeIdentity::new(seed, 2 + k as u32, Side::Left)))
+        .collect::<Result<_, _>>()?;
+    let rigs: Vec<(Rig<'_>, LocateConfig)> = cameras
+        .iter()
+        .zip(locates)
+        .map(|(camera, locate)| {
+            let parts = RigParts::new(camera, &settings)?;
+            Ok((Rig::from_parts(pipeline, camera, &settings, parts), locate))
+        })
+        .collect::<Result<_, ExperimentError>>()?;
+    let threshold = pipeline.config().matching.threshold;
+    let total = grid.cells() * spec.trials * cameras.len();
+    let done = AtomicUsize::new(0);
+    // cells[camera][cell]
+    let mut per_camera: Vec<Vec<VolumeCell>> =
+        vec![Vec::with_capacity(grid.cells()); cameras.len()];
+    for &d in &grid.distances_mm {
+        let ats = rigs
+            .iter()
+            .map(|(rig, _)| rig.at(d))
+            .collect::<Result<Vec<_>, _>>()?;
+        let positions: Vec<(f64, f64)> = grid
+            .ys_mm
+            .iter()
+            .flat_map(|&y| grid.xs_mm.iter().map(move |&x| (x, y)))
+            .collect();
+        // Per position, per camera, per trial: (genuine, impostor max, no eye, wrong filter, iris inside). Each
+        // position's scene is drawn once (its probe image cycling with the position) and blurred once per camera;
+        // the trials are new noise on it, as the sweep's captures of one source image are.
+        type Shot = (f64, f64, bool, bool, bool);
+        let shots: Vec<Vec<Vec<Shot>>> = positions
+            .par_iter()
+            .enumerate()
+            .map(|(p, &xy)| -> Result<Vec<Vec<Shot>>, ExperimentError> {
+                let scene_seed = trial_seed(seed, d, p, 0);
+                let image = 1 + (p as u32 % spec.sources);
+                // The scene is drawn once for every camera that sees the same field at the same sampling (the
+                // presets share one lens and sensor).
+                let mut drawn: Vec<(SceneKey, Arc<(Scene, FaceTruth)>)> = Vec::new();
+                let out = rigs
+                    .iter()
+                    .zip(&ats)
+                    .map(
+                        |((rig, locate), at)| -> Result<Vec<Shot>, ExperimentError> {
+                            let camera = rig.camera;
+                            let sensor = camera.sensor();
+                            if !iris_can_be_in_frame(camera, d, xy, face.left.iris_radius_mm)? {
+                                // No pixel of the enrolled iris reaches the sensor: not recognised, nothing to capture.
+                                let n =
+                                    done.fetch_add(spec.trials, Ordering::Relaxed) + spec.trials;
+                                progress(Progress::new("volume", n, total));
+                                return Ok(Vec::new());
+                            }
+                            let key = (
+                                camera.magnification(d)?.to_bits(),
+                                sensor.pitch_um.to_bits(),
+                                sensor.width_px,
+                                sensor.height_px,
+                            );
+                            let shot = match drawn.iter().find(|(k, _)| *k == key) {
+                                Some((_, s)) => Arc::clone(s),
+                                None => {
+                                    let s = Arc::new(face_scene(
+                                        camera, d, &face, image, xy, scene_seed,
+                                    )?);
+                                    drawn.push((key, Arc::clone(&s)));
+                                    s
+                                }
+                            };
+                            let (scene, truth) = (&shot.0, &shot.1);
+                            let inside = truth
+                                .eyes
+                                .iter()
+                                .find(|e| e.truth.side == Side::Left)
+                                .map(|e| {
+                                    crate::localisation::circle_in_frame(
+                                        camera,
+                                        d,
+                                        scene.mm_per_px,
+                                        &e.truth.limbus,
+                                    )
+                                    .map(|c| {
+                                        c.x - c.r >= 0.0
+                                            && c.y - c.r >= 0.0
+                                            && c.x + c.r <= (sensor.width_px - 1) as f32
+                                            && c.y + c.r <= (sensor.height_px - 1) as f32
+                                    })
+                                })
+                                .transpose()?
+                                .unwrap_or(false);
+                            let clean = blur(camera, &at.psf, scene, d, &rig.detector)?;
+                            let light = Exposure::of(camera, d);
+                            let decoder = match rig.decoder().mode() {
+                                DecodeMode::Bank3 => {
+                                    rig.decoder().with_estimator(Arc::new(LocatedIris::new(
+                                        camera,
+                                        locate.clone(),
+                                        NOMINAL_IRIS_DIAMETER_MM,
+                                    )))
+                                }
+                                DecodeMode::Oracle => rig
+                                    .decoder()
+                                    .with_estimator(Arc::new(KnownDistance::oracle(d))),
+                                DecodeMode::None | DecodeMode::Single => rig.decoder().clone(),
+                            };
+                            (0..spec.trials)
+                                .map(|t| {
+                                    let raw = rig.detector.expose(
+                                        &clean,
+                                        &light,
+                                        trial_seed(seed, d, p, t),
+                                    );
+                                    let decoded = decoder.decode(rig.as_read(raw))?;
+                                    let wrong = match (decoder.mode(), decoded.filter) {
+                                        (DecodeMode::Bank3, FilterChoice::Filter(i)) => {
+                                            decoder.filter_index_for(d) != Some(i)
+                                        }
+                                        _ => false,
+                                    };
+                                    let found = locate_eyes(&decoded.image, locate)
+                                        .map_err(ExperimentError::EyeImage)?;
+                                    let codes: Vec<Option<IrisCode>> = found
+                                        .iter()
+                                        .map(|f| {
+                                            pipeline
+                                                .encode(&f.window.crop(&decoded.image))
+                                                .ok()
+                                                .map(|e| e.code)
+                                        })
+                                        .collect();
+                                    let genuine = codes
+                                        .iter()
+                                        .map(|c| rig.score(c, &enrolled))
+                                        .fold(0.0, f64::max);
+                                    let impostor = codes
+                                        .iter()
+                                        .flat_map(|c| impostors.iter().map(move |t| (c, t)))
+                                        .map(|(c, t)| rig.score(c, t))
+                                        .fold(0.0, f64::max);
+                                    let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                                    progress(Progress::new("volume", n, total));
+                                    Ok((genuine, impostor, found.is_empty(), wrong, inside))
+                                })
+                                .collect()
+                        },
+                    )
+                    .collect::<Result<Vec<Vec<Shot>>, ExperimentError>>()?;
+                Ok(out)
+            })
+            .collect::<Result<_, _>>()?;
+        for (c, cells) in per_camera.iter_mut().enumerate() {
+            for (p, &(x_mm, y_mm)) in positions.iter().enumerate() {
+                let own = &shots[p][c];
+                if own.is_empty() {
+                    cells.push(VolumeCell {
+                        x_mm,
+                        y_mm,
+                        distance_in: (d / MM_PER_IN * 1e6).round() / 1e6,
+                        captured: false,
+                        iris_inside: false,
+                        genuine: Vec::new(),
+                        impostor_max: Vec::new(),
+                        no_eye: 0,
+                        wrong_filter: 0,
+                        genuine_mean: 0.0,
+                        recognised: false,
+                    });
+                    continue;
+                }
+                let genuine: Vec<f64> = own.iter().map(|s| s.0).collect();
+                let impostor_max: Vec<f64> = own.iter().map(|s| s.1).collect();
+                let genuine_mean = genuine.iter().sum::<f64>() / genuine.len() as f64;
+                let recognised =
+                    genuine_mean >= threshold && impostor_max.iter().all(|&v| v < threshold);
+                cells.push(VolumeCell {
+                    x_mm,
+                    y_mm,
+                    distance_in: (d / MM_PER_IN * 1e6).round() / 1e6,
+                    captured: true,
+                    iris_inside: own[0].4,
+                    no_eye: own.iter().filter(|s| s.2).count(),
+                    wrong_filter: own.iter().filter(|s| s.3).count(),
+                    genuine,
+                    impostor_max,
+                    genuine_mean,
+                    recognised,
+                });
+            }
+        }
+    }
+    let cell_in3 = grid.cell_in3();
+    let results = rigs
+        .iter()
+        .zip(per_camera)
+        .map(|((rig, _), cells)| {
+            summarise(
+                rig.camera,
+                rig.decoder().mode(),
+                grid,
+                cells,
+                threshold,
+                cell_in3,
+                seed,
+            )
+        })
+        .collect();
+    Ok(VolumeReport {
+        grid: grid.clone(),
+        trials: spec.trials,
+        impostors: spec.impostors,
+        threshold,
+        cell_in3,
+        cameras: results,
+    })
+}
+
+/// A camera's volume from its cells, with the bootstrap over each cell's captures.
+fn summarise(
+    camera: &Camera,
+    decode: DecodeMode,
+    grid: &VolumeGrid,
+    cells: Vec<VolumeCell>,
+    threshold: f64,
+    cell_in3: f64,
+    seed: u64,
+) -> VolumeResult {
+    let recognised = cells.iter().filter(|c| c.recognised).count();
+    let on_edge = |v: f64, axis: &[f64]| {
+        axis.len() > 1 && ((v - axis[0]).abs() < 1e-3 || (v - axis[axis.len() - 1]).abs() < 1e-3)
+    };
+    let touches_grid_edge = cells.iter().any(|c| {
+        c.recognised
+            && (on_edge(c.x_mm, &grid.xs_mm)
+                || on_edge(c.y_mm, &grid.ys_mm)
+                || on_edge(c.distance_in * MM_PER_IN, &grid.distances_mm))
+    });
+    let mut replicates: Vec<f64> = (0..BOOTSTRAP_REPLICATES)
+        .map(|r| {
+            cells
+                .iter()
+                .enumerate()
+                .filter(|(i, c)| {
+                    let n = c.genuine.len();
+                    if n == 0 {
+                        return false;
+                    }
+                    let idx = resample_indices(n, n, seed ^ (*i as u64) << 20, r);
+                    let mean = idx.iter().map(|&k| c.genuine[k]).sum::<f64>() / n as f64;
+                    mean >= threshold && idx.iter().all(|&k| c.impostor_max[k] < threshold)
+                })
+                .count() as f64
+                * cell_in3
+        })
+        .collect();
+    let per_distance = grid
+        .distances_mm
+        .iter()
+        .map(|&d| {
+            cells
+                .iter()
+                .filter(|c| c.recognised && (c.distance_in * MM_PER_IN - d).abs() < 1e-3)
+                .count()
+        })
+        .collect();
+    let volume_in3 = recognised as f64 * cell_in3;
+    VolumeResult {
+        optics: camera.name().to_string(),
+        sensor: format!(
+            "{} × {} px of {} µm",
+            camera.sensor().width_px,
+            camera.sensor().height_px,
+            camera.sensor().pitch_um
+        ),
+        decode,
+        field_volume_in3: cells.iter().filter(|c| c.iris_inside).count() as f64 * cell_in3,
+        cells,
+        volume_in3,
+        volume_cm3: volume_in3 * 2.54f64.powi(3),
+        volume_interval_in3: percentile_interval(&mut replicates, CONFIDENCE),
+        touches_grid_edge,
+        recognised_per_distance: per_distance,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid() -> VolumeGrid {
+        VolumeGrid {
+            xs_mm: vec![-10.0, 0.0, 10.0],
+            ys_mm: vec![0.0],
+            distances_mm: vec![21.5 * MM_PER_IN],
+        }
+    }
+
+    #[test]
+    fn bad_grids_and_unbounded_work_are_refused() {
+        let spec = |g: VolumeGrid| VolumeSpec {
+            grid: g,
+            trials: 2,
+            impostors: 3,
+            sources: 2,
+        };
+        assert!(spec(grid()).validate(4).is_ok());
+        for (g, what) in [
+            (
+                VolumeGrid {
+                    xs_mm: vec![],
+                    ..grid()
+                },
+                "no value",
+            ),
+            (
+                VolumeGrid {
+                    xs_mm: vec![0.0, f64::NAN],
+                    ..grid()
+                },
+                "not finite",
+            ),
+            (
+                VolumeGrid {
+                    ys_mm: vec![0.0, 5.0, 7.0],
+                    ..grid()
+                },
+                "evenly",
+            ),
+            (
+                VolumeGrid {
+                    distances_mm: vec![50.0],
+                    ..grid()
+                },
+                "100 mm",
+            ),
+            (
+                VolumeGrid {
+                    xs_mm: (0..1000).map(|i| i as f64).collect(),
+                    ys_mm: (0..1000).map(|i| i as f64).collect(),
+                    ..grid()
+                },
+                "more than",
+            ),
+        ] {
+            let e = spec(g).validate(4).unwrap_err().to_string();
+            assert!(e.contains(what), "{e}");
+        }
+        let e = VolumeSpec {
+            impostors: 0,
+            ..spec(grid())
+        }
+        .validate(1)
+        .unwrap_err();
+        assert!(e.to_string().contains("impostors"), "{e}");
+    }
+
+    #[test]
+    fn an_iris_is_in_the_frame_while_any_of_it_reaches_the_sensor() {
+        // traditional at 21.5 in: m = 0.1008 (docs/volume.md), the 1/3-in sensor 4.76 mm wide: a half-field of
+        // 23.6 mm. An iris of 6 mm radius reaches the sensor while its centre is within 29.6 mm of the axis in x.
+        let camera = Camera::preset("traditional").unwrap();
+        let d = 21.5 * MM_PER_IN;
+        let m = camera.magnification(d).unwrap();
+        let edge_mm = 0.5 * 1024.0 * 4.65e-3 / m;
+        assert!((edge_mm - 23.6).abs() < 0.1, "{edge_mm}");
+        let seen = |x: f64, y: f64| iris_can_be_in_frame(&camera, d, (x, y), 6.0).unwrap();
+        assert!(seen(0.0, 0.0) && seen(edge_mm + 5.9, 0.0) && seen(-edge_mm - 5.9, 0.0));
+        assert!(!seen(edge_mm + 6.1, 0.0) && !seen(0.0, 0.5 * 768.0 * 4.65e-3 / m + 6.1));
+        // Past a corner, by the distance to it.
+        let (cx, cy) = (edge_mm, 0.5 * 768.0 * 4.65e-3 / m);
+        assert!(seen(cx + 4.0, cy + 4.0) && !seen(cx + 4.3, cy + 4.3));
+    }
+
+    #[test]
+    fn a_cell_stands_for_the_product_of_the_steps() {
+        let g = VolumeGrid {
+            xs_mm: vec![0.0, 25.4, 50.8],
+            ys_mm: vec![0.0, 50.8],
+            distances_mm: vec![500.0, 576.2],
+        };
+        assert!((g.cell_in3() - 1.0 * 2.0 * 3.0).abs() < 1e-9);
+        assert_eq!(g.cells(), 12);
+    }
+
+    #[test]
+    fn the_search_is_for_human_irises_over_the_grid_and_a_too_deep_grid_is_refused() {
+        let pipeline = Pipeline::new(wfiris_iris::IrisConfig::default()).unwrap();
+        let camera = Camera::preset("traditional").unwrap();
+        let (d0, d1) = (18.0 * MM_PER_IN, 28.0 * MM_PER_IN);
+        let cfg = locate_config_for(&camera, &[d0, d1], &pipeline).unwrap();
+        // Radius px = D/2 · m / pitch: the smallest at the far end, the largest at the near end.
+        let px = |d, mm: f64| 0.5 * mm * camera.magnification(d).unwrap() / 4.65e-3;
+        assert!((cfg.iris_radius_px.0 as f64 - px(d1, 0.9 * 10.6)).abs() < 0.01);
+        assert!((cfg.iris_radius_px.1 as f64 - px(d0, 1.1 * 12.8)).abs() < 0.01);
+        // 6–100 in: 16.7 × the magnification's range, × 1.47 for the irises' sizes, past the search's 16:1.
+        let e = locate_config_for(&camera, &[6.0 * MM_PER_IN, 100.0 * MM_PER_IN], &pipeline)
+            .unwrap_err();
+        assert!(e.to_string().contains("too deep"), "{e}");
+    }
+}
