@@ -994,6 +994,67 @@ fn simulate<'py>(
     to_python(py, &SweepReport { cameras: results })
 }
 
+/// The imaging volume (`wfiris volume`): a face over a grid of positions of its enrolled eye — `x_mm`, `y_mm` from
+/// the axis, `distances_in` — through each camera (on `sensor`, a preset name, if given), each frame decoded,
+/// searched for eyes, encoded and scored. Returns the dict `wfiris volume --format json` prints for the same
+/// arguments: per camera `optics`, `volume_in3`, its interval, and every cell. The defaults are the CLI's.
+#[pyfunction]
+#[pyo3(signature = (x_mm = None, y_mm = None, distances_in = None, optics = None, sensor = None, trials = 2, impostors = 5, decode = "bank3", seed = 2005, recognizer = None, design_distances_in = None))]
+#[allow(clippy::too_many_arguments)]
+fn volume<'py>(
+    py: Python<'py>,
+    x_mm: Option<Vec<f64>>,
+    y_mm: Option<Vec<f64>>,
+    distances_in: Option<Vec<f64>>,
+    optics: Option<Vec<String>>,
+    sensor: Option<String>,
+    trials: usize,
+    impostors: usize,
+    decode: &str,
+    seed: u64,
+    recognizer: Option<PyRef<'_, PyRecognizer>>,
+    design_distances_in: Option<Vec<f64>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    use wfiris_experiment::volume::{VolumeGrid, VolumeSpec};
+    let pipeline = recognizer_pipeline(recognizer.as_deref())?;
+    let axis = |v: Option<Vec<f64>>, default: &str| -> PyResult<Vec<f64>> {
+        match v {
+            Some(v) => Ok(v),
+            None => wfiris_optics::range::parse_number_list("axis", default).map_err(optics_error),
+        }
+    };
+    let distances_in = Some(axis(distances_in, "12.5:42.5:3")?);
+    let settings = settings(distances_in, design_distances_in, trials, decode, seed)?;
+    let names = optics.unwrap_or_else(|| {
+        ["traditional", "commercial-f8", "wfc-cubic", "wfc-designed"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    });
+    let mut list = cameras(Some(names), &settings.distances_mm)?;
+    if let Some(name) = sensor {
+        let spec = wfiris_optics::spec::SensorSpec::preset(&name).map_err(optics_error)?;
+        list = list
+            .iter()
+            .map(|c| Camera::from_spec(&c.spec().clone().with_sensor(&spec)).map_err(optics_error))
+            .collect::<PyResult<_>>()?;
+    }
+    let spec = VolumeSpec {
+        grid: VolumeGrid {
+            xs_mm: axis(x_mm, "-45:45:15")?,
+            ys_mm: axis(y_mm, "-30:30:15")?,
+            distances_mm: settings.distances_mm.clone(),
+        },
+        trials,
+        impostors,
+        sources: 6,
+    };
+    let report = py
+        .detach(|| wfiris_experiment::run_volume(&pipeline, &list, &settings, &spec, &|_| {}))
+        .map_err(experiment_error)?;
+    to_python(py, &report)
+}
+
 /// The experiment over a population (`wfiris simulate --population`): `population` is a number of synthetic eyes
 /// or a folder of real eyes (the evaluate layout). Returns the dict `wfiris simulate --population … --format json`
 /// prints: per camera and distance the FNMR at `fmr`, and the range where it stays ≤ `max_fnmr`.
@@ -1576,6 +1637,7 @@ fn _wfiris(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(read_image, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_population, m)?)?;
+    m.add_function(wrap_pyfunction!(volume, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

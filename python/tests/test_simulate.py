@@ -66,3 +66,28 @@ def test_a_population_needs_a_count_or_a_folder(tmp_path):
         wfiris.simulate_population(tmp_path / "missing", distances_in=[21.5], trials=1)
     with pytest.raises(ValueError):
         wfiris.simulate_population(3.5, distances_in=[21.5], trials=1)
+
+
+def test_the_volume_equals_the_cli_and_follows_the_optics(cli):
+    # traditional at 21.5 in on its 1/3-in sensor (a 47 mm field): the eye on the axis is recognised, one 40 mm off
+    # the axis is outside the field, and at 30 in it is past the plain lens's depth of field.
+    args = dict(optics=["traditional"], x_mm=[0, 40], y_mm=[0], distances_in=[21.5, 30], trials=2, impostors=2)
+    got = wfiris.volume(**args)
+    expected = json.loads(cli("volume", "--optics", "traditional", "--x-mm", "0,40", "--y-mm", "0",
+                              "--distances-in", "21.5,30", "--trials", "2", "--impostors", "2", "--format", "json"))
+    assert got == expected
+    cells = {(c["x_mm"], round(c["distance_in"], 3)): c for c in got["cameras"][0]["cells"]}
+    assert cells[(0, 21.5)]["recognised"] and not cells[(0, 30)]["recognised"]
+    assert not cells[(40, 21.5)]["iris_inside"] and not cells[(40, 21.5)]["recognised"]
+    assert got["cameras"][0]["volume_in3"] == pytest.approx(got["cell_in3"])
+
+
+@pytest.mark.parametrize("kwargs", [
+    dict(x_mm=[0, 5, 7]),
+    dict(trials=0),
+    dict(impostors=0),
+    dict(sensor="icx999"),
+])
+def test_bad_volume_arguments_are_value_errors(kwargs):
+    with pytest.raises(ValueError):
+        wfiris.volume(**{**dict(optics=["traditional"], x_mm=[0], y_mm=[0], distances_in=[21.5]), **kwargs})

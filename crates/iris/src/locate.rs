@@ -519,21 +519,7 @@ mod tests {
     #[test]
     fn a_dark_disc_in_a_bright_ring_votes_for_its_centre() {
         // A pupil (r 20) in an iris (r 50) on sclera, at (170.0, 120.0): the strongest candidate is there.
-        let (w, h) = (340, 240);
-        let data = (0..w * h)
-            .map(|i| {
-                let (x, y) = ((i % w) as f32 - 170.0, (i / w) as f32 - 120.0);
-                let d = x.hypot(y);
-                if d < 20.0 {
-                    0.08
-                } else if d < 50.0 {
-                    0.4
-                } else {
-                    0.75
-                }
-            })
-            .collect();
-        let frame = GreyImage::new(w, h, data).unwrap();
+        let frame = disc_eye(0.08);
         let c = candidates(&frame, &LocateConfig::for_iris_radius_px(40.0, 60.0));
         let (x, y, votes) = c[0];
         assert!(
