@@ -27,6 +27,7 @@ from ._wfiris import (  # noqa: F401
     read_image,
     simulate,
     simulate_population,
+    volume,
 )
 
 __all__ = [
@@ -45,6 +46,7 @@ __all__ = [
     "read_image",
     "simulate",
     "simulate_population",
+    "volume",
     "as_dataframe",
 ]
 

@@ -5,13 +5,14 @@
 //! score ≥ the threshold and every impostor score below it. The volume is the recognised cells × the cell's volume.
 //!
 //! The face is person 1 of the seed ([`Face::new`]); its left eye is the synthetic pair's enrolled eye, enrolled as
-//! the sweep enrols it (a best-focus capture of its eye-sized image 0 through `traditional`, [`enroll`]). Impostor
-//! scores are every eye found compared with the enrolments of other people's left eyes (persons 2, 3, …), and the
-//! face's own right eye with the enrolled left one. `bank3` estimates the distance from the strongest eye's iris
-//! diameter in the scout-decoded frame, assuming the nominal 11.71 mm ([`LocatedIris`]): no estimator sees the
-//! truth. Each position's scene is drawn once (its probe image cycling with the position) and blurred once per
-//! camera; its trials are new sensor noise on that frame. The search looks for the human iris sizes over the grid's distances (the device's working range), not
-//! for the frame's true size.
+//! the sweep enrols it (a best-focus capture of its eye-sized image 0 through `traditional`, [`enroll`]). A frame's
+//! genuine score is the best of every eye found against the enrolment (the face's right eye, a different iris, is
+//! among them when it is in the frame, as it would be for a device); its impostor score is the best of every eye
+//! found against the enrolments of other people's left eyes (persons 2, 3, …). `bank3` estimates the distance from
+//! the strongest eye's iris diameter in the scout-decoded frame, assuming the nominal 11.71 mm ([`LocatedIris`]):
+//! no estimator sees the truth. Each position's scene is drawn once (its probe image cycling with the position) and
+//! blurred once per camera; its trials are new sensor noise on that frame. The search looks for the human iris
+//! sizes over the grid's distances (the device's working range), not for the frame's true size.
 //!
 //! The enrolled eye's corneal reflection is drawn by the camera at its true radiance, blurred before the sensor
 //! clips it, and fitted and taken out by the decoder, as in the sweep; the other eye has none (a `Scene` holds one).
@@ -40,8 +41,8 @@ use crate::progress::Progress;
 use crate::rig::{enroll, trial_seed, Rig, RigParts};
 use crate::settings::Settings;
 
-/// The face scene's sampling in the object plane, px/mm: finer than any preset sensor's at ≥ 12 in (the 1/3-in
-/// sensor's is 21.7 px/mm at 21.5 in, 32 px/mm at 14 in — there the scene is drawn at the sensor's sampling × 1.25).
+/// The face scene's sampling in the object plane, px/mm, or 1.25 × the sensor's sampling at the eye where that is
+/// finer (the 1/3-in sensor samples 21.7 px/mm at 21.5 in and 32 px/mm at 14 in).
 pub const SCENE_PX_PER_MM: f64 = 26.0;
 /// The human limbus diameters the search looks for, mm: below the 1st and above the 99th percentile of adults
 /// (11.71 ± 0.42 mm, Rüfer et al. 2005), with a 10 % margin for blur on each side.
