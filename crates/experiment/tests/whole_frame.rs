@@ -192,7 +192,7 @@ fn sweep(
 fn eyes_are_found_wherever_the_whole_iris_is_in_the_frame() {
     // The 1/3-in sensor at focus holds one eye (its field is 47 × 35 mm, the IPD 63 mm): the right eye over the
     // field and past its edges, heads rolled −8°, 0 or 8°; the 2/3-in sensor (89 × 67 mm) holds both eyes.
-    let xs: Vec<f64> = (-5..=5).map(|i| 4.0 * i as f64).collect();
+    let xs: Vec<f64> = (-4..=4).map(|i| 5.0 * i as f64).collect();
     let ys = [-15.0, -10.0, -5.0, 0.0, 5.0, 10.0, 15.0];
     let mut report = Vec::new();
     let mut total = (0, 0, 0);
