@@ -272,3 +272,50 @@ fn a_frame_without_an_eye_has_no_eye() {
     );
     assert!(locate_eyes(&dark, &cfg).unwrap().is_empty());
 }
+
+#[test]
+fn the_distance_read_off_a_whole_frame_is_the_iris_diameters() {
+    // bank3's estimate on a face frame (decode::LocatedIris): the strongest eye's limbus diameter, inverted for an
+    // assumed 11.71 mm. For an eye whose iris is D mm the estimate is d · 11.71 / D (the magnification scales both),
+    // so the error it makes is the eye's, not the search's.
+    use wfiris_decode::{DistanceEstimator, LocatedIris};
+    let camera = camera_on("traditional", "icx204");
+    let face = Face::new(2005, 4);
+    for distance_in in [21.5, 22.5] {
+        let d = distance_in * MM_PER_IN;
+        // The search of a device working over 18–28 in, not of this frame's distance.
+        let cfg = LocateConfig::for_iris_radius_px(
+            iris_radius_px(&camera, 28.0 * MM_PER_IN).0,
+            iris_radius_px(&camera, 18.0 * MM_PER_IN).1,
+        );
+        let pose = HeadPose {
+            x_mm: 0.5 * face.ipd_mm,
+            ..HeadPose::default()
+        };
+        let shot = shoot(&camera, d, &face, &pose, false, 11);
+        let estimate = LocatedIris::new(&camera, cfg.clone(), 11.71)
+            .estimate_mm(&shot.frame)
+            .expect("an eye in the frame");
+        // The eye's true iris diameter, from the limbus the scene drew (frame px → mm at the eye).
+        let (limbus, inside) = shot.eyes[0];
+        assert!(inside);
+        let m = camera.magnification(d).unwrap();
+        let true_d_mm = 2.0 * limbus.r as f64 * camera.sensor().pitch_um * 1e-3 / m;
+        let expected = d * 11.71 / true_d_mm;
+        assert!(
+            (estimate / expected - 1.0).abs() < 0.03,
+            "{distance_in} in: estimated {:.1} in, expected {:.1} in (iris {true_d_mm:.2} mm)",
+            estimate / MM_PER_IN,
+            expected / MM_PER_IN
+        );
+        // A frame with no eye tells no distance.
+        let wall = Detector::default().for_camera(&camera).expose(
+            &GreyImage::filled(1024, 768, 0.5),
+            &Exposure::of(&camera, d),
+            5,
+        );
+        assert!(LocatedIris::new(&camera, cfg, 11.71)
+            .estimate_mm(&wall)
+            .is_none());
+    }
+}
