@@ -1015,7 +1015,10 @@ fn volume<'py>(
     recognizer: Option<PyRef<'_, PyRecognizer>>,
     design_distances_in: Option<Vec<f64>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    use wfiris_experiment::volume::{VolumeGrid, VolumeSpec};
+    use wfiris_experiment::volume::{
+        VolumeGrid, VolumeSpec, DEFAULT_DISTANCES_IN, DEFAULT_OPTICS, DEFAULT_SOURCES,
+        DEFAULT_X_MM, DEFAULT_Y_MM,
+    };
     let pipeline = recognizer_pipeline(recognizer.as_deref())?;
     let axis = |v: Option<Vec<f64>>, default: &str| -> PyResult<Vec<f64>> {
         match v {
@@ -1023,31 +1026,25 @@ fn volume<'py>(
             None => wfiris_optics::range::parse_number_list("axis", default).map_err(optics_error),
         }
     };
-    let distances_in = Some(axis(distances_in, "12.5:42.5:3")?);
+    let distances_in = Some(axis(distances_in, DEFAULT_DISTANCES_IN)?);
     let settings = settings(distances_in, design_distances_in, trials, decode, seed)?;
-    let names = optics.unwrap_or_else(|| {
-        ["traditional", "commercial-f8", "wfc-cubic", "wfc-designed"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
-    });
+    let names = optics.unwrap_or_else(|| DEFAULT_OPTICS.split(',').map(str::to_string).collect());
     let mut list = cameras(Some(names), &settings.distances_mm)?;
     if let Some(name) = sensor {
-        let spec = wfiris_optics::spec::SensorSpec::preset(&name).map_err(optics_error)?;
         list = list
             .iter()
-            .map(|c| Camera::from_spec(&c.spec().clone().with_sensor(&spec)).map_err(optics_error))
+            .map(|c| c.on_sensor_preset(&name).map_err(optics_error))
             .collect::<PyResult<_>>()?;
     }
     let spec = VolumeSpec {
         grid: VolumeGrid {
-            xs_mm: axis(x_mm, "-45:45:15")?,
-            ys_mm: axis(y_mm, "-30:30:15")?,
+            xs_mm: axis(x_mm, DEFAULT_X_MM)?,
+            ys_mm: axis(y_mm, DEFAULT_Y_MM)?,
             distances_mm: settings.distances_mm.clone(),
         },
         trials,
         impostors,
-        sources: 6,
+        sources: DEFAULT_SOURCES,
     };
     let report = py
         .detach(|| wfiris_experiment::run_volume(&pipeline, &list, &settings, &spec, &|_| {}))

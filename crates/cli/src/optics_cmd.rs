@@ -228,10 +228,7 @@ pub fn run(command: OpticsCommand) -> CliResult {
 pub(crate) fn camera_on(optics: &str, sensor: Option<&str>) -> CliResult<Camera> {
     let camera = Camera::resolve(optics)?;
     Ok(match sensor {
-        Some(name) => {
-            let sensor = wfiris_optics::spec::SensorSpec::preset(name)?;
-            Camera::from_spec(&camera.spec().clone().with_sensor(&sensor))?
-        }
+        Some(name) => camera.on_sensor_preset(name)?,
         None => camera,
     })
 }

@@ -4,7 +4,10 @@ use std::fmt::Write as _;
 
 use clap::Args;
 use wfiris_decode::DecodeMode;
-use wfiris_experiment::volume::{VolumeGrid, VolumeReport, VolumeSpec};
+use wfiris_experiment::volume::{
+    VolumeGrid, VolumeReport, VolumeSpec, DEFAULT_DISTANCES_IN, DEFAULT_OPTICS, DEFAULT_SOURCES,
+    DEFAULT_X_MM, DEFAULT_Y_MM,
+};
 use wfiris_experiment::{run_volume, Settings};
 use wfiris_optics::range::parse_number_list;
 use wfiris_optics::units::MM_PER_IN;
@@ -18,10 +21,7 @@ use crate::simulate_cmd::as_option;
 #[derive(Args)]
 pub struct VolumeArgs {
     /// Cameras: preset names or camera files, comma-separated.
-    #[arg(
-        long,
-        default_value = "traditional,commercial-f8,wfc-cubic,wfc-designed"
-    )]
+    #[arg(long, default_value = DEFAULT_OPTICS)]
     optics: String,
     /// Put every camera on this sensor preset (icx204: the paper's 1/3-in; icx285: 2/3-in); default the camera's.
     #[arg(long)]
@@ -29,15 +29,15 @@ pub struct VolumeArgs {
     /// The enrolled eye's horizontal positions in the object plane, mm from the axis (list or START:STOP:STEP). The
     /// default grid reaches past the 1/3-in sensor's field and past every preset's depth of field, and runs in
     /// minutes (docs/benchmarks.md); refine it for a finer volume.
-    #[arg(long = "x-mm", default_value = "-45:45:15", allow_hyphen_values = true)]
+    #[arg(long = "x-mm", default_value = DEFAULT_X_MM, allow_hyphen_values = true)]
     x_mm: String,
     /// Its vertical positions, mm from the axis (down is positive).
-    #[arg(long = "y-mm", default_value = "-30:30:15", allow_hyphen_values = true)]
+    #[arg(long = "y-mm", default_value = DEFAULT_Y_MM, allow_hyphen_values = true)]
     y_mm: String,
     /// Object distances, inches: past every camera's depth of field on both sides by default.
     #[arg(
         long = "distances-in",
-        default_value = "12.5:42.5:3",
+        default_value = DEFAULT_DISTANCES_IN,
         allow_hyphen_values = true
     )]
     distances: String,
@@ -102,7 +102,7 @@ pub fn run(args: VolumeArgs) -> CliResult {
         grid,
         trials: args.trials,
         impostors: args.impostors,
-        sources: 6,
+        sources: DEFAULT_SOURCES,
     };
     spec.validate(cameras.len()).map_err(as_option)?;
     let bar = bar();
@@ -172,14 +172,6 @@ fn table(r: &VolumeReport) -> String {
         let iv = c
             .volume_interval_in3
             .map_or("—".to_string(), |i| format!("[{:.1}–{:.1}]", i.lo, i.hi));
-        let no_eye: usize = c
-            .cells
-            .iter()
-            .filter(|x| x.iris_inside)
-            .map(|x| x.no_eye)
-            .sum();
-        let inside = c.cells.iter().filter(|x| x.iris_inside).count() * r.trials;
-        let wrong: usize = c.cells.iter().map(|x| x.wrong_filter).sum();
         let _ = writeln!(
             out,
             "{:<16} {:>10.2} {:>18} {:>10.1} {:>10.2} in³ {:>8} {:>7}{}",
@@ -188,8 +180,8 @@ fn table(r: &VolumeReport) -> String {
             iv,
             c.volume_cm3,
             c.field_volume_in3,
-            format!("{no_eye}/{inside}"),
-            wrong,
+            format!("{}/{}", c.no_eye_iris_inside, c.frames_iris_inside),
+            c.wrong_filter,
             if c.touches_grid_edge {
                 "  (reaches the grid's edge: a lower bound)"
             } else {

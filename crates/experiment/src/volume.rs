@@ -47,6 +47,16 @@ pub const SCENE_PX_PER_MM: f64 = 26.0;
 /// The human limbus diameters the search looks for, mm: below the 1st and above the 99th percentile of adults
 /// (11.71 ± 0.42 mm, Rüfer et al. 2005), with a 10 % margin for blur on each side.
 pub const SEARCH_IRIS_DIAMETER_MM: (f64, f64) = (0.9 * 10.6, 1.1 * 12.8);
+/// The default grid (`wfiris volume`, Python `wfiris.volume`), as START:STOP:STEP: the enrolled eye's x and y, mm,
+/// and the distances, in. It reaches past the 1/3-in sensor's field and past every preset's depth of field, and runs
+/// in ≈ 9 min on 2 cores (docs/benchmarks.md).
+pub const DEFAULT_X_MM: &str = "-45:45:15";
+pub const DEFAULT_Y_MM: &str = "-30:30:15";
+pub const DEFAULT_DISTANCES_IN: &str = "12.5:42.5:3";
+/// The cameras compared by default: the four presets.
+pub const DEFAULT_OPTICS: &str = "traditional,commercial-f8,wfc-cubic,wfc-designed";
+/// Probe images per eye the default run cycles through.
+pub const DEFAULT_SOURCES: u32 = 6;
 /// Most frames a volume run may capture (cameras × cells × trials).
 pub const MAX_VOLUME_FRAMES: usize = 200_000;
 /// Most impostor identities.
@@ -215,6 +225,12 @@ pub struct VolumeResult {
     pub touches_grid_edge: bool,
     /// Recognised cells per distance, in the grid's order.
     pub recognised_per_distance: Vec<usize>,
+    /// Frames in which the whole enrolled iris lay in the frame, and of them those where no eye was found
+    /// (failure to acquire).
+    pub frames_iris_inside: usize,
+    pub no_eye_iris_inside: usize,
+    /// Frames for which `bank3` chose another range's filter than the true distance's.
+    pub wrong_filter: usize,
 }
 
 /// Every camera's result over one grid.
@@ -639,7 +655,16 @@ fn summarise(
         })
         .collect();
     let volume_in3 = recognised as f64 * cell_in3;
+    let inside = || cells.iter().filter(|c| c.iris_inside);
+    let (frames_iris_inside, no_eye_iris_inside) = (
+        inside().map(|c| c.genuine.len()).sum(),
+        inside().map(|c| c.no_eye).sum(),
+    );
+    let wrong_filter = cells.iter().map(|c| c.wrong_filter).sum();
     VolumeResult {
+        frames_iris_inside,
+        no_eye_iris_inside,
+        wrong_filter,
         optics: camera.name().to_string(),
         sensor: format!(
             "{} × {} px of {} µm",

@@ -8,7 +8,6 @@ use rayon::prelude::*;
 use wfiris_capture::{blur, capture_engine, Detector, Exposure, Scene};
 use wfiris_image::{Circle, GreyImage};
 use wfiris_iris::locate::{locate_eyes, LocateConfig};
-use wfiris_optics::spec::SensorSpec;
 use wfiris_optics::{units::MM_PER_IN, Camera};
 use wfiris_synth::periocular::{render_face, Face, FaceFrame, HeadPose};
 use wfiris_synth::SceneConfig;
@@ -23,9 +22,10 @@ struct Shot {
 }
 
 fn camera_on(optics: &str, sensor: &str) -> Camera {
-    let camera = Camera::preset(optics).unwrap();
-    let sensor = SensorSpec::preset(sensor).unwrap();
-    Camera::from_spec(&camera.spec().clone().with_sensor(&sensor)).unwrap()
+    Camera::preset(optics)
+        .unwrap()
+        .on_sensor_preset(sensor)
+        .unwrap()
 }
 
 /// The human irises' limbus radii in a frame of `camera` at `distance_mm`, px, with a 10 % margin for the blur.

@@ -242,6 +242,12 @@ impl Camera {
         &self.spec.name
     }
 
+    /// This camera with its sensor replaced by the preset `name` (`SensorSpec::preset`: `icx204`, `icx285`).
+    pub fn on_sensor_preset(&self, name: &str) -> Result<Camera> {
+        let sensor = crate::spec::SensorSpec::preset(name)?;
+        Camera::from_spec(&self.spec().clone().with_sensor(&sensor))
+    }
+
     /// The file this camera came from, normalised.
     pub fn spec(&self) -> &CameraSpec {
         &self.spec
