@@ -368,6 +368,26 @@ fn smoothstep(edge: f64, x: f64, width: f64) -> f64 {
 
 /// Renders capture number `image` of `eye`.
 pub fn render(eye: &EyeIdentity, image: u32, scene: &SceneConfig) -> (GreyImage, GroundTruth) {
+    render_window(eye, image, scene, None)
+}
+
+/// A window of an eye image, px relative to the limbus centre: `x` from `dx.0` to `dx.1`, `y` from `dy.0` to
+/// `dy.1` (either may be empty).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EyeWindow {
+    pub dx: (f64, f64),
+    pub dy: (f64, f64),
+}
+
+/// [`render`], drawing only the pixels inside `window` (all of them for `None`): the others are 0. The pixels
+/// drawn and the geometry are those [`render`] gives (each pixel's noise is drawn from the same stream whether or
+/// not it is drawn), so a caller that needs only part of the eye pays only for that part.
+pub fn render_window(
+    eye: &EyeIdentity,
+    image: u32,
+    scene: &SceneConfig,
+    window: Option<EyeWindow>,
+) -> (GreyImage, GroundTruth) {
     let mut rng = rng_for(scene.seed, eye.person, eye.side, 1 + image as u64);
     let (w, h) = (scene.width, scene.height);
     let s = scene.px_per_mm;
@@ -440,10 +460,20 @@ pub fn render(eye: &EyeIdentity, image: u32, scene: &SceneConfig) -> (GreyImage,
         (m * psi.cos() / w as f64, m * psi.sin() / w as f64)
     };
 
+    let inside = |x: f64, y: f64| {
+        window.is_none_or(|win| {
+            (win.dx.0..=win.dx.1).contains(&(x - cx)) && (win.dy.0..=win.dy.1).contains(&(y - cy))
+        })
+    };
     let mut data = vec![0.0f32; w * h];
     for y in 0..h {
         for x in 0..w {
             let (ix, iy) = (x as f64, y as f64);
+            if !inside(ix, iy) {
+                // Keep the noise stream of the pixels that are drawn.
+                let _: f64 = noise.sample(&mut rng);
+                continue;
+            }
             // The point on the eye's disc this pixel sees (undoing the foreshortening about the limbus centre).
             let (gx, gy) = (ix - cx, iy - cy);
             let along = (gx * gaze_c + gy * gaze_s) / foreshortening;

@@ -3,7 +3,7 @@
 //! A [`Face`] is a person: both [`EyeIdentity`]s and an interpupillary distance drawn from the adult distribution
 //! ([`HUMAN_IPD_MM`]). [`render_face`] draws one capture of it at a [`HeadPose`] (where the point between the eyes
 //! sits in the object plane, and the head's roll) into a [`FaceFrame`] of any size and scale, and returns each eye's
-//! [`GroundTruth`] in the frame's pixels. Each eye is [`render`]ed as the eye-sized images are (its texture,
+//! [`GroundTruth`] in the frame's pixels. Each eye is [`render`](crate::render)ed as the eye-sized images are (its texture,
 //! variation, lids, lashes) and set into the skin through a soft-edged opening; the brows (dark strands) and the
 //! nostrils (dark round blobs) are there to be mistaken for eyes. The subject faces the camera, so the right eye is
 //! on the frame's left.
@@ -24,7 +24,7 @@
 //! assert!(img.sample(r.truth.pupil.x, r.truth.pupil.y).unwrap() < 0.2);
 //! ```
 
-use crate::{render, rng_for, EyeIdentity, GroundTruth, SceneConfig, Side};
+use crate::{render_window, rng_for, EyeIdentity, EyeWindow, GroundTruth, SceneConfig, Side};
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;
@@ -198,18 +198,68 @@ pub fn render_face(
         ..scene.clone()
     };
     let half_ipd = 0.5 * face.ipd_mm;
+    // The frame's extent in head mm (the box round its corners, which the roll turns).
+    let corners = [
+        (0.0, 0.0),
+        (w as f64, 0.0),
+        (0.0, h as f64),
+        (w as f64, h as f64),
+    ]
+    .map(|(x, y)| to_head(x, y));
+    let span = |pick: fn(&(f64, f64)) -> f64| {
+        corners
+            .iter()
+            .map(pick)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            })
+    };
+    let (frame_u, frame_v) = (span(|c| c.0), span(|c| c.1));
+    // Each eye is drawn only where its opening (alpha > 0 within 1 + feather of the ellipse) meets the frame, with
+    // two pixels for the bilinear sampling.
+    let reach = 1.0 + OPENING_FEATHER_MM / OPENING_HALF_MM.1;
+    let window_for = |u_mm: f64| {
+        let side = |(lo, hi): (f64, f64), centre: f64, half: f64| {
+            (
+                (lo - centre).max(-half * reach) * s - 2.0,
+                (hi - centre).min(half * reach) * s + 2.0,
+            )
+        };
+        EyeWindow {
+            dx: side(frame_u, u_mm, OPENING_HALF_MM.0),
+            dy: side(frame_v, 0.0, OPENING_HALF_MM.1),
+        }
+    };
     let eyes: Vec<(f64, GreyImage, GroundTruth)> =
         [(&face.right, -half_ipd), (&face.left, half_ipd)]
             .into_iter()
             .map(|(eye, u_mm)| {
-                let (img, truth) = render(eye, image, &eye_scene);
+                let (img, truth) = render_window(eye, image, &eye_scene, Some(window_for(u_mm)));
                 (u_mm, img, truth)
             })
             .collect();
 
     let noise = Normal::new(0.0, scene.noise_sigma.max(1e-9)).expect("finite sigma");
+    // The shading's phase k·(u, v) + φ is linear in the frame's x and y: a·x + b·y + c. Its sine is
+    // sin(a·x)·cos(b·y + c) + cos(a·x)·sin(b·y + c), from one table per column and one per row.
+    let linear: Vec<(f64, f64, f64)> = waves
+        .iter()
+        .map(|&(kx, ky, ph, _)| {
+            let (o, ex, ey) = (to_head(0.0, 0.0), to_head(1.0, 0.0), to_head(0.0, 1.0));
+            let at = |p: (f64, f64)| kx * p.0 + ky * p.1;
+            (at(ex) - at(o), at(ey) - at(o), at(o) + ph)
+        })
+        .collect();
+    let columns: Vec<Vec<(f64, f64)>> = linear
+        .iter()
+        .map(|&(a, _, _)| (0..w).map(|x| (a * x as f64).sin_cos()).collect())
+        .collect();
     let mut data = vec![0.0f32; w * h];
     for y in 0..h {
+        let rows: Vec<(f64, f64)> = linear
+            .iter()
+            .map(|&(_, b, c)| (b * y as f64 + c).sin_cos())
+            .collect();
         for x in 0..w {
             let (u, v) = to_head(x as f64, y as f64);
             // The face's outline.
@@ -218,7 +268,12 @@ pub fn render_face(
             let on_face = 1.0 - ((face_edge - 1.0) * 20.0 + 0.5).clamp(0.0, 1.0);
             let shade: f64 = waves
                 .iter()
-                .map(|&(kx, ky, ph, a)| a * (kx * u + ky * v + ph).sin())
+                .zip(&columns)
+                .zip(&rows)
+                .map(|((&(.., a), col), &(sin_y, cos_y))| {
+                    let (sin_c, cos_c) = col[x];
+                    a * (sin_c * cos_y + cos_c * sin_y)
+                })
                 .sum();
             let mut val = skin * (1.0 + shade);
             for side in [-1.0, 1.0] {
@@ -389,5 +444,94 @@ mod tests {
         };
         let (_, truth) = render_face(&face, 1, &pose, &frame, &SceneConfig::default());
         assert!(truth.eyes[0].iris_inside && !truth.eyes[1].iris_inside);
+    }
+
+    #[test]
+    fn a_window_draws_the_pixels_the_whole_render_draws() {
+        let eye = EyeIdentity::new(2005, 6, Side::Left);
+        let scene = SceneConfig::default();
+        let (whole, truth) = crate::render(&eye, 2, &scene);
+        let window = EyeWindow {
+            dx: (-40.0, 25.0),
+            dy: (-10.0, 60.0),
+        };
+        let (part, part_truth) = render_window(&eye, 2, &scene, Some(window));
+        assert_eq!(part_truth.limbus, truth.limbus);
+        let (cx, cy) = (truth.limbus.x as f64, truth.limbus.y as f64);
+        let mut drawn = 0;
+        for y in 0..whole.height() {
+            for x in 0..whole.width() {
+                let (dx, dy) = (x as f64 - cx, y as f64 - cy);
+                let (a, b) = (
+                    whole.data()[y * whole.width() + x],
+                    part.data()[y * part.width() + x],
+                );
+                if (-40.0..=25.0).contains(&dx) && (-10.0..=60.0).contains(&dy) {
+                    // The same value, noise included.
+                    assert_eq!(a, b, "({x}, {y})");
+                    drawn += 1;
+                } else {
+                    assert_eq!(b, 0.0, "({x}, {y})");
+                }
+            }
+        }
+        assert!(drawn > 60 * 60, "{drawn}");
+    }
+
+    #[test]
+    fn a_frame_is_the_same_face_whichever_part_of_it_is_drawn() {
+        // The right half of a frame, drawn as a frame of its own (the head moved by half the frame), is that half:
+        // each eye is drawn only where its opening meets the frame, and the skin's shading is the same.
+        let face = Face::new(2005, 8);
+        let quiet = SceneConfig {
+            noise_sigma: 0.0,
+            ..SceneConfig::default()
+        };
+        let (s, w, h) = (7.0, 1000, 400);
+        let pose = HeadPose {
+            x_mm: 4.0,
+            y_mm: 3.0,
+            roll_deg: 6.0,
+        };
+        let whole = render_face(
+            &face,
+            1,
+            &pose,
+            &FaceFrame {
+                width: w,
+                height: h,
+                px_per_mm: s,
+            },
+            &quiet,
+        )
+        .0;
+        let half = w / 2;
+        let right = HeadPose {
+            // mid' = half/2 + x'·s must be mid − half = w/2 + x·s − half.
+            x_mm: (0.5 * w as f64 + pose.x_mm * s - half as f64 - 0.5 * half as f64) / s,
+            ..pose
+        };
+        let (part, truth) = render_face(
+            &face,
+            1,
+            &right,
+            &FaceFrame {
+                width: half,
+                height: h,
+                px_per_mm: s,
+            },
+            &quiet,
+        );
+        // The left eye (the frame's right) is in the half, the right eye is not.
+        assert!(truth.eyes[1].iris_inside && !truth.eyes[0].iris_inside);
+        let mut worst = 0.0f32;
+        for y in 0..h {
+            for x in 0..half {
+                let d = (whole.data()[y * w + half + x] - part.data()[y * half + x]).abs();
+                worst = worst.max(d);
+            }
+        }
+        // Equal up to a rounding to the 8-bit level (the sines are summed in another order).
+        assert!(worst <= 1.0 / 255.0 + 1e-6, "{worst}");
     }
 }
