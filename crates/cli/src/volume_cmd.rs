@@ -1,6 +1,7 @@
 //! `wfiris volume`: where in (x, y, z) a person is recognised by each camera (issue 15), from whole face frames.
 
 use std::fmt::Write as _;
+use std::path::PathBuf;
 
 use clap::Args;
 use wfiris_decode::DecodeMode;
@@ -15,7 +16,7 @@ use wfiris_optics::units::MM_PER_IN;
 use crate::error::{CliError, CliResult};
 use crate::iris_cmd::RecognitionArgs;
 use crate::optics_cmd::{camera_on, distances_mm};
-use crate::output::{bar, print, show, to_json, Format};
+use crate::output::{bar, check_writable_dir, print, show, to_json, Format};
 use crate::simulate_cmd::as_option;
 
 #[derive(Args)]
@@ -61,6 +62,10 @@ pub struct VolumeArgs {
     seed: u64,
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
+    /// Also write the figures (each camera's slices of the grid, the recognised cross-section against distance)
+    /// and `volume.html` into this folder.
+    #[arg(long)]
+    report: Option<PathBuf>,
     #[command(flatten)]
     recognition: RecognitionArgs,
 }
@@ -105,10 +110,17 @@ pub fn run(args: VolumeArgs) -> CliResult {
         sources: DEFAULT_SOURCES,
     };
     spec.validate(cameras.len()).map_err(as_option)?;
+    if let Some(dir) = &args.report {
+        check_writable_dir(dir)?;
+    }
     let bar = bar();
     let progress = |p: wfiris_experiment::Progress| show(&bar, p.stage, p.done, p.total);
     let report = run_volume(&pipeline, &cameras, &settings, &spec, &progress).map_err(as_option)?;
     bar.finish_and_clear();
+    if let Some(dir) = &args.report {
+        let page = wfiris_report::volume::write_volume_report(dir, &report)?;
+        eprintln!("wrote {}", page.display());
+    }
     match args.format {
         Format::Json => print(&to_json(&report)),
         Format::Csv => print(&csv(&report)),

@@ -9,8 +9,11 @@ use common::{assert_bad_input, wfiris};
 fn the_plain_lens_recognises_the_eye_in_focus_and_in_the_field_only() {
     // traditional on its 1/3-in sensor: at 21.5 in the field is 47 × 36 mm, so an eye 40 mm off the axis is
     // outside it; at 30 in the defocus is past the plain lens's ≈ 3 in depth of field (docs/simulation.md).
+    let report = std::env::temp_dir().join(format!("wfiris-volume-cli-{}", std::process::id()));
     let out = wfiris(&[
         "volume",
+        "--report",
+        report.to_str().unwrap(),
         "--optics",
         "traditional",
         "--x-mm",
@@ -77,6 +80,14 @@ fn the_plain_lens_recognises_the_eye_in_focus_and_in_the_field_only() {
     );
     assert!((cam["field_volume_in3"].as_f64().unwrap() - 2.0 * cell_in3).abs() < 1e-9);
     assert!((cam["volume_cm3"].as_f64().unwrap() - cell_in3 * 16.387064).abs() < 1e-6);
+    // The report: the page with the camera's table row and its one slice (one height), and the depth chart.
+    let html = std::fs::read_to_string(report.join("volume.html")).unwrap();
+    assert!(html.contains("<td>traditional</td>"), "{html}");
+    for f in ["volume-camera0-y0.png", "volume-depth.png"] {
+        assert!(report.join(f).is_file(), "{f}");
+        assert!(html.contains(f), "{f}");
+    }
+    std::fs::remove_dir_all(&report).ok();
 }
 
 #[test]
@@ -92,6 +103,8 @@ fn bad_grids_are_one_line_and_exit_2() {
         (&["volume", "--trials", "0"][..], "--trials"),
         (&["volume", "--impostors", "0"][..], "--impostors"),
         (&["volume", "--decode", "magic"][..], "--decode"),
+        // A report folder that is a file is refused before any work.
+        (&["volume", "--report", "Cargo.toml"][..], "not a folder"),
     ] {
         assert_bad_input(&wfiris(args), needle);
     }

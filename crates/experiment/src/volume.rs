@@ -408,7 +408,7 @@ pub fn run_volume(
         vec![Vec::with_capacity(grid.cells()); cameras.len()];
     for &d in &grid.distances_mm {
         let ats = rigs
-            .iter()
+            .par_iter()
             .map(|(rig, _)| rig.at(d))
             .collect::<Result<Vec<_>, _>>()?;
         let positions: Vec<(f64, f64)> = grid

@@ -109,6 +109,10 @@ pub struct HeatMap {
     pub x_range: (f64, f64),
     pub y_range: (f64, f64),
     pub value_label: String,
+    /// The values the colour bar spans; the data's own range when `None` (values outside are clamped).
+    pub value_range: Option<(f64, f64)>,
+    /// Points marked with a ring (in the axes' units), e.g. the cells that pass a test.
+    pub marks: Vec<(f64, f64)>,
     pub size_px: Option<(u32, u32)>,
 }
 
@@ -386,8 +390,11 @@ impl Draw for HeatMap {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, path: &Path) -> Result<()> {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| draw_err(path, e);
         root.fill(&WHITE).map_err(err)?;
-        let (lo, hi) = finite_range(self.values.iter().cloned())
-            .ok_or_else(|| FigureError::Empty(self.title.clone()))?;
+        let (lo, hi) = match self.value_range {
+            Some((lo, hi)) if lo.is_finite() && hi.is_finite() && hi > lo => (lo, hi),
+            _ => finite_range(self.values.iter().cloned())
+                .ok_or_else(|| FigureError::Empty(self.title.clone()))?,
+        };
         let (main, bar) = root.split_horizontally(root.dim_in_pixel().0.saturating_sub(130));
         let mut chart = ChartBuilder::on(&main)
             .caption(&self.title, ("sans-serif", 22))
@@ -422,10 +429,26 @@ impl Draw for HeatMap {
                     let y0 = self.y_range.0 + dy * j as f64;
                     Some(Rectangle::new(
                         [(x0, y0), (x0 + dx, y0 + dy)],
-                        colormap((v - lo) / span).filled(),
+                        colormap(((v - lo) / span).clamp(0.0, 1.0)).filled(),
                     ))
                 })
             }))
+            .map_err(err)?;
+        let ring =
+            (main.dim_in_pixel().0 as f64 / self.width.max(1) as f64 / 5.0).clamp(3.0, 12.0) as i32;
+        chart
+            .draw_series(
+                self.marks
+                    .iter()
+                    .map(|&p| Circle::new(p, ring, WHITE.stroke_width(3))),
+            )
+            .map_err(err)?;
+        chart
+            .draw_series(
+                self.marks
+                    .iter()
+                    .map(|&p| Circle::new(p, ring, BLACK.stroke_width(1))),
+            )
             .map_err(err)?;
         let mut bar_chart = ChartBuilder::on(&bar)
             .margin_top(50)
@@ -539,10 +562,25 @@ mod tests {
             x_range: (-1.0, 1.0),
             y_range: (-1.0, 1.0),
             value_label: "v".into(),
+            value_range: None,
+            marks: Vec::new(),
             size_px: None,
         };
         map.render(&dir.join("m.svg")).unwrap();
         map.render(&dir.join("m.png")).unwrap();
+        // A fixed colour range (values outside it clamped) and marked cells.
+        let marked = HeatMap {
+            value_range: Some((0.0, 50.0)),
+            marks: vec![(0.1, 0.1), (-0.5, 0.5)],
+            ..map.clone()
+        };
+        marked.render(&dir.join("marked.svg")).unwrap();
+        let svg = std::fs::read_to_string(dir.join("marked.svg")).unwrap();
+        assert_eq!(
+            svg.matches("<circle").count(),
+            4,
+            "two rings, each drawn twice"
+        );
         std::fs::remove_dir_all(&dir).ok();
     }
 

@@ -196,6 +196,8 @@ pub fn mask_map(camera: &Camera) -> Result<HeatMap> {
         x_range: (-r_mm, r_mm),
         y_range: (-r_mm, r_mm),
         value_label: "sag (um)".into(),
+        value_range: None,
+        marks: Vec::new(),
         size_px: None,
     })
 }

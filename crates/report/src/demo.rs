@@ -5,8 +5,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 use wfiris_decode::DecodeMode;
+use wfiris_experiment::volume::{VolumeGrid, VolumeSpec, DEFAULT_SOURCES};
 use wfiris_experiment::{
-    run_synthetic, synthetic_eye, synthetic_scene, CameraResult, Progress, Rig, Settings,
+    run_synthetic, run_volume, synthetic_eye, synthetic_scene, CameraResult, Progress, Rig,
+    Settings,
 };
 use wfiris_iris::{IrisConfig, Pipeline};
 use wfiris_optics::spec::PRESETS;
@@ -19,6 +21,7 @@ use crate::charts::{
 };
 use crate::error::{ReportError, Result};
 use crate::templates::{render, STYLE};
+use crate::volume::volume_slice;
 
 /// Frequency the optics table quotes, cycles/mm at the sensor.
 pub const TABLE_FREQ_LPMM: f64 = 20.0;
@@ -26,6 +29,12 @@ pub const TABLE_FREQ_LPMM: f64 = 20.0;
 const PICTURE_DISTANCES_IN: [f64; 3] = [18.0, 21.5, 28.0];
 /// Highest frequency of the through-focus figures, cycles/mm.
 const FIGURE_MAX_LPMM: f64 = 120.0;
+/// The demo's slice of the imaging volume: the enrolled eye at y = 0, on the axis and 20 mm to either side (the
+/// whole iris leaves the 1/3-in frame past ±17.7 mm at 21.5 in), at 15 to 30 in by 5 (past the plain lens's depth
+/// of field on both sides), one capture each and 3 impostor enrolments: 12 positions, ≈ 1 s each on 2 cores, which
+/// is what the demo's minute leaves. `wfiris volume` runs the whole grid.
+pub const DEMO_VOLUME_X_MM: [f64; 3] = [-20.0, 0.0, 20.0];
+pub const DEMO_VOLUME_DISTANCES_IN: [f64; 4] = [15.0, 20.0, 25.0, 30.0];
 
 #[derive(Serialize)]
 struct OpticsRow {
@@ -47,8 +56,20 @@ struct Captures {
 }
 
 #[derive(Serialize)]
+struct VolumeRow {
+    optics: String,
+    slice: String,
+    recognised: usize,
+    captured: usize,
+    area_in2: f64,
+}
+
+#[derive(Serialize)]
 struct Page<'a> {
     style: &'a str,
+    volume: Vec<VolumeRow>,
+    volume_x_mm: [f64; 3],
+    volume_distances_in: [f64; 4],
     trials: usize,
     results: &'a [CameraResult],
     captures: Vec<Captures>,
@@ -167,10 +188,40 @@ pub fn run(out: &Path, progress: &(dyn Fn(Progress) + Sync)) -> Result<PathBuf> 
             decoded: decodes,
         });
     }
+    // One slice of the imaging volume (issue 15): whole face frames through every camera.
+    let spec = VolumeSpec {
+        grid: VolumeGrid {
+            xs_mm: DEMO_VOLUME_X_MM.to_vec(),
+            ys_mm: vec![0.0],
+            distances_mm: inches(&DEMO_VOLUME_DISTANCES_IN),
+        },
+        trials: 1,
+        impostors: 3,
+        sources: DEFAULT_SOURCES,
+    };
+    let report = run_volume(&pipeline, &cameras, &settings, &spec, progress)?;
+    let mut volume = Vec::new();
+    for (i, r) in report.cameras.iter().enumerate() {
+        let slice = format!("{}-volume-slice.png", r.optics);
+        volume_slice(&report, i, 0.0)?.render(&out.join(&slice))?;
+        let recognised = r.cells.iter().filter(|c| c.recognised).count();
+        volume.push(VolumeRow {
+            optics: r.optics.clone(),
+            slice,
+            recognised,
+            captured: r.cells.iter().filter(|c| c.captured).count(),
+            // The recognised area of the x–z slice: positions × the x step × the distance step.
+            area_in2: recognised as f64 * (DEMO_VOLUME_X_MM[1] - DEMO_VOLUME_X_MM[0]) / MM_PER_IN
+                * (DEMO_VOLUME_DISTANCES_IN[1] - DEMO_VOLUME_DISTANCES_IN[0]),
+        });
+    }
     let html = render(
         "demo.html",
         Page {
             style: STYLE,
+            volume,
+            volume_x_mm: DEMO_VOLUME_X_MM,
+            volume_distances_in: DEMO_VOLUME_DISTANCES_IN,
             trials: settings.trials,
             results: &results,
             captures,

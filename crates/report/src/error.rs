@@ -28,6 +28,9 @@ pub enum ReportError {
         #[source]
         source: std::io::Error,
     },
+    /// A figure asked for something the results do not hold.
+    #[error("{0}")]
+    Invalid(String),
     #[error("report template: {0}")]
     Template(#[from] minijinja::Error),
 }

@@ -4,7 +4,7 @@
 //! after decoding (the OTF phase drawn only where there is modulation, [`charts::phase_points`]), mask surfaces,
 //! PSFs, score and FNMR against distance, DET curves. [`overlay`] draws a segmentation over its eye. [`demo`] and
 //! [`design`] run the demo and the mask design and write their HTML reports from the templates of [`templates`]
-//! (minijinja, compiled in).
+//! (minijinja, compiled in). [`volume`] draws the imaging volume's slices and writes its report.
 //!
 //! ```
 //! use num_complex::Complex64;
@@ -23,5 +23,6 @@ pub mod design;
 pub mod error;
 pub mod overlay;
 pub mod templates;
+pub mod volume;
 
 pub use error::{ReportError, Result};

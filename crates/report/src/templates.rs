@@ -43,6 +43,7 @@ fn environment() -> Result<Environment<'static>> {
     });
     env.add_template("demo.html", include_str!("../templates/demo.html"))?;
     env.add_template("design.html", include_str!("../templates/design.html"))?;
+    env.add_template("volume.html", include_str!("../templates/volume.html"))?;
     env.add_template("design.txt", include_str!("../templates/design.txt"))?;
     env.add_template("evaluate.txt", include_str!("../templates/evaluate.txt"))?;
     env.add_template("crossval.txt", include_str!("../templates/crossval.txt"))?;

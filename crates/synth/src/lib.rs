@@ -460,6 +460,14 @@ pub fn render_window(
         (m * psi.cos() / w as f64, m * psi.sin() / w as f64)
     };
 
+    // The rows the lashes reach: t = (y − y0 + 4)/len in 0..=1 for some lash.
+    let lashes_rows = lashes
+        .iter()
+        .map(|&(x0, len, _, _)| {
+            let y0 = upper_lid.y_at(x0 as f32) as f64;
+            (y0 - 4.0, y0 - 4.0 + len)
+        })
+        .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)));
     let inside = |x: f64, y: f64| {
         window.is_none_or(|win| {
             (win.dx.0..=win.dx.1).contains(&(x - cx)) && (win.dy.0..=win.dy.1).contains(&(y - cy))
@@ -508,10 +516,22 @@ pub fn render_window(
             let up = upper_lid.y_at(ix as f32) as f64;
             let low = lower_lid.y_at(ix as f32) as f64;
             let lid = smoothstep(iy, up, 1.5).max(smoothstep(low, iy, 1.5));
-            let rim = 0.12 * ((-(iy - up).powi(2) / 8.0).exp() + (-(iy - low).powi(2) / 8.0).exp());
+            // The rims' Gaussians are below 1e-40 of their peak past 27 px: 0 at any output level.
+            let gauss = |d: f64| {
+                if d.abs() < 27.0 {
+                    (-d * d / 8.0).exp()
+                } else {
+                    0.0
+                }
+            };
+            let rim = 0.12 * (gauss(iy - up) + gauss(iy - low));
             v = v * (1.0 - lid) + skin * lid - rim;
-            // Lashes.
-            for &(x0, len, slant, width) in &lashes {
+            // Lashes (only rows that some lash reaches).
+            for &(x0, len, slant, width) in lashes_rows
+                .filter(|(lo, hi)| (*lo..=*hi).contains(&iy))
+                .map(|_| &lashes[..])
+                .unwrap_or(&[])
+            {
                 let y0 = upper_lid.y_at(x0 as f32) as f64;
                 let t = (iy - y0 + 4.0) / len;
                 if (0.0..=1.0).contains(&t) {
