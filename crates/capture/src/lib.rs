@@ -32,6 +32,7 @@
 
 mod convolve;
 pub mod edge;
+pub mod field;
 pub mod space_variant;
 
 use rand::SeedableRng;
@@ -46,6 +47,7 @@ pub use edge::{
     capture_edge, compare_with_model, edge_model_mtf, integrated_aperture_um, EdgeComparison,
     EdgeTarget, NYQUIST_CYCLES_PER_PX,
 };
+pub use field::FieldBlur;
 
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
 pub enum CaptureError {

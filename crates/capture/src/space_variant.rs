@@ -105,23 +105,48 @@ pub fn space_variant_blur(
     let (cx, cy) = (centres(width, nx), centres(height, ny));
     let wx: Vec<Vec<f64>> = (0..width).map(|x| tent(&cx, x as f64)).collect();
     let wy: Vec<Vec<f64>> = (0..height).map(|y| tent(&cy, y as f64)).collect();
-    let conv = Convolver::new(width, height, size);
     let mut out = vec![0.0f32; width * height];
+    let mut convolvers: Vec<((usize, usize), Convolver)> = Vec::new();
     for (j, &yc) in cy.iter().enumerate() {
+        let (y0, y1) = window(&wy, j, size / 2, height);
         for (i, &xc) in cx.iter().enumerate() {
-            let share: Vec<f32> = (0..width * height)
-                .map(|p| image[p] * (wx[p % width][i] * wy[p / width][j]) as f32)
+            // A node's share is zero outside its tent (between its neighbouring nodes), so only that window, with
+            // the kernel's reach round it, is convolved: zeros replicate as zeros inside the frame, and at the
+            // frame's edges the window's border is the frame's, as for the whole frame.
+            let (x0, x1) = window(&wx, i, size / 2, width);
+            let (ww, wh) = (x1 - x0, y1 - y0);
+            let share: Vec<f32> = (y0..y1)
+                .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+                .map(|(x, y)| image[y * width + x] * (wx[x][i] * wy[y][j]) as f32)
                 .collect();
             if share.iter().all(|&v| v == 0.0) {
                 continue;
             }
+            let conv = match convolvers.iter().position(|(d, _)| *d == (ww, wh)) {
+                Some(k) => &convolvers[k].1,
+                None => {
+                    convolvers.push(((ww, wh), Convolver::new(ww, wh, size)));
+                    &convolvers[convolvers.len() - 1].1
+                }
+            };
             let blurred = conv.convolve(&share, &kernel(kernel_at, xc, yc, size)?);
-            for (o, b) in out.iter_mut().zip(&blurred) {
-                *o += b;
+            for (y, row) in blurred.chunks_exact(ww).enumerate() {
+                let o = &mut out[(y0 + y) * width + x0..][..ww];
+                for (a, b) in o.iter_mut().zip(row) {
+                    *a += b;
+                }
             }
         }
     }
     Ok(out)
+}
+
+/// The pixels `lo..hi` along one side where node `i`'s tent `weights` are non-zero, widened by `reach` (the
+/// kernel's half side) and clipped to the side's `len`.
+fn window(weights: &[Vec<f64>], i: usize, reach: usize, len: usize) -> (usize, usize) {
+    let first = weights.iter().position(|w| w[i] != 0.0).unwrap_or(0);
+    let last = weights.iter().rposition(|w| w[i] != 0.0).unwrap_or(0);
+    (first.saturating_sub(reach), (last + reach + 1).min(len))
 }
 
 /// The reference for [`space_variant_blur`]: out(x) = Σ_ξ in(ξ)·k_ξ(x − ξ), each source pixel ξ (the frame

@@ -218,9 +218,25 @@ fn table(r: &VolumeReport) -> String {
         }
         out.push('\n');
     }
+    for c in &r.cameras {
+        let most = c
+            .patch_grid_per_distance
+            .iter()
+            .max_by_key(|g| g[0] * g[1])
+            .copied()
+            .unwrap_or([1, 1]);
+        if most != [1, 1] {
+            let _ = writeln!(
+                out,
+                "{}: its PSF changes over the field, up to {} × {} patches (worst interpolation L1 {:.2}).",
+                c.optics, most[0], most[1], c.patch_interpolation_error
+            );
+        }
+    }
     let _ = writeln!(
         out,
-        "\nThe PSF is the axis' over the whole frame, and relative illumination is left out (docs/volume.md)."
+        "\nEvery frame has the lens's relative illumination; its PSF changes over the field where the camera file \
+         models field aberrations ([lens.field]; the presets have none: docs/volume.md)."
     );
     out
 }

@@ -16,15 +16,17 @@
 //!
 //! The enrolled eye's corneal reflection is drawn by the camera at its true radiance, blurred before the sensor
 //! clips it, and fitted and taken out by the decoder, as in the sweep; the other eye has none (a `Scene` holds one).
-//! Not modelled yet (docs/volume.md): the PSF is the axis' over the whole frame (the space-variant blur is built but
-//! not wired in), relative illumination, and head yaw and pitch.
+//! Each frame is blurred as the camera blurs over its field ([`FieldBlur`]): the PSF of each object point where the
+//! camera file models field aberrations (`[lens.field]`; a patch grid, the presets have none and keep the axis'
+//! PSF), and the relative illumination (cos⁴ and vignetting) everywhere. Not modelled yet (docs/volume.md): head
+//! yaw and pitch.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 use rayon::prelude::*;
 use serde::Serialize;
-use wfiris_capture::{blur, Exposure, Scene};
+use wfiris_capture::{Exposure, FieldBlur, Scene};
 use wfiris_decode::{DecodeMode, FilterChoice, KnownDistance, LocatedIris};
 use wfiris_iris::locate::{locate_eyes, LocateConfig};
 use wfiris_iris::{IrisCode, Pipeline};
@@ -231,6 +233,11 @@ pub struct VolumeResult {
     pub no_eye_iris_inside: usize,
     /// Frames for which `bank3` chose another range's filter than the true distance's.
     pub wrong_filter: usize,
+    /// The frame blur's patch grid at each distance (nodes along x and y: [1, 1] where the camera file models no
+    /// field aberrations), and the worst L1 difference between a true PSF and its interpolation over all of them
+    /// ([`wfiris_capture::FieldBlur::interpolation_error`]).
+    pub patch_grid_per_distance: Vec<[usize; 2]>,
+    pub patch_interpolation_error: f64,
 }
 
 /// Every camera's result over one grid.
@@ -406,11 +413,22 @@ pub fn run_volume(
     // cells[camera][cell]
     let mut per_camera: Vec<Vec<VolumeCell>> =
         vec![Vec::with_capacity(grid.cells()); cameras.len()];
+    let mut patch_grids: Vec<Vec<[usize; 2]>> = vec![Vec::new(); cameras.len()];
+    let mut patch_errors = vec![0.0f64; cameras.len()];
     for &d in &grid.distances_mm {
+        // Each camera's frame blur at this distance: the PSF over the field (a patch grid where the camera file
+        // models field aberrations) and the relative illumination.
         let ats = rigs
             .par_iter()
-            .map(|(rig, _)| rig.at(d))
+            .map(|(rig, _)| -> Result<_, ExperimentError> {
+                let field = FieldBlur::plan(rig.camera, rig.engine(), d, &rig.detector)?;
+                Ok(field)
+            })
             .collect::<Result<Vec<_>, _>>()?;
+        for (c, field) in ats.iter().enumerate() {
+            patch_grids[c].push([field.grid().0, field.grid().1]);
+            patch_errors[c] = patch_errors[c].max(field.interpolation_error());
+        }
         let positions: Vec<(f64, f64)> = grid
             .ys_mm
             .iter()
@@ -433,7 +451,7 @@ pub fn run_volume(
                     .iter()
                     .zip(&ats)
                     .map(
-                        |((rig, locate), at)| -> Result<Vec<Shot>, ExperimentError> {
+                        |((rig, locate), field)| -> Result<Vec<Shot>, ExperimentError> {
                             let camera = rig.camera;
                             let sensor = camera.sensor();
                             if !iris_can_be_in_frame(camera, d, xy, face.left.iris_radius_mm)? {
@@ -480,7 +498,7 @@ pub fn run_volume(
                                 })
                                 .transpose()?
                                 .unwrap_or(false);
-                            let clean = blur(camera, &at.psf, scene, d, &rig.detector)?;
+                            let clean = field.blur(camera, scene, &rig.detector)?;
                             let light = Exposure::of(camera, d);
                             let decoder = match rig.decoder().mode() {
                                 DecodeMode::Bank3 => {
@@ -584,17 +602,22 @@ pub fn run_volume(
     let results = rigs
         .iter()
         .zip(per_camera)
-        .map(|((rig, _), cells)| {
-            summarise(
-                rig.camera,
-                rig.decoder().mode(),
-                grid,
-                cells,
-                threshold,
-                cell_in3,
-                seed,
-            )
-        })
+        .zip(patch_grids.into_iter().zip(patch_errors))
+        .map(
+            |(((rig, _), cells), (patch_grid, patch_error))| VolumeResult {
+                patch_grid_per_distance: patch_grid,
+                patch_interpolation_error: patch_error,
+                ..summarise(
+                    rig.camera,
+                    rig.decoder().mode(),
+                    grid,
+                    cells,
+                    threshold,
+                    cell_in3,
+                    seed,
+                )
+            },
+        )
         .collect();
     Ok(VolumeReport {
         grid: grid.clone(),
@@ -662,6 +685,8 @@ fn summarise(
     );
     let wrong_filter = cells.iter().map(|c| c.wrong_filter).sum();
     VolumeResult {
+        patch_grid_per_distance: Vec::new(),
+        patch_interpolation_error: 0.0,
         frames_iris_inside,
         no_eye_iris_inside,
         wrong_filter,

@@ -396,6 +396,12 @@ impl Camera {
         Ok((sums.field_waves(self.wavelength_nm), direction))
     }
 
+    /// Whether the camera file models aberrations that change over the field (`[lens.field]`): without it the
+    /// PSF is the axis' everywhere and only the relative illumination changes.
+    pub fn has_field_model(&self) -> bool {
+        self.field_lens.is_some() || self.field_table.is_some()
+    }
+
     /// The object must lie a focal length or more beyond the stop, which sits in front of the lens.
     fn check_beyond_stop(&self, lens: &ThinLens, d: f64) -> Result<()> {
         if d - lens.stop_before_mm < self.efl_mm {

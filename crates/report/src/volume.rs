@@ -235,6 +235,8 @@ mod tests {
                 frames_iris_inside: 5,
                 no_eye_iris_inside: 0,
                 wrong_filter: 0,
+                patch_grid_per_distance: vec![[1, 1]; 3],
+                patch_interpolation_error: 0.0,
             }],
             grid,
         }
