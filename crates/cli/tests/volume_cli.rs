@@ -53,6 +53,11 @@ fn the_plain_lens_recognises_the_eye_in_focus_and_in_the_field_only() {
     assert_eq!(focus["iris_inside"], true);
     assert_eq!(focus["no_eye"], 0, "{focus}");
     assert_eq!(focus["recognised"], true, "{focus}");
+    // Both captures found the enrolled eye within 3 px and 5 % of where the scene put it.
+    assert_eq!(focus["located"], 2, "{focus}");
+    // At 30 in an eye is found, but the blur moves its limbus by more than that: located is stricter than "an eye
+    // was found".
+    assert_eq!(cam["located_iris_inside"], 2, "{cam}");
     let far = cell(0.0, 30.0);
     assert_eq!(far["iris_inside"], true);
     assert_eq!(far["recognised"], false, "{far}");
@@ -60,6 +65,7 @@ fn the_plain_lens_recognises_the_eye_in_focus_and_in_the_field_only() {
         let out_of_field = cell(40.0, d);
         assert_eq!(out_of_field["iris_inside"], false, "{out_of_field}");
         assert_eq!(out_of_field["recognised"], false, "{out_of_field}");
+        assert_eq!(out_of_field["located"], 0, "{out_of_field}");
     }
     // Every impostor below the threshold; the volume is the one recognised cell: 40 mm × 1 mm × 8.5 in.
     for c in cam["cells"].as_array().unwrap() {

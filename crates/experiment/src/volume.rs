@@ -61,6 +61,10 @@ pub const DEFAULT_OPTICS: &str = "traditional,commercial-f8,wfc-cubic,wfc-design
 pub const DEFAULT_SOURCES: u32 = 6;
 /// Most frames a volume run may capture (cameras × cells × trials).
 pub const MAX_VOLUME_FRAMES: usize = 200_000;
+/// The search located the enrolled eye when an eye it found has its limbus centre within this many px of the true
+/// one and its radius within this fraction of the true radius (the whole-frame test's criterion).
+pub const LOCATED_WITHIN_PX: f32 = 3.0;
+pub const LOCATED_RADIUS_WITHIN: f32 = 0.05;
 /// Most impostor identities.
 pub const MAX_IMPOSTORS: usize = 50;
 
@@ -203,6 +207,9 @@ pub struct VolumeCell {
     pub impostor_max: Vec<f64>,
     /// Captures in which no eye was found (failure to acquire).
     pub no_eye: usize,
+    /// Captures in which an eye was found within [`LOCATED_WITHIN_PX`] and [`LOCATED_RADIUS_WITHIN`] of the
+    /// enrolled eye's true limbus (the truth judges the search; the search never sees it).
+    pub located: usize,
     /// Captures for which `bank3` chose another range's filter than the true distance's.
     pub wrong_filter: usize,
     pub genuine_mean: f64,
@@ -231,6 +238,8 @@ pub struct VolumeResult {
     /// (failure to acquire).
     pub frames_iris_inside: usize,
     pub no_eye_iris_inside: usize,
+    /// Of the frames with the whole enrolled iris inside, those in which it was located (as [`VolumeCell::located`]).
+    pub located_iris_inside: usize,
     /// Frames for which `bank3` chose another range's filter than the true distance's.
     pub wrong_filter: usize,
     /// The frame blur's patch grid at each distance (nodes along x and y: [1, 1] where the camera file models no
@@ -434,10 +443,10 @@ pub fn run_volume(
             .iter()
             .flat_map(|&y| grid.xs_mm.iter().map(move |&x| (x, y)))
             .collect();
-        // Per position, per camera, per trial: (genuine, impostor max, no eye, wrong filter, iris inside). Each
+        // Per position, per camera, per trial: (genuine, impostor max, no eye, wrong filter, iris inside, located). Each
         // position's scene is drawn once (its probe image cycling with the position) and blurred once per camera;
         // the trials are new noise on it, as the sweep's captures of one source image are.
-        type Shot = (f64, f64, bool, bool, bool);
+        type Shot = (f64, f64, bool, bool, bool, bool);
         let shots: Vec<Vec<Vec<Shot>>> = positions
             .par_iter()
             .enumerate()
@@ -478,7 +487,9 @@ pub fn run_volume(
                                 }
                             };
                             let (scene, truth) = (&shot.0, &shot.1);
-                            let inside = truth
+                            // The enrolled eye's true limbus in the frame's px (to judge the search by, never
+                            // given to it).
+                            let limbus = truth
                                 .eyes
                                 .iter()
                                 .find(|e| e.truth.side == Side::Left)
@@ -489,15 +500,14 @@ pub fn run_volume(
                                         scene.mm_per_px,
                                         &e.truth.limbus,
                                     )
-                                    .map(|c| {
-                                        c.x - c.r >= 0.0
-                                            && c.y - c.r >= 0.0
-                                            && c.x + c.r <= (sensor.width_px - 1) as f32
-                                            && c.y + c.r <= (sensor.height_px - 1) as f32
-                                    })
                                 })
-                                .transpose()?
-                                .unwrap_or(false);
+                                .transpose()?;
+                            let inside = limbus.is_some_and(|c| {
+                                c.x - c.r >= 0.0
+                                    && c.y - c.r >= 0.0
+                                    && c.x + c.r <= (sensor.width_px - 1) as f32
+                                    && c.y + c.r <= (sensor.height_px - 1) as f32
+                            });
                             let clean = field.blur(camera, scene, &rig.detector)?;
                             let light = Exposure::of(camera, d);
                             let decoder = match rig.decoder().mode() {
@@ -529,6 +539,14 @@ pub fn run_volume(
                                     };
                                     let found = locate_eyes(&decoded.image, locate)
                                         .map_err(ExperimentError::EyeImage)?;
+                                    let located = limbus.is_some_and(|t| {
+                                        found.iter().any(|f| {
+                                            (f.limbus.x - t.x).hypot(f.limbus.y - t.y)
+                                                < LOCATED_WITHIN_PX
+                                                && (f.limbus.r / t.r - 1.0).abs()
+                                                    < LOCATED_RADIUS_WITHIN
+                                        })
+                                    });
                                     let codes: Vec<Option<IrisCode>> = found
                                         .iter()
                                         .map(|f| {
@@ -549,7 +567,14 @@ pub fn run_volume(
                                         .fold(0.0, f64::max);
                                     let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                                     progress(Progress::new("volume", n, total));
-                                    Ok((genuine, impostor, found.is_empty(), wrong, inside))
+                                    Ok((
+                                        genuine,
+                                        impostor,
+                                        found.is_empty(),
+                                        wrong,
+                                        inside,
+                                        located,
+                                    ))
                                 })
                                 .collect()
                         },
@@ -571,6 +596,7 @@ pub fn run_volume(
                         genuine: Vec::new(),
                         impostor_max: Vec::new(),
                         no_eye: 0,
+                        located: 0,
                         wrong_filter: 0,
                         genuine_mean: 0.0,
                         recognised: false,
@@ -589,6 +615,7 @@ pub fn run_volume(
                     captured: true,
                     iris_inside: own[0].4,
                     no_eye: own.iter().filter(|s| s.2).count(),
+                    located: own.iter().filter(|s| s.5).count(),
                     wrong_filter: own.iter().filter(|s| s.3).count(),
                     genuine,
                     impostor_max,
@@ -684,7 +711,9 @@ fn summarise(
         inside().map(|c| c.no_eye).sum(),
     );
     let wrong_filter = cells.iter().map(|c| c.wrong_filter).sum();
+    let located_iris_inside = inside().map(|c| c.located).sum();
     VolumeResult {
+        located_iris_inside,
         patch_grid_per_distance: Vec::new(),
         patch_interpolation_error: 0.0,
         frames_iris_inside,
