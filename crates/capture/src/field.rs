@@ -167,6 +167,9 @@ impl FieldBlur {
                 .map(|(x, y)| kernel_at(x, y))
                 .collect();
             let error = interpolation_error(&cx, &cy, &kernels, &kernel_at);
+            if let Some(e) = failure.lock().expect("not poisoned").take() {
+                return Err(e);
+            }
             (grid, size, kernels, error)
         } else {
             let (n, k) = psf_kernel((0.0, 0.0))?;
@@ -261,7 +264,7 @@ impl FieldBlur {
     pub fn blur(&self, camera: &Camera, scene: &Scene, detector: &Detector) -> Result<GreyImage> {
         let k = detector.subpixels;
         let s = camera.sensor();
-        let (sw, sh, mut grid) = subpixel_grid(camera, scene, self.m, k);
+        let (sw, sh, grid) = subpixel_grid(camera, scene, self.m, k);
         if (sw, sh) != (s.width_px as usize, s.height_px as usize) {
             return Err(CaptureError::Invalid {
                 field: "scene",
@@ -306,7 +309,7 @@ impl FieldBlur {
                 add_reflection(&mut blurred, gw, &cells, self.size, &kernel);
             }
         }
-        grid.clear();
+        drop(grid);
         let frame = integrate_pixels(camera, &blurred, sw, sh, k);
         let mut data = frame.data().to_vec();
         for (p, v) in data.iter_mut().enumerate() {

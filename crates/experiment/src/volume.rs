@@ -409,7 +409,7 @@ pub fn run_volume(
         .map(|k| enrol_of(&EyeIdentity::new(seed, 2 + k as u32, Side::Left)))
         .collect::<Result<_, _>>()?;
     let rigs: Vec<(Rig<'_>, LocateConfig)> = cameras
-        .iter()
+        .par_iter()
         .zip(locates)
         .map(|(camera, locate)| {
             let parts = RigParts::new(camera, &settings)?;
@@ -424,33 +424,41 @@ pub fn run_volume(
         vec![Vec::with_capacity(grid.cells()); cameras.len()];
     let mut patch_grids: Vec<Vec<[usize; 2]>> = vec![Vec::new(); cameras.len()];
     let mut patch_errors = vec![0.0f64; cameras.len()];
-    for &d in &grid.distances_mm {
-        // Each camera's frame blur at this distance: the PSF over the field (a patch grid where the camera file
-        // models field aberrations) and the relative illumination.
-        let ats = rigs
-            .par_iter()
-            .map(|(rig, _)| -> Result<_, ExperimentError> {
-                let field = FieldBlur::plan(rig.camera, rig.engine(), d, &rig.detector)?;
-                Ok(field)
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        for (c, field) in ats.iter().enumerate() {
+    // Each camera's frame blur at each distance: the PSF over the field (a patch grid where the camera file models
+    // field aberrations) and the relative illumination; small (a few kernels), so planned for every distance first.
+    let fields_at: Vec<Vec<FieldBlur>> = grid
+        .distances_mm
+        .par_iter()
+        .map(|&d| {
+            rigs.par_iter()
+                .map(|(rig, _)| FieldBlur::plan(rig.camera, rig.engine(), d, &rig.detector))
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .collect::<Result<_, _>>()?;
+    for fields in &fields_at {
+        for (c, field) in fields.iter().enumerate() {
             patch_grids[c].push([field.grid().0, field.grid().1]);
             patch_errors[c] = patch_errors[c].max(field.interpolation_error());
         }
-        let positions: Vec<(f64, f64)> = grid
-            .ys_mm
-            .iter()
-            .flat_map(|&y| grid.xs_mm.iter().map(move |&x| (x, y)))
-            .collect();
-        // Per position, per camera, per trial: (genuine, impostor max, no eye, wrong filter, iris inside, located). Each
-        // position's scene is drawn once (its probe image cycling with the position) and blurred once per camera;
-        // the trials are new noise on it, as the sweep's captures of one source image are.
-        type Shot = (f64, f64, bool, bool, bool, bool);
-        let shots: Vec<Vec<Vec<Shot>>> = positions
-            .par_iter()
-            .enumerate()
-            .map(|(p, &xy)| -> Result<Vec<Vec<Shot>>, ExperimentError> {
+    }
+    let positions: Vec<(f64, f64)> = grid
+        .ys_mm
+        .iter()
+        .flat_map(|&y| grid.xs_mm.iter().map(move |&x| (x, y)))
+        .collect();
+    // Per distance and position (distance-major), per camera, per trial: (genuine, impostor max, no eye, wrong
+    // filter, iris inside, located). Each position's scene is drawn once (its probe image cycling with the
+    // position) and blurred once per camera; the trials are new noise on it, as the sweep's captures of one source
+    // image are. Every (distance, position) is one task, so that both cores stay busy on small grids.
+    type Shot = (f64, f64, bool, bool, bool, bool);
+    let jobs: Vec<(usize, usize)> = (0..grid.distances_mm.len())
+        .flat_map(|di| (0..positions.len()).map(move |p| (di, p)))
+        .collect();
+    let all_shots: Vec<Vec<Vec<Shot>>> = jobs
+        .par_iter()
+        .map(|&(di, p)| -> Result<Vec<Vec<Shot>>, ExperimentError> {
+            let (d, xy, fields) = (grid.distances_mm[di], positions[p], &fields_at[di]);
+            {
                 let scene_seed = trial_seed(seed, d, p, 0);
                 let image = 1 + (p as u32 % spec.sources);
                 // The scene is drawn once for every camera that sees the same field at the same sampling (the
@@ -458,7 +466,7 @@ pub fn run_volume(
                 let mut drawn: Vec<(SceneKey, Arc<(Scene, FaceTruth)>)> = Vec::new();
                 let out = rigs
                     .iter()
-                    .zip(&ats)
+                    .zip(fields)
                     .map(
                         |((rig, locate), field)| -> Result<Vec<Shot>, ExperimentError> {
                             let camera = rig.camera;
@@ -581,8 +589,11 @@ pub fn run_volume(
                     )
                     .collect::<Result<Vec<Vec<Shot>>, ExperimentError>>()?;
                 Ok(out)
-            })
-            .collect::<Result<_, _>>()?;
+            }
+        })
+        .collect::<Result<_, _>>()?;
+    for (di, &d) in grid.distances_mm.iter().enumerate() {
+        let shots = &all_shots[di * positions.len()..(di + 1) * positions.len()];
         for (c, cells) in per_camera.iter_mut().enumerate() {
             for (p, &(x_mm, y_mm)) in positions.iter().enumerate() {
                 let own = &shots[p][c];

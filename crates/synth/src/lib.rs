@@ -527,11 +527,9 @@ pub fn render_window(
             let rim = 0.12 * (gauss(iy - up) + gauss(iy - low));
             v = v * (1.0 - lid) + skin * lid - rim;
             // Lashes (only rows that some lash reaches).
-            for &(x0, len, slant, width) in lashes_rows
-                .filter(|(lo, hi)| (*lo..=*hi).contains(&iy))
-                .map(|_| &lashes[..])
-                .unwrap_or(&[])
-            {
+            let near_lashes = lashes_rows.is_some_and(|(lo, hi)| (lo..=hi).contains(&iy));
+            let row_lashes: &[(f64, f64, f64, f64)] = if near_lashes { &lashes } else { &[] };
+            for &(x0, len, slant, width) in row_lashes {
                 let y0 = upper_lid.y_at(x0 as f32) as f64;
                 let t = (iy - y0 + 4.0) / len;
                 if (0.0..=1.0).contains(&t) {
