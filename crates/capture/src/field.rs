@@ -15,7 +15,9 @@ use std::sync::Mutex;
 use wfiris_image::GreyImage;
 use wfiris_optics::{Camera, PsfEngine};
 
-use crate::space_variant::{patch_grid_for, space_variant_blur, PATCH_TOLERANCE};
+use crate::space_variant::{
+    centres, l1_distance, mean_kernel, patch_grid_for, space_variant_blur, tent, PATCH_TOLERANCE,
+};
 use crate::{
     add_reflection, corneal_reflection, integrate_pixels, resample_psf, splat_disc, subpixel_grid,
     CaptureError, Detector, Result, Scene, KERNEL_ENERGY_KEPT,
@@ -151,16 +153,7 @@ impl FieldBlur {
                 return Err(e);
             }
             let grid = grid?;
-            let nodes = |len: usize, n: usize| -> Vec<f64> {
-                if n == 1 {
-                    vec![(len as f64 - 1.0) / 2.0]
-                } else {
-                    (0..n)
-                        .map(|i| i as f64 * (len as f64 - 1.0) / (n - 1) as f64)
-                        .collect()
-                }
-            };
-            let (cx, cy) = (nodes(gw, grid.0), nodes(gh, grid.1));
+            let (cx, cy) = (centres(gw, grid.0), centres(gh, grid.1));
             let kernels: Vec<Vec<f32>> = cy
                 .iter()
                 .flat_map(|&y| cx.iter().map(move |&x| (x, y)))
@@ -231,19 +224,7 @@ impl FieldBlur {
     /// The kernel at sub-pixel (x, y) of a `gw` × `gh` grid: the nodes' kernels blended by their tent weights.
     fn kernel_at(&self, gw: usize, gh: usize, x: f64, y: f64) -> Vec<f32> {
         let (nx, ny) = self.grid;
-        let weights = |len: usize, n: usize, v: f64| -> Vec<f64> {
-            if n == 1 {
-                return vec![1.0];
-            }
-            let step = (len as f64 - 1.0) / (n - 1) as f64;
-            let t = (v / step).clamp(0.0, (n - 1) as f64);
-            let i = (t.floor() as usize).min(n - 2);
-            let mut w = vec![0.0; n];
-            w[i] = 1.0 - (t - i as f64);
-            w[i + 1] = t - i as f64;
-            w
-        };
-        let (wx, wy) = (weights(gw, nx, x), weights(gh, ny, y));
+        let (wx, wy) = (tent(&centres(gw, nx), x), tent(&centres(gh, ny), y));
         let mut out = vec![0.0f32; self.size * self.size];
         for (j, &b) in wy.iter().enumerate() {
             for (i, &a) in wx.iter().enumerate() {
@@ -279,23 +260,8 @@ impl FieldBlur {
         let mut blurred = if self.grid == (1, 1) {
             crate::Convolver::new(gw, gh, self.size).convolve(&grid, &self.kernels[0])
         } else {
-            let kernels = &self.kernels;
-            let (nx, _) = self.grid;
-            let node = |x: f64, y: f64| -> Vec<f32> {
-                // space_variant_blur asks only for its nodes: find the node nearest (x, y).
-                let step = |len: usize, n: usize| {
-                    if n == 1 {
-                        1.0
-                    } else {
-                        (len as f64 - 1.0) / (n - 1) as f64
-                    }
-                };
-                let (i, j) = (
-                    (x / step(gw, nx)).round() as usize,
-                    (y / step(gh, self.grid.1)).round() as usize,
-                );
-                kernels[j.min(self.grid.1 - 1) * nx + i.min(nx - 1)].clone()
-            };
+            // space_variant_blur asks only at its nodes, where the blend is the node's own kernel.
+            let node = |x: f64, y: f64| self.kernel_at(gw, gh, x, y);
             space_variant_blur(&grid, gw, gh, self.size, self.grid, &node)?
         };
         if let Some((ax, ay)) = scene.corneal_apex_px {
@@ -329,17 +295,7 @@ fn interpolation_error(
     kernel_at: &dyn Fn(f64, f64) -> Vec<f32>,
 ) -> f64 {
     let nx = cx.len();
-    let l1 = |a: &[f32], b: &[f32]| {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).abs() as f64)
-            .sum::<f64>()
-    };
-    let mean = |ks: &[&Vec<f32>]| -> Vec<f32> {
-        (0..ks[0].len())
-            .map(|i| ks.iter().map(|k| k[i]).sum::<f32>() / ks.len() as f32)
-            .collect()
-    };
+    let (l1, mean) = (l1_distance, mean_kernel);
     let k = |i: usize, j: usize| &kernels[j * nx + i];
     let mut worst = 0.0f64;
     if nx == 1 && cy.len() == 1 {

@@ -53,7 +53,7 @@ pub type KernelAt<'a> = dyn Fn(f64, f64) -> Vec<f32> + Sync + 'a;
 
 /// The nodes of an `n`-node grid along a side of `len` pixels: from its first pixel to its last (the middle for
 /// n = 1), so that every pixel lies between nodes and none is extrapolated.
-fn centres(len: usize, n: usize) -> Vec<f64> {
+pub(crate) fn centres(len: usize, n: usize) -> Vec<f64> {
     if n == 1 {
         return vec![(len as f64 - 1.0) / 2.0];
     }
@@ -64,7 +64,7 @@ fn centres(len: usize, n: usize) -> Vec<f64> {
 
 /// The tent weights of `centres` at coordinate `x`: linear between neighbouring centres (constant beyond the outer
 /// ones, which only the frame's replicated border reaches); they sum to one.
-fn tent(centres: &[f64], x: f64) -> Vec<f64> {
+pub(crate) fn tent(centres: &[f64], x: f64) -> Vec<f64> {
     let n = centres.len();
     let mut w = vec![0.0; n];
     if n == 1 || x <= centres[0] {
@@ -188,6 +188,22 @@ pub fn space_variant_direct(
     Ok(out)
 }
 
+/// The L1 distance between two kernels of the same size.
+pub(crate) fn l1_distance(a: &[f32], b: &[f32]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs() as f64)
+        .sum::<f64>()
+}
+
+/// The mean of kernels of the same size: the interpolation at the midpoint between them.
+pub(crate) fn mean_kernel(ks: &[&Vec<f32>]) -> Vec<f32> {
+    let n = ks.len() as f32;
+    (0..ks[0].len())
+        .map(|i| ks.iter().map(|k| k[i]).sum::<f32>() / n)
+        .collect()
+}
+
 /// The default `tolerance` of [`patch_grid_for`]: 10 % of a PSF's L1 at the worst midpoint. Chosen on an
 /// astigmatism-like blur growing as the field² (0.7 → 2.9 px), where it gives a 7 × 7 grid and 0.67 % RMS error
 /// against the direct sum (5 × 5: 1.3 %); checked on a coma-like blur it was not chosen on (unit tests).
@@ -219,18 +235,7 @@ pub fn patch_grid_for(
     // Every PSF asked for has the first one's size.
     let size = (kernel_at(0.0, 0.0).len() as f64).sqrt().round() as usize;
     let kernel_at = |x: f64, y: f64| kernel(kernel_at, x, y, size);
-    let l1 = |a: &[f32], b: &[f32]| {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).abs() as f64)
-            .sum::<f64>()
-    };
-    let mix = |ks: &[&Vec<f32>]| -> Vec<f32> {
-        let n = ks.len() as f32;
-        (0..ks[0].len())
-            .map(|i| ks.iter().map(|k| k[i]).sum::<f32>() / n)
-            .collect()
-    };
+    let (l1, mix) = (l1_distance, mean_kernel);
     let (wl, hl) = (width as f64 - 1.0, height as f64 - 1.0);
     for n in 1..=max_side {
         let worst = if n == 1 {
