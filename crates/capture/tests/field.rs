@@ -7,6 +7,11 @@ use wfiris_optics::spec::{CameraSpec, FieldModel, FieldSpec};
 use wfiris_optics::units::MM_PER_IN;
 use wfiris_optics::Camera;
 
+/// The CLI's allocator, as `wfiris` runs (crates/cli/src/main.rs): the system's gives each frame-sized buffer back
+/// to the kernel and faults it in again.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// A whole-frame scene for `camera` at `d`: mid-grey, `points` bright single pixels at the given sensor pixels,
 /// sampled at 1.25 × the sensor's sampling, a pixel's margin round the sensor.
 fn frame_scene(camera: &Camera, d: f64, points: &[(usize, usize)]) -> Scene {

@@ -84,13 +84,15 @@ fn captured_frames_verified_through_the_decoder_give_the_simulations_scores() {
             v["score"].as_f64().unwrap()
         })
         .collect();
-    // The simulation over the capture's default range (the bank's design range) with two trials: its 25 in row.
+    // The simulation at 25 in with two trials, its filters designed over the default design range as the capture's
+    // are (a sweep's distances do not change the bank, and each capture's noise depends on its distance, not on the
+    // sweep's other distances).
     let sim = json(&wfiris(&[
         "simulate",
         "--optics",
         "wfc-cubic",
         "--distances-in",
-        "18:28:0.5",
+        "25",
         "--trials",
         "2",
         "--format",

@@ -5,6 +5,11 @@
 //! blank wall) gives no eye.
 
 use rayon::prelude::*;
+
+/// The CLI's allocator, as `wfiris volume` runs (crates/cli/src/main.rs): the system's gives each frame-sized buffer
+/// back to the kernel and faults it in again.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use wfiris_capture::{blur, capture_engine, Detector, Exposure, Scene};
 use wfiris_image::{Circle, GreyImage};
 use wfiris_iris::locate::{locate_eyes, LocateConfig};
