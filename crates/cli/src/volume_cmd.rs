@@ -177,7 +177,7 @@ fn table(r: &VolumeReport) -> String {
     );
     let _ = writeln!(
         out,
-        "\n{:<16} {:>10} {:>18} {:>10} {:>14} {:>8} {:>8} {:>7}",
+        "\n{:<16} {:>10} {:>18} {:>10} {:>14} {:>8} {:>8} {:>8} {:>7}",
         "camera",
         "volume in³",
         "95 % interval",
@@ -185,6 +185,7 @@ fn table(r: &VolumeReport) -> String {
         "iris in field",
         "no eye",
         "located",
+        "unmoved",
         "wrong"
     );
     for c in &r.cameras {
@@ -193,7 +194,7 @@ fn table(r: &VolumeReport) -> String {
             .map_or("—".to_string(), |i| format!("[{:.1}–{:.1}]", i.lo, i.hi));
         let _ = writeln!(
             out,
-            "{:<16} {:>10.2} {:>18} {:>10.1} {:>10.2} in³ {:>8} {:>8} {:>7}{}",
+            "{:<16} {:>10.2} {:>18} {:>10.1} {:>10.2} in³ {:>8} {:>8} {:>8} {:>7}{}",
             c.optics,
             c.volume_in3,
             iv,
@@ -201,6 +202,10 @@ fn table(r: &VolumeReport) -> String {
             c.field_volume_in3,
             format!("{}/{}", c.no_eye_iris_inside, c.frames_iris_inside),
             format!("{}/{}", c.located_iris_inside, c.frames_iris_inside),
+            format!(
+                "{}/{}",
+                c.located_unshifted_iris_inside, c.frames_iris_inside
+            ),
             c.wrong_filter,
             if c.touches_grid_edge {
                 "  (reaches the grid's edge: a lower bound)"

@@ -97,6 +97,55 @@ fn the_plain_lens_recognises_the_eye_in_focus_and_in_the_field_only() {
 }
 
 #[test]
+fn past_its_filters_range_a_masked_camera_moves_the_eye_where_its_optics_say() {
+    // wfc-designed at 30.5 in, past the 18–28 in its filters are designed for: the cubic term's defocus-dependent
+    // phase slope is not undone by the far filter, so the decoded image is displaced by more than the 3 px of the
+    // located criterion. The displacement predicted from the OTF phase (`system_shift_px`, optics and filter only)
+    // is the one the search sees, and located judges the search against the truth so moved.
+    let out = wfiris(&[
+        "volume",
+        "--optics",
+        "wfc-designed",
+        "--x-mm",
+        "-15",
+        "--y-mm",
+        "0",
+        "--distances-in",
+        "30.5",
+        "--trials",
+        "2",
+        "--impostors",
+        "1",
+        "--format",
+        "json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cam = &v["cameras"][0];
+    let cell = &cam["cells"][0];
+    assert_eq!(cell["iris_inside"], true, "{cell}");
+    let xy = |p: &serde_json::Value| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+    for (shift, found) in cell["system_shift_px"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(cell["found_offset_px"].as_array().unwrap())
+    {
+        let (s, f) = (xy(shift), xy(found));
+        assert!(s.0.hypot(s.1) > 3.0, "{cell}");
+        assert!((f.0 - s.0).hypot(f.1 - s.1) < 2.0, "{cell}");
+    }
+    assert_eq!(cell["located"], 2, "{cell}");
+    assert_eq!(cell["located_unshifted"], 0, "{cell}");
+    assert_eq!(cam["located_iris_inside"], 2, "{cam}");
+    assert_eq!(cam["located_unshifted_iris_inside"], 0, "{cam}");
+}
+
+#[test]
 fn bad_grids_are_one_line_and_exit_2() {
     for (args, needle) in [
         (&["volume", "--x-mm", "0,5,7"][..], "evenly spaced"),

@@ -28,10 +28,11 @@ use rayon::prelude::*;
 use serde::Serialize;
 use wfiris_capture::{Exposure, FieldBlur, Scene};
 use wfiris_decode::{DecodeMode, FilterChoice, KnownDistance, LocatedIris};
+use wfiris_image::Circle;
 use wfiris_iris::locate::{locate_eyes, LocateConfig};
 use wfiris_iris::{IrisCode, Pipeline};
 use wfiris_optics::units::MM_PER_IN;
-use wfiris_optics::Camera;
+use wfiris_optics::{Camera, Psf};
 use wfiris_synth::periocular::{render_face, Face, FaceFrame, FaceTruth, HeadPose};
 use wfiris_synth::{EyeIdentity, SceneConfig, Side};
 
@@ -39,6 +40,7 @@ use crate::error::ExperimentError;
 use crate::eyes::{synthetic_eye, synthetic_scene, NOMINAL_IRIS_DIAMETER_MM};
 use crate::intervals::{percentile_interval, resample_indices, Interval};
 use crate::intervals::{BOOTSTRAP_REPLICATES, CONFIDENCE};
+use crate::localisation::decoded_shift_px;
 use crate::progress::Progress;
 use crate::rig::{enroll, trial_seed, Rig, RigParts};
 use crate::settings::Settings;
@@ -208,8 +210,17 @@ pub struct VolumeCell {
     /// Captures in which no eye was found (failure to acquire).
     pub no_eye: usize,
     /// Captures in which an eye was found within [`LOCATED_WITHIN_PX`] and [`LOCATED_RADIUS_WITHIN`] of the
-    /// enrolled eye's true limbus (the truth judges the search; the search never sees it).
+    /// enrolled eye's true limbus, carried where the decoded system displaces the image (`system_shift_px`): the
+    /// truth judges the search; the search never sees it.
     pub located: usize,
+    /// The same against the true limbus not moved by the system's displacement.
+    pub located_unshifted: usize,
+    /// Each capture's displacement of the image by the decoded system — optics at the eye's field point, pixel and
+    /// the filter the decoder chose — frame px (x, y) ([`crate::localisation::decoded_shift_px`]).
+    pub system_shift_px: Vec<[f64; 2]>,
+    /// Each capture's found limbus centre nearest the true one, minus the true one not moved by the displacement,
+    /// frame px (`None`: no eye found). Set beside `system_shift_px`, it shows whether the search sees the shift.
+    pub found_offset_px: Vec<Option<[f64; 2]>>,
     /// Captures for which `bank3` chose another range's filter than the true distance's.
     pub wrong_filter: usize,
     pub genuine_mean: f64,
@@ -238,8 +249,10 @@ pub struct VolumeResult {
     /// (failure to acquire).
     pub frames_iris_inside: usize,
     pub no_eye_iris_inside: usize,
-    /// Of the frames with the whole enrolled iris inside, those in which it was located (as [`VolumeCell::located`]).
+    /// Of the frames with the whole enrolled iris inside, those in which it was located (as [`VolumeCell::located`]),
+    /// and those in which it was within the tolerances of the truth not moved by the system's displacement.
     pub located_iris_inside: usize,
+    pub located_unshifted_iris_inside: usize,
     /// Frames for which `bank3` chose another range's filter than the true distance's.
     pub wrong_filter: usize,
     /// The frame blur's patch grid at each distance (nodes along x and y: [1, 1] where the camera file models no
@@ -247,6 +260,20 @@ pub struct VolumeResult {
     /// ([`wfiris_capture::FieldBlur::interpolation_error`]).
     pub patch_grid_per_distance: Vec<[usize; 2]>,
     pub patch_interpolation_error: f64,
+}
+
+/// One capture of a volume run, before its cell summarises it.
+struct Shot {
+    genuine: f64,
+    impostor: f64,
+    no_eye: bool,
+    /// bank3 chose another range's filter than the true distance's.
+    wrong: bool,
+    inside: bool,
+    located: bool,
+    located_unshifted: bool,
+    shift: [f64; 2],
+    found_offset: Option<[f64; 2]>,
 }
 
 /// Every camera's result over one grid.
@@ -435,6 +462,25 @@ pub fn run_volume(
                 .collect::<Result<Vec<_>, _>>()
         })
         .collect::<Result<_, _>>()?;
+    // Each camera's axis PSF at each distance, for the decoded system's displacement (None where the camera file
+    // models field aberrations: that PSF is taken at each eye's field point).
+    let axis_psfs: Vec<Vec<Option<Arc<Psf>>>> = grid
+        .distances_mm
+        .par_iter()
+        .map(|&d| {
+            rigs.par_iter()
+                .map(|(rig, _)| -> Result<_, ExperimentError> {
+                    Ok(if rig.camera.has_field_model() {
+                        None
+                    } else {
+                        Some(Arc::new(
+                            rig.engine().psf_checked(&rig.camera.pupil_phase(d)?)?,
+                        ))
+                    })
+                })
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .collect::<Result<_, _>>()?;
     for fields in &fields_at {
         for (c, field) in fields.iter().enumerate() {
             patch_grids[c].push([field.grid().0, field.grid().1]);
@@ -446,11 +492,10 @@ pub fn run_volume(
         .iter()
         .flat_map(|&y| grid.xs_mm.iter().map(move |&x| (x, y)))
         .collect();
-    // Per distance and position (distance-major), per camera, per trial: (genuine, impostor max, no eye, wrong
-    // filter, iris inside, located). Each position's scene is drawn once (its probe image cycling with the
-    // position) and blurred once per camera; the trials are new noise on it, as the sweep's captures of one source
-    // image are. Every (distance, position) is one task, so that both cores stay busy on small grids.
-    type Shot = (f64, f64, bool, bool, bool, bool);
+    // Per distance and position (distance-major), per camera, per trial, one Shot. Each position's scene is drawn
+    // once (its probe image cycling with the position) and blurred once per camera; the trials are new noise on
+    // it, as the sweep's captures of one source image are. Every (distance, position) is one task, so that both
+    // cores stay busy on small grids.
     let jobs: Vec<(usize, usize)> = (0..grid.distances_mm.len())
         .flat_map(|di| (0..positions.len()).map(move |p| (di, p)))
         .collect();
@@ -467,8 +512,9 @@ pub fn run_volume(
                 let out = rigs
                     .iter()
                     .zip(fields)
+                    .enumerate()
                     .map(
-                        |((rig, locate), field)| -> Result<Vec<Shot>, ExperimentError> {
+                        |(ci, ((rig, locate), field))| -> Result<Vec<Shot>, ExperimentError> {
                             let camera = rig.camera;
                             let sensor = camera.sensor();
                             if !iris_can_be_in_frame(camera, d, xy, face.left.iris_radius_mm)? {
@@ -517,6 +563,14 @@ pub fn run_volume(
                                     && c.y + c.r <= (sensor.height_px - 1) as f32
                             });
                             let clean = field.blur(camera, scene, &rig.detector)?;
+                            // The optics' PSF at the enrolled eye's field point (the axis' where the camera file
+                            // models no field aberrations), for the decoded system's displacement.
+                            let eye_psf = match &axis_psfs[di][ci] {
+                                Some(psf) => Arc::clone(psf),
+                                None => Arc::new(
+                                    rig.engine().psf_checked(&camera.pupil_phase_at(d, xy)?)?,
+                                ),
+                            };
                             let light = Exposure::of(camera, d);
                             let decoder = match rig.decoder().mode() {
                                 DecodeMode::Bank3 => {
@@ -547,13 +601,36 @@ pub fn run_volume(
                                     };
                                     let found = locate_eyes(&decoded.image, locate)
                                         .map_err(ExperimentError::EyeImage)?;
-                                    let located = limbus.is_some_and(|t| {
+                                    let filter = match decoded.filter {
+                                        FilterChoice::Raw => None,
+                                        FilterChoice::Filter(i) => decoder.filters().get(i),
+                                    };
+                                    let shift = decoded_shift_px(camera, &eye_psf, filter);
+                                    let within = |t: &Circle| {
                                         found.iter().any(|f| {
                                             (f.limbus.x - t.x).hypot(f.limbus.y - t.y)
                                                 < LOCATED_WITHIN_PX
                                                 && (f.limbus.r / t.r - 1.0).abs()
                                                     < LOCATED_RADIUS_WITHIN
                                         })
+                                    };
+                                    let moved = limbus.map(|t| Circle {
+                                        x: (t.x as f64 + shift.0) as f32,
+                                        y: (t.y as f64 + shift.1) as f32,
+                                        ..t
+                                    });
+                                    let found_offset = limbus.and_then(|t| {
+                                        found
+                                            .iter()
+                                            .map(|f| {
+                                                [
+                                                    (f.limbus.x - t.x) as f64,
+                                                    (f.limbus.y - t.y) as f64,
+                                                ]
+                                            })
+                                            .min_by(|a, b| {
+                                                a[0].hypot(a[1]).total_cmp(&b[0].hypot(b[1]))
+                                            })
                                     });
                                     let codes: Vec<Option<IrisCode>> = found
                                         .iter()
@@ -575,14 +652,17 @@ pub fn run_volume(
                                         .fold(0.0, f64::max);
                                     let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                                     progress(Progress::new("volume", n, total));
-                                    Ok((
+                                    Ok(Shot {
                                         genuine,
                                         impostor,
-                                        found.is_empty(),
+                                        no_eye: found.is_empty(),
                                         wrong,
                                         inside,
-                                        located,
-                                    ))
+                                        located: moved.as_ref().is_some_and(within),
+                                        located_unshifted: limbus.as_ref().is_some_and(within),
+                                        shift: [shift.0, shift.1],
+                                        found_offset,
+                                    })
                                 })
                                 .collect()
                         },
@@ -608,14 +688,17 @@ pub fn run_volume(
                         impostor_max: Vec::new(),
                         no_eye: 0,
                         located: 0,
+                        located_unshifted: 0,
+                        system_shift_px: Vec::new(),
+                        found_offset_px: Vec::new(),
                         wrong_filter: 0,
                         genuine_mean: 0.0,
                         recognised: false,
                     });
                     continue;
                 }
-                let genuine: Vec<f64> = own.iter().map(|s| s.0).collect();
-                let impostor_max: Vec<f64> = own.iter().map(|s| s.1).collect();
+                let genuine: Vec<f64> = own.iter().map(|s| s.genuine).collect();
+                let impostor_max: Vec<f64> = own.iter().map(|s| s.impostor).collect();
                 let genuine_mean = genuine.iter().sum::<f64>() / genuine.len() as f64;
                 let recognised =
                     genuine_mean >= threshold && impostor_max.iter().all(|&v| v < threshold);
@@ -624,10 +707,13 @@ pub fn run_volume(
                     y_mm,
                     distance_in: (d / MM_PER_IN * 1e6).round() / 1e6,
                     captured: true,
-                    iris_inside: own[0].4,
-                    no_eye: own.iter().filter(|s| s.2).count(),
-                    located: own.iter().filter(|s| s.5).count(),
-                    wrong_filter: own.iter().filter(|s| s.3).count(),
+                    iris_inside: own[0].inside,
+                    no_eye: own.iter().filter(|s| s.no_eye).count(),
+                    located: own.iter().filter(|s| s.located).count(),
+                    located_unshifted: own.iter().filter(|s| s.located_unshifted).count(),
+                    system_shift_px: own.iter().map(|s| s.shift).collect(),
+                    found_offset_px: own.iter().map(|s| s.found_offset).collect(),
+                    wrong_filter: own.iter().filter(|s| s.wrong).count(),
                     genuine,
                     impostor_max,
                     genuine_mean,
@@ -723,8 +809,10 @@ fn summarise(
     );
     let wrong_filter = cells.iter().map(|c| c.wrong_filter).sum();
     let located_iris_inside = inside().map(|c| c.located).sum();
+    let located_unshifted_iris_inside = inside().map(|c| c.located_unshifted).sum();
     VolumeResult {
         located_iris_inside,
+        located_unshifted_iris_inside,
         patch_grid_per_distance: Vec::new(),
         patch_interpolation_error: 0.0,
         frames_iris_inside,
