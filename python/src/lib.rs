@@ -997,9 +997,10 @@ fn simulate<'py>(
 /// The imaging volume (`wfiris volume`): a face over a grid of positions of its enrolled eye — `x_mm`, `y_mm` from
 /// the axis, `distances_in` — through each camera (on `sensor`, a preset name, if given), each frame decoded,
 /// searched for eyes, encoded and scored. Returns the dict `wfiris volume --format json` prints for the same
-/// arguments: per camera `optics`, `volume_in3`, its interval, and every cell. The defaults are the CLI's.
+/// arguments: per camera `optics`, `volume_in3`, its interval, and every cell. With `people` ≥ 2, a population at
+/// every position, a position recognised where its FNMR at `fmr` is at most `max_fnmr`. The defaults are the CLI's.
 #[pyfunction]
-#[pyo3(signature = (x_mm = None, y_mm = None, distances_in = None, optics = None, sensor = None, trials = 2, impostors = 5, decode = "bank3", seed = 2005, recognizer = None, design_distances_in = None))]
+#[pyo3(signature = (x_mm = None, y_mm = None, distances_in = None, optics = None, sensor = None, trials = 2, impostors = 5, decode = "bank3", seed = 2005, recognizer = None, design_distances_in = None, people = 1, fmr = 1e-3, max_fnmr = 0.01))]
 #[allow(clippy::too_many_arguments)]
 fn volume<'py>(
     py: Python<'py>,
@@ -1014,6 +1015,9 @@ fn volume<'py>(
     seed: u64,
     recognizer: Option<PyRef<'_, PyRecognizer>>,
     design_distances_in: Option<Vec<f64>>,
+    people: usize,
+    fmr: f64,
+    max_fnmr: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
     use wfiris_experiment::volume::{
         VolumeGrid, VolumeSpec, DEFAULT_DISTANCES_IN, DEFAULT_OPTICS, DEFAULT_SOURCES,
@@ -1045,6 +1049,8 @@ fn volume<'py>(
         trials,
         impostors,
         sources: DEFAULT_SOURCES,
+        people,
+        criteria: wfiris_experiment::population::Criteria { fmr, max_fnmr },
     };
     let report = py
         .detach(|| wfiris_experiment::run_volume(&pipeline, &list, &settings, &spec, &|_| {}))

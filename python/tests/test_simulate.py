@@ -82,10 +82,25 @@ def test_the_volume_equals_the_cli_and_follows_the_optics(cli):
     assert got["cameras"][0]["volume_in3"] == pytest.approx(got["cell_in3"])
 
 
+def test_a_population_volume_equals_the_cli(cli):
+    # Two people at focus on the axis: each capture scored against its own enrolment, the other person's and one
+    # further impostor's; recognised where FNMR at FMR 1e-3 is at most 1 %.
+    got = wfiris.volume(optics=["traditional"], x_mm=[0], y_mm=[0], distances_in=[21.5], trials=1, impostors=1,
+                        people=2)
+    expected = json.loads(cli("volume", "--optics", "traditional", "--x-mm", "0", "--y-mm", "0", "--distances-in",
+                              "21.5", "--trials", "1", "--impostors", "1", "--people", "2", "--format", "json"))
+    assert got == expected
+    assert got["people"] == 2 and got["criteria"] == {"fmr": 1e-3, "max_fnmr": 0.01}
+    cell = got["cameras"][0]["cells"][0]
+    assert len(cell["genuine"]) == 2 and cell["fnmr_at_fmr"] == 0.0 and cell["recognised"]
+
+
 @pytest.mark.parametrize("kwargs", [
     dict(x_mm=[0, 5, 7]),
     dict(trials=0),
     dict(impostors=0),
+    dict(people=0),
+    dict(people=2, max_fnmr=2.0),
     dict(sensor="icx999"),
 ])
 def test_bad_volume_arguments_are_value_errors(kwargs):

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 use wfiris_decode::DecodeMode;
+use wfiris_experiment::population::Criteria;
 use wfiris_experiment::volume::{
     VolumeGrid, VolumeReport, VolumeSpec, DEFAULT_DISTANCES_IN, DEFAULT_OPTICS, DEFAULT_SOURCES,
     DEFAULT_X_MM, DEFAULT_Y_MM,
@@ -52,9 +53,21 @@ pub struct VolumeArgs {
     /// Captures of the face per position.
     #[arg(long, default_value_t = 2)]
     trials: usize,
-    /// Other people's enrolled eyes every eye found is also scored against.
+    /// Further people's enrolled eyes every eye found is also scored against (beyond the population's own).
     #[arg(long, default_value_t = 5)]
     impostors: usize,
+    /// People put at every position, each enrolled by its left eye and an impostor to the others. One (the
+    /// default): person 1's eye, a position recognised when its mean genuine score reaches the threshold and every
+    /// impostor stays below it. More: a population, a position recognised where its FNMR at --fmr (the distance's
+    /// threshold from every impostor comparison there) is at most --max-fnmr. The run's cost grows with it.
+    #[arg(long, default_value_t = 1)]
+    people: usize,
+    /// A population's false-match rate (with --people 2 or more).
+    #[arg(long, default_value_t = 1e-3)]
+    fmr: f64,
+    /// A population's largest false non-match rate for a position to be recognised.
+    #[arg(long = "max-fnmr", default_value_t = 0.01)]
+    max_fnmr: f64,
     /// none, single, bank3 or oracle (masked cameras; plain lenses are not decoded).
     #[arg(long, default_value = "bank3")]
     decode: String,
@@ -108,6 +121,11 @@ pub fn run(args: VolumeArgs) -> CliResult {
         trials: args.trials,
         impostors: args.impostors,
         sources: DEFAULT_SOURCES,
+        people: args.people,
+        criteria: Criteria {
+            fmr: args.fmr,
+            max_fnmr: args.max_fnmr,
+        },
     };
     spec.validate(cameras.len()).map_err(as_option)?;
     if let Some(dir) = &args.report {
@@ -175,6 +193,15 @@ fn table(r: &VolumeReport) -> String {
         r.threshold,
         r.threshold
     );
+    if let Some(c) = &r.criteria {
+        let _ = writeln!(
+            out,
+            "A population: {} people at every position, each enrolled and an impostor to the others; recognised \
+             instead where FNMR at FMR {} is at most {} (the distance's threshold from all of its impostor \
+             comparisons; the interval resamples the people).",
+            r.people, c.fmr, c.max_fnmr
+        );
+    }
     let _ = writeln!(
         out,
         "\n{:<16} {:>10} {:>18} {:>10} {:>14} {:>8} {:>8} {:>8} {:>7}",

@@ -146,6 +146,75 @@ fn past_its_filters_range_a_masked_camera_moves_the_eye_where_its_optics_say() {
 }
 
 #[test]
+fn a_population_is_recognised_where_its_fnmr_at_the_fmr_is_low() {
+    // Three people through the plain lens, on the axis: at focus every capture of every person clears the
+    // distance's threshold (FNMR 0); at 30 in, past its depth of field, they do not.
+    let out = wfiris(&[
+        "volume",
+        "--optics",
+        "traditional",
+        "--people",
+        "3",
+        "--x-mm",
+        "0",
+        "--y-mm",
+        "0",
+        "--distances-in",
+        "21.5,30",
+        "--trials",
+        "2",
+        "--impostors",
+        "2",
+        "--format",
+        "json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["people"], 3);
+    assert_eq!(v["criteria"]["fmr"], 1e-3);
+    let cam = &v["cameras"][0];
+    let cells = cam["cells"].as_array().unwrap();
+    let (focus, far) = (&cells[0], &cells[1]);
+    // Every person's captures, and each capture scored against the 2 other people and the 2 further impostors.
+    for c in [focus, far] {
+        assert_eq!(c["genuine"].as_array().unwrap().len(), 6, "{c}");
+    }
+    let thresholds = cam["threshold_at_fmr_per_distance"].as_array().unwrap();
+    assert_eq!(thresholds.len(), 2);
+    // 24 impostor comparisons a distance: the threshold for 1e-3 is just above the highest of them.
+    let t = thresholds[0].as_f64().unwrap();
+    assert!(
+        focus["impostor_max"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|s| s.as_f64().unwrap() < t),
+        "{focus}"
+    );
+    assert_eq!(focus["fnmr_at_fmr"], 0.0, "{focus}");
+    assert_eq!(focus["recognised"], true, "{focus}");
+    let ci = &focus["fnmr_ci95"];
+    assert_eq!(ci["lo"], 0.0);
+    // Clopper–Pearson for 0 of 6: 1 − 0.025^(1/6).
+    assert!(
+        (ci["hi"].as_f64().unwrap() - (1.0 - 0.025f64.powf(1.0 / 6.0))).abs() < 1e-6,
+        "{ci}"
+    );
+    assert!(far["fnmr_at_fmr"].as_f64().unwrap() > 0.01, "{far}");
+    assert_eq!(far["recognised"], false, "{far}");
+    assert_eq!(cam["recognised_per_distance"], serde_json::json!([1, 0]));
+    let iv = &cam["volume_interval_in3"];
+    assert!(
+        iv["lo"].as_f64().unwrap() <= cam["volume_in3"].as_f64().unwrap(),
+        "{cam}"
+    );
+}
+
+#[test]
 fn bad_grids_are_one_line_and_exit_2() {
     for (args, needle) in [
         (&["volume", "--x-mm", "0,5,7"][..], "evenly spaced"),
@@ -157,6 +226,12 @@ fn bad_grids_are_one_line_and_exit_2() {
         (&["volume", "--sensor", "icx999"][..], "icx999"),
         (&["volume", "--trials", "0"][..], "--trials"),
         (&["volume", "--impostors", "0"][..], "--impostors"),
+        (&["volume", "--people", "0"][..], "--people"),
+        (&["volume", "--people", "2", "--fmr", "1.5"][..], "--fmr"),
+        (
+            &["volume", "--people", "100", "--trials", "20"][..],
+            "more than",
+        ),
         (&["volume", "--decode", "magic"][..], "--decode"),
         // A report folder that is a file is refused before any work.
         (&["volume", "--report", "Cargo.toml"][..], "not a folder"),

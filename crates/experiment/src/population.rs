@@ -125,7 +125,7 @@ pub struct PopulationResult {
 
 /// The population's operating point: FNMR is read at false-match rate `fmr`, and the range is where it stays
 /// ≤ `max_fnmr`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Criteria {
     pub fmr: f64,
     pub max_fnmr: f64,
@@ -394,7 +394,7 @@ pub fn bootstrap_depth(
 
 /// [`Roc::threshold_at_fmr`] by selection instead of a sort (`impostor` is reordered): just above the score that
 /// `⌊fmr·n⌋` impostors exceed.
-fn threshold_at_fmr(impostor: &mut [f64], fmr: f64) -> f64 {
+pub(crate) fn threshold_at_fmr(impostor: &mut [f64], fmr: f64) -> f64 {
     let n = impostor.len();
     let allowed = (fmr * n as f64).floor() as usize;
     if allowed >= n {

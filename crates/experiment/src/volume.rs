@@ -38,9 +38,10 @@ use wfiris_synth::{EyeIdentity, SceneConfig, Side};
 
 use crate::error::ExperimentError;
 use crate::eyes::{synthetic_eye, synthetic_scene, NOMINAL_IRIS_DIAMETER_MM};
-use crate::intervals::{percentile_interval, resample_indices, Interval};
+use crate::intervals::{clopper_pearson, percentile_interval, resample_indices, Interval};
 use crate::intervals::{BOOTSTRAP_REPLICATES, CONFIDENCE};
 use crate::localisation::decoded_shift_px;
+use crate::population::{threshold_at_fmr, Criteria};
 use crate::progress::Progress;
 use crate::rig::{enroll, trial_seed, Rig, RigParts};
 use crate::settings::Settings;
@@ -69,6 +70,8 @@ pub const LOCATED_WITHIN_PX: f32 = 3.0;
 pub const LOCATED_RADIUS_WITHIN: f32 = 0.05;
 /// Most impostor identities.
 pub const MAX_IMPOSTORS: usize = 50;
+/// Most people of a population run.
+pub const MAX_PEOPLE: usize = 100;
 
 /// Where the enrolled eye is put: every (x, y) at every distance, mm (x to the frame's right, y down, from the
 /// optical axis in the object plane).
@@ -145,18 +148,33 @@ pub struct VolumeSpec {
     pub grid: VolumeGrid,
     /// Captures of the face per cell (new noise each, cycling through the eye's probe images).
     pub trials: usize,
-    /// Other people whose left eyes are enrolled as impostors (persons 2, 3, …).
+    /// Further people whose left eyes are enrolled only as impostors (persons `people` + 1, + 2, …).
     pub impostors: usize,
     /// Probe images per eye the trials cycle through (images 1..=sources; image 0 is enrolled).
     pub sources: u32,
+    /// The people whose faces are put at every position (persons 1..=people, each enrolled by its left eye; each
+    /// is an impostor to the others). One: the enrolled eye of person 1, a position recognised by the depth of
+    /// field's score criterion. More: a population, a position recognised where its FNMR at `criteria.fmr` is at
+    /// most `criteria.max_fnmr` (the population sweep's criterion).
+    pub people: usize,
+    /// The population's operating point (used when `people` ≥ 2).
+    pub criteria: Criteria,
 }
 
 impl VolumeSpec {
     /// Checks the grid, the trials (1..=[`crate::settings::MAX_TRIALS`]), impostors (1..=[`MAX_IMPOSTORS`]),
-    /// sources (≥ 1) and the frames to capture for `cameras` cameras (≤ [`MAX_VOLUME_FRAMES`]).
+    /// people (1..=[`MAX_PEOPLE`]) and the criteria, sources (≥ 1) and the frames to capture for `cameras` cameras
+    /// (≤ [`MAX_VOLUME_FRAMES`]).
     pub fn validate(&self, cameras: usize) -> Result<(), ExperimentError> {
         self.grid.validate()?;
         let invalid = |field, reason| Err(ExperimentError::Invalid { field, reason });
+        if !(1..=MAX_PEOPLE).contains(&self.people) {
+            return invalid(
+                "people",
+                format!("must be in 1..={MAX_PEOPLE}, got {}", self.people),
+            );
+        }
+        self.criteria.validate()?;
         if !(1..=crate::settings::MAX_TRIALS).contains(&self.trials) {
             return invalid(
                 "trials",
@@ -176,15 +194,19 @@ impl VolumeSpec {
         if self.sources == 0 {
             return invalid("sources", "must be at least 1".into());
         }
-        let frames = (cameras as f64) * (self.grid.cells() as f64) * (self.trials as f64);
+        let frames = (cameras as f64)
+            * (self.grid.cells() as f64)
+            * (self.trials as f64)
+            * (self.people as f64);
         if frames > MAX_VOLUME_FRAMES as f64 {
             return invalid(
-                "x-mm, --y-mm, --distances-in, --trials",
+                "x-mm, --y-mm, --distances-in, --trials, --people",
                 format!(
-                    "{frames} frames ({cameras} cameras × {} cells × {} trials) is more than the {MAX_VOLUME_FRAMES} \
-                     a run may capture",
+                    "{frames} frames ({cameras} cameras × {} cells × {} trials × {} people) is more than the \
+                     {MAX_VOLUME_FRAMES} a run may capture",
                     self.grid.cells(),
-                    self.trials
+                    self.trials,
+                    self.people
                 ),
             );
         }
@@ -203,10 +225,16 @@ pub struct VolumeCell {
     pub captured: bool,
     /// Whether the enrolled eye's whole iris lies inside the frame.
     pub iris_inside: bool,
-    /// Each capture's genuine score: the best of every eye found against the enrolment (0 when no eye was found).
+    /// Each capture's genuine score: the best of every eye found against the enrolment (0 when no eye was found);
+    /// in a population run every person's captures, person by person.
     pub genuine: Vec<f64>,
     /// Each capture's highest impostor score.
     pub impostor_max: Vec<f64>,
+    /// A population run's false non-match rate here at its distance's threshold for the target FMR
+    /// (`VolumeResult::threshold_at_fmr_per_distance`; a capture with no eye found is a non-match), with its
+    /// Clopper–Pearson interval ([`CONFIDENCE`]); `None` for one person.
+    pub fnmr_at_fmr: Option<f64>,
+    pub fnmr_ci95: Option<Interval>,
     /// Captures in which no eye was found (failure to acquire).
     pub no_eye: usize,
     /// Captures in which an eye was found within [`LOCATED_WITHIN_PX`] and [`LOCATED_RADIUS_WITHIN`] of the
@@ -237,8 +265,12 @@ pub struct VolumeResult {
     /// The recognised volume, in³ and cm³.
     pub volume_in3: f64,
     pub volume_cm3: f64,
-    /// Its bootstrap interval over each cell's captures ([`CONFIDENCE`], [`BOOTSTRAP_REPLICATES`]).
+    /// Its bootstrap interval ([`CONFIDENCE`], [`BOOTSTRAP_REPLICATES`]): over each cell's captures for one
+    /// person, over the people for a population (thresholds and FNMRs recomputed for each resample).
     pub volume_interval_in3: Option<Interval>,
+    /// A population run's threshold for the target FMR at each distance, from every impostor comparison of the
+    /// distance's captures (empty for one person; `None` where nothing was captured).
+    pub threshold_at_fmr_per_distance: Vec<Option<f64>>,
     /// The volume of the cells whose enrolled iris lies wholly in the frame: the field of view's bound.
     pub field_volume_in3: f64,
     /// A recognised cell lies on the grid's boundary: the volume may be cut off by the grid (a lower bound).
@@ -264,8 +296,12 @@ pub struct VolumeResult {
 
 /// One capture of a volume run, before its cell summarises it.
 struct Shot {
+    /// The person (0-based) whose face this is.
+    person: usize,
     genuine: f64,
     impostor: f64,
+    /// The scores against every other enrolment: the population's other people, then the further impostors.
+    impostors: Vec<f64>,
     no_eye: bool,
     /// bank3 chose another range's filter than the true distance's.
     wrong: bool,
@@ -282,6 +318,9 @@ pub struct VolumeReport {
     pub grid: VolumeGrid,
     pub trials: usize,
     pub impostors: usize,
+    /// People put at each position, and (for more than one) the population's operating point.
+    pub people: usize,
+    pub criteria: Option<Criteria>,
     pub threshold: f64,
     pub cell_in3: f64,
     pub cameras: Vec<VolumeResult>,
@@ -417,7 +456,9 @@ pub fn run_volume(
         .iter()
         .map(|camera| locate_config_for(camera, &grid.distances_mm, pipeline))
         .collect::<Result<Vec<_>, _>>()?;
-    let face = Face::new(seed, 1);
+    let faces: Vec<Face> = (1..=spec.people as u32)
+        .map(|k| Face::new(seed, k))
+        .collect();
     let scene_cfg = synthetic_scene(seed);
     let enrol_of = |eye: &EyeIdentity| -> Result<IrisCode, ExperimentError> {
         let (source, reference) = synthetic_eye(eye, 1, &scene_cfg);
@@ -430,10 +471,20 @@ pub fn run_volume(
             &settings,
         )
     };
-    let enrolled = enrol_of(&face.left)?;
+    // Every person's enrolment, then the further impostors' (persons people + 1, …): for one person, persons 2, 3, ….
+    let enrolled: Vec<IrisCode> = faces
+        .par_iter()
+        .map(|f| enrol_of(&f.left))
+        .collect::<Result<_, _>>()?;
     let impostors: Vec<IrisCode> = (0..spec.impostors)
         .into_par_iter()
-        .map(|k| enrol_of(&EyeIdentity::new(seed, 2 + k as u32, Side::Left)))
+        .map(|k| {
+            enrol_of(&EyeIdentity::new(
+                seed,
+                (spec.people + 1 + k) as u32,
+                Side::Left,
+            ))
+        })
         .collect::<Result<_, _>>()?;
     let rigs: Vec<(Rig<'_>, LocateConfig)> = cameras
         .par_iter()
@@ -444,7 +495,7 @@ pub fn run_volume(
         })
         .collect::<Result<_, ExperimentError>>()?;
     let threshold = pipeline.config().matching.threshold;
-    let total = grid.cells() * spec.trials * cameras.len();
+    let total = grid.cells() * spec.trials * cameras.len() * spec.people;
     let done = AtomicUsize::new(0);
     // cells[camera][cell]
     let mut per_camera: Vec<Vec<VolumeCell>> =
@@ -492,200 +543,212 @@ pub fn run_volume(
         .iter()
         .flat_map(|&y| grid.xs_mm.iter().map(move |&x| (x, y)))
         .collect();
-    // Per distance and position (distance-major), per camera, per trial, one Shot. Each position's scene is drawn
-    // once (its probe image cycling with the position) and blurred once per camera; the trials are new noise on
-    // it, as the sweep's captures of one source image are. Every (distance, position) is one task, so that both
-    // cores stay busy on small grids.
     let jobs: Vec<(usize, usize)> = (0..grid.distances_mm.len())
         .flat_map(|di| (0..positions.len()).map(move |p| (di, p)))
         .collect();
+    // One person's captures through one camera at one (distance, position): the person's face drawn with its left
+    // eye there (once for every camera that sees the same field at the same sampling: the presets share one lens
+    // and sensor, `drawn`), blurred by the camera, and `trials` frames of new noise on it, as the sweep's captures
+    // of one source image are. Person k's scene and noise take stream p + k·positions, so that person 1's are
+    // those of a one-person run.
+    let shoot = |di: usize,
+                 p: usize,
+                 ci: usize,
+                 k: usize,
+                 drawn: &mut Vec<(SceneKey, Arc<(Scene, FaceTruth)>)>|
+     -> Result<Vec<Shot>, ExperimentError> {
+        let (d, xy) = (grid.distances_mm[di], positions[p]);
+        let ((rig, locate), field) = (&rigs[ci], &fields_at[di][ci]);
+        let face = &faces[k];
+        let stream = p + k * positions.len();
+        let camera = rig.camera;
+        let sensor = camera.sensor();
+        if !iris_can_be_in_frame(camera, d, xy, face.left.iris_radius_mm)? {
+            // No pixel of the enrolled iris reaches the sensor: not recognised, nothing to capture.
+            let n = done.fetch_add(spec.trials, Ordering::Relaxed) + spec.trials;
+            progress(Progress::new("volume", n, total));
+            return Ok(Vec::new());
+        }
+        let key = (
+            camera.magnification(d)?.to_bits(),
+            sensor.pitch_um.to_bits(),
+            sensor.width_px,
+            sensor.height_px,
+        );
+        let shot = match drawn.iter().find(|(kk, _)| *kk == key) {
+            Some((_, s)) => Arc::clone(s),
+            None => {
+                let image = 1 + ((p + k) as u32 % spec.sources);
+                let scene_seed = trial_seed(seed, d, stream, 0);
+                let s = Arc::new(face_scene(camera, d, face, image, xy, scene_seed)?);
+                drawn.push((key, Arc::clone(&s)));
+                s
+            }
+        };
+        let (scene, truth) = (&shot.0, &shot.1);
+        // The enrolled eye's true limbus in the frame's px (to judge the search by, never given to it).
+        let limbus = truth
+            .eyes
+            .iter()
+            .find(|e| e.truth.side == Side::Left)
+            .map(|e| {
+                crate::localisation::circle_in_frame(camera, d, scene.mm_per_px, &e.truth.limbus)
+            })
+            .transpose()?;
+        let inside = limbus.is_some_and(|c| {
+            c.x - c.r >= 0.0
+                && c.y - c.r >= 0.0
+                && c.x + c.r <= (sensor.width_px - 1) as f32
+                && c.y + c.r <= (sensor.height_px - 1) as f32
+        });
+        let clean = field.blur(camera, scene, &rig.detector)?;
+        // The optics' PSF at the enrolled eye's field point (the axis' where the camera file models no field
+        // aberrations), for the decoded system's displacement.
+        let eye_psf = match &axis_psfs[di][ci] {
+            Some(psf) => Arc::clone(psf),
+            None => Arc::new(rig.engine().psf_checked(&camera.pupil_phase_at(d, xy)?)?),
+        };
+        let light = Exposure::of(camera, d);
+        let decoder = match rig.decoder().mode() {
+            DecodeMode::Bank3 => rig.decoder().with_estimator(Arc::new(LocatedIris::new(
+                camera,
+                locate.clone(),
+                NOMINAL_IRIS_DIAMETER_MM,
+            ))),
+            DecodeMode::Oracle => rig
+                .decoder()
+                .with_estimator(Arc::new(KnownDistance::oracle(d))),
+            DecodeMode::None | DecodeMode::Single => rig.decoder().clone(),
+        };
+        // The others' enrolments: the population's other people, then the further impostors.
+        let others: Vec<&IrisCode> = enrolled
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != k)
+            .map(|(_, t)| t)
+            .chain(&impostors)
+            .collect();
+        (0..spec.trials)
+            .map(|t| {
+                let raw = rig
+                    .detector
+                    .expose(&clean, &light, trial_seed(seed, d, stream, t));
+                let decoded = decoder.decode(rig.as_read(raw))?;
+                let wrong = match (decoder.mode(), decoded.filter) {
+                    (DecodeMode::Bank3, FilterChoice::Filter(i)) => {
+                        decoder.filter_index_for(d) != Some(i)
+                    }
+                    _ => false,
+                };
+                let found =
+                    locate_eyes(&decoded.image, locate).map_err(ExperimentError::EyeImage)?;
+                let filter = match decoded.filter {
+                    FilterChoice::Raw => None,
+                    FilterChoice::Filter(i) => decoder.filters().get(i),
+                };
+                let shift = decoded_shift_px(camera, &eye_psf, filter);
+                let within = |t: &Circle| {
+                    found.iter().any(|f| {
+                        (f.limbus.x - t.x).hypot(f.limbus.y - t.y) < LOCATED_WITHIN_PX
+                            && (f.limbus.r / t.r - 1.0).abs() < LOCATED_RADIUS_WITHIN
+                    })
+                };
+                let moved = limbus.map(|t| Circle {
+                    x: (t.x as f64 + shift.0) as f32,
+                    y: (t.y as f64 + shift.1) as f32,
+                    ..t
+                });
+                let found_offset = limbus.and_then(|t| {
+                    found
+                        .iter()
+                        .map(|f| [(f.limbus.x - t.x) as f64, (f.limbus.y - t.y) as f64])
+                        .min_by(|a, b| a[0].hypot(a[1]).total_cmp(&b[0].hypot(b[1])))
+                });
+                let codes: Vec<Option<IrisCode>> = found
+                    .iter()
+                    .map(|f| {
+                        pipeline
+                            .encode(&f.window.crop(&decoded.image))
+                            .ok()
+                            .map(|e| e.code)
+                    })
+                    .collect();
+                // Each score is the best of every eye found against the enrolment.
+                let best = |t: &IrisCode| codes.iter().map(|c| rig.score(c, t)).fold(0.0, f64::max);
+                let genuine = best(&enrolled[k]);
+                let impostor_scores: Vec<f64> = others.iter().map(|t| best(t)).collect();
+                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                progress(Progress::new("volume", n, total));
+                Ok(Shot {
+                    person: k,
+                    genuine,
+                    impostor: impostor_scores.iter().copied().fold(0.0, f64::max),
+                    impostors: impostor_scores,
+                    no_eye: found.is_empty(),
+                    wrong,
+                    inside,
+                    located: moved.as_ref().is_some_and(within),
+                    located_unshifted: limbus.as_ref().is_some_and(within),
+                    shift: [shift.0, shift.1],
+                    found_offset,
+                })
+            })
+            .collect()
+    };
+    // Per distance and position (distance-major), per camera, every person's shots. Every (distance, position) is
+    // one task, so that both cores stay busy on small grids; a person's scenes are dropped before the next's.
     let all_shots: Vec<Vec<Vec<Shot>>> = jobs
         .par_iter()
         .map(|&(di, p)| -> Result<Vec<Vec<Shot>>, ExperimentError> {
-            let (d, xy, fields) = (grid.distances_mm[di], positions[p], &fields_at[di]);
-            {
-                let scene_seed = trial_seed(seed, d, p, 0);
-                let image = 1 + (p as u32 % spec.sources);
-                // The scene is drawn once for every camera that sees the same field at the same sampling (the
-                // presets share one lens and sensor).
-                let mut drawn: Vec<(SceneKey, Arc<(Scene, FaceTruth)>)> = Vec::new();
-                let out = rigs
-                    .iter()
-                    .zip(fields)
-                    .enumerate()
-                    .map(
-                        |(ci, ((rig, locate), field))| -> Result<Vec<Shot>, ExperimentError> {
-                            let camera = rig.camera;
-                            let sensor = camera.sensor();
-                            if !iris_can_be_in_frame(camera, d, xy, face.left.iris_radius_mm)? {
-                                // No pixel of the enrolled iris reaches the sensor: not recognised, nothing to capture.
-                                let n =
-                                    done.fetch_add(spec.trials, Ordering::Relaxed) + spec.trials;
-                                progress(Progress::new("volume", n, total));
-                                return Ok(Vec::new());
-                            }
-                            let key = (
-                                camera.magnification(d)?.to_bits(),
-                                sensor.pitch_um.to_bits(),
-                                sensor.width_px,
-                                sensor.height_px,
-                            );
-                            let shot = match drawn.iter().find(|(k, _)| *k == key) {
-                                Some((_, s)) => Arc::clone(s),
-                                None => {
-                                    let s = Arc::new(face_scene(
-                                        camera, d, &face, image, xy, scene_seed,
-                                    )?);
-                                    drawn.push((key, Arc::clone(&s)));
-                                    s
-                                }
-                            };
-                            let (scene, truth) = (&shot.0, &shot.1);
-                            // The enrolled eye's true limbus in the frame's px (to judge the search by, never
-                            // given to it).
-                            let limbus = truth
-                                .eyes
-                                .iter()
-                                .find(|e| e.truth.side == Side::Left)
-                                .map(|e| {
-                                    crate::localisation::circle_in_frame(
-                                        camera,
-                                        d,
-                                        scene.mm_per_px,
-                                        &e.truth.limbus,
-                                    )
-                                })
-                                .transpose()?;
-                            let inside = limbus.is_some_and(|c| {
-                                c.x - c.r >= 0.0
-                                    && c.y - c.r >= 0.0
-                                    && c.x + c.r <= (sensor.width_px - 1) as f32
-                                    && c.y + c.r <= (sensor.height_px - 1) as f32
-                            });
-                            let clean = field.blur(camera, scene, &rig.detector)?;
-                            // The optics' PSF at the enrolled eye's field point (the axis' where the camera file
-                            // models no field aberrations), for the decoded system's displacement.
-                            let eye_psf = match &axis_psfs[di][ci] {
-                                Some(psf) => Arc::clone(psf),
-                                None => Arc::new(
-                                    rig.engine().psf_checked(&camera.pupil_phase_at(d, xy)?)?,
-                                ),
-                            };
-                            let light = Exposure::of(camera, d);
-                            let decoder = match rig.decoder().mode() {
-                                DecodeMode::Bank3 => {
-                                    rig.decoder().with_estimator(Arc::new(LocatedIris::new(
-                                        camera,
-                                        locate.clone(),
-                                        NOMINAL_IRIS_DIAMETER_MM,
-                                    )))
-                                }
-                                DecodeMode::Oracle => rig
-                                    .decoder()
-                                    .with_estimator(Arc::new(KnownDistance::oracle(d))),
-                                DecodeMode::None | DecodeMode::Single => rig.decoder().clone(),
-                            };
-                            (0..spec.trials)
-                                .map(|t| {
-                                    let raw = rig.detector.expose(
-                                        &clean,
-                                        &light,
-                                        trial_seed(seed, d, p, t),
-                                    );
-                                    let decoded = decoder.decode(rig.as_read(raw))?;
-                                    let wrong = match (decoder.mode(), decoded.filter) {
-                                        (DecodeMode::Bank3, FilterChoice::Filter(i)) => {
-                                            decoder.filter_index_for(d) != Some(i)
-                                        }
-                                        _ => false,
-                                    };
-                                    let found = locate_eyes(&decoded.image, locate)
-                                        .map_err(ExperimentError::EyeImage)?;
-                                    let filter = match decoded.filter {
-                                        FilterChoice::Raw => None,
-                                        FilterChoice::Filter(i) => decoder.filters().get(i),
-                                    };
-                                    let shift = decoded_shift_px(camera, &eye_psf, filter);
-                                    let within = |t: &Circle| {
-                                        found.iter().any(|f| {
-                                            (f.limbus.x - t.x).hypot(f.limbus.y - t.y)
-                                                < LOCATED_WITHIN_PX
-                                                && (f.limbus.r / t.r - 1.0).abs()
-                                                    < LOCATED_RADIUS_WITHIN
-                                        })
-                                    };
-                                    let moved = limbus.map(|t| Circle {
-                                        x: (t.x as f64 + shift.0) as f32,
-                                        y: (t.y as f64 + shift.1) as f32,
-                                        ..t
-                                    });
-                                    let found_offset = limbus.and_then(|t| {
-                                        found
-                                            .iter()
-                                            .map(|f| {
-                                                [
-                                                    (f.limbus.x - t.x) as f64,
-                                                    (f.limbus.y - t.y) as f64,
-                                                ]
-                                            })
-                                            .min_by(|a, b| {
-                                                a[0].hypot(a[1]).total_cmp(&b[0].hypot(b[1]))
-                                            })
-                                    });
-                                    let codes: Vec<Option<IrisCode>> = found
-                                        .iter()
-                                        .map(|f| {
-                                            pipeline
-                                                .encode(&f.window.crop(&decoded.image))
-                                                .ok()
-                                                .map(|e| e.code)
-                                        })
-                                        .collect();
-                                    let genuine = codes
-                                        .iter()
-                                        .map(|c| rig.score(c, &enrolled))
-                                        .fold(0.0, f64::max);
-                                    let impostor = codes
-                                        .iter()
-                                        .flat_map(|c| impostors.iter().map(move |t| (c, t)))
-                                        .map(|(c, t)| rig.score(c, t))
-                                        .fold(0.0, f64::max);
-                                    let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                                    progress(Progress::new("volume", n, total));
-                                    Ok(Shot {
-                                        genuine,
-                                        impostor,
-                                        no_eye: found.is_empty(),
-                                        wrong,
-                                        inside,
-                                        located: moved.as_ref().is_some_and(within),
-                                        located_unshifted: limbus.as_ref().is_some_and(within),
-                                        shift: [shift.0, shift.1],
-                                        found_offset,
-                                    })
-                                })
-                                .collect()
-                        },
-                    )
-                    .collect::<Result<Vec<Vec<Shot>>, ExperimentError>>()?;
-                Ok(out)
+            let mut by_camera: Vec<Vec<Shot>> = (0..rigs.len()).map(|_| Vec::new()).collect();
+            for k in 0..spec.people {
+                let mut drawn = Vec::new();
+                for (ci, shots) in by_camera.iter_mut().enumerate() {
+                    shots.extend(shoot(di, p, ci, k, &mut drawn)?);
+                }
             }
+            Ok(by_camera)
         })
         .collect::<Result<_, _>>()?;
+    let population = (spec.people > 1).then_some(spec.criteria);
+    // Each cell's shots by person (person, genuine, impostor scores), for a population's bootstrap over people.
+    let mut person_shots: Vec<Vec<Vec<PersonShot>>> =
+        vec![Vec::with_capacity(grid.cells()); cameras.len()];
+    let mut thresholds: Vec<Vec<Option<f64>>> = vec![Vec::new(); cameras.len()];
     for (di, &d) in grid.distances_mm.iter().enumerate() {
         let shots = &all_shots[di * positions.len()..(di + 1) * positions.len()];
         for (c, cells) in per_camera.iter_mut().enumerate() {
+            // A population's threshold for the target FMR at this distance, from every impostor comparison of its
+            // captures (one operating point for the camera at the distance, as the population sweep reads it).
+            let threshold_at = population.and_then(|criteria| {
+                let mut pool: Vec<f64> = shots
+                    .iter()
+                    .flat_map(|s| s[c].iter().flat_map(|x| x.impostors.iter().copied()))
+                    .collect();
+                (!pool.is_empty()).then(|| threshold_at_fmr(&mut pool, criteria.fmr))
+            });
+            if population.is_some() {
+                thresholds[c].push(threshold_at);
+            }
             for (p, &(x_mm, y_mm)) in positions.iter().enumerate() {
                 let own = &shots[p][c];
+                let distance_in = (d / MM_PER_IN * 1e6).round() / 1e6;
+                person_shots[c].push(
+                    own.iter()
+                        .map(|s| (s.person, s.genuine, s.impostors.clone()))
+                        .collect(),
+                );
                 if own.is_empty() {
                     cells.push(VolumeCell {
                         x_mm,
                         y_mm,
-                        distance_in: (d / MM_PER_IN * 1e6).round() / 1e6,
+                        distance_in,
                         captured: false,
                         iris_inside: false,
                         genuine: Vec::new(),
                         impostor_max: Vec::new(),
+                        fnmr_at_fmr: None,
+                        fnmr_ci95: None,
                         no_eye: 0,
                         located: 0,
                         located_unshifted: 0,
@@ -700,14 +763,30 @@ pub fn run_volume(
                 let genuine: Vec<f64> = own.iter().map(|s| s.genuine).collect();
                 let impostor_max: Vec<f64> = own.iter().map(|s| s.impostor).collect();
                 let genuine_mean = genuine.iter().sum::<f64>() / genuine.len() as f64;
-                let recognised =
-                    genuine_mean >= threshold && impostor_max.iter().all(|&v| v < threshold);
+                let (fnmr_at_fmr, fnmr_ci95) = match threshold_at {
+                    Some(t) => {
+                        let misses = genuine.iter().filter(|&&g| g < t).count();
+                        (
+                            Some(misses as f64 / genuine.len() as f64),
+                            Some(clopper_pearson(misses, genuine.len(), CONFIDENCE)),
+                        )
+                    }
+                    None => (None, None),
+                };
+                let recognised = match population {
+                    Some(criteria) => fnmr_at_fmr.is_some_and(|f| f <= criteria.max_fnmr),
+                    None => {
+                        genuine_mean >= threshold && impostor_max.iter().all(|&v| v < threshold)
+                    }
+                };
                 cells.push(VolumeCell {
                     x_mm,
                     y_mm,
-                    distance_in: (d / MM_PER_IN * 1e6).round() / 1e6,
+                    distance_in,
                     captured: true,
-                    iris_inside: own[0].inside,
+                    // Every person's whole enrolled iris in the frame (for one person, its captures').
+                    iris_inside: own.len() == spec.people * spec.trials
+                        && own.iter().all(|s| s.inside),
                     no_eye: own.iter().filter(|s| s.no_eye).count(),
                     located: own.iter().filter(|s| s.located).count(),
                     located_unshifted: own.iter().filter(|s| s.located_unshifted).count(),
@@ -716,6 +795,8 @@ pub fn run_volume(
                     wrong_filter: own.iter().filter(|s| s.wrong).count(),
                     genuine,
                     impostor_max,
+                    fnmr_at_fmr,
+                    fnmr_ci95,
                     genuine_mean,
                     recognised,
                 });
@@ -725,13 +806,12 @@ pub fn run_volume(
     let cell_in3 = grid.cell_in3();
     let results = rigs
         .iter()
-        .zip(per_camera)
+        .zip(per_camera.into_iter().zip(person_shots))
         .zip(patch_grids.into_iter().zip(patch_errors))
+        .zip(thresholds)
         .map(
-            |(((rig, _), cells), (patch_grid, patch_error))| VolumeResult {
-                patch_grid_per_distance: patch_grid,
-                patch_interpolation_error: patch_error,
-                ..summarise(
+            |((((rig, _), (cells, by_person)), (patch_grid, patch_error)), thresholds)| {
+                let mut r = summarise(
                     rig.camera,
                     rig.decoder().mode(),
                     grid,
@@ -739,7 +819,23 @@ pub fn run_volume(
                     threshold,
                     cell_in3,
                     seed,
-                )
+                );
+                if let Some(criteria) = population {
+                    r.volume_interval_in3 = population_interval(
+                        grid,
+                        &by_person,
+                        spec.people,
+                        criteria,
+                        cell_in3,
+                        seed,
+                    );
+                }
+                VolumeResult {
+                    patch_grid_per_distance: patch_grid,
+                    patch_interpolation_error: patch_error,
+                    threshold_at_fmr_per_distance: thresholds,
+                    ..r
+                }
             },
         )
         .collect();
@@ -747,10 +843,66 @@ pub fn run_volume(
         grid: grid.clone(),
         trials: spec.trials,
         impostors: spec.impostors,
+        people: spec.people,
+        criteria: population,
         threshold,
         cell_in3,
         cameras: results,
     })
+}
+
+/// One capture of a cell for the population's bootstrap: (person, genuine score, impostor scores).
+type PersonShot = (usize, f64, Vec<f64>);
+
+/// A population's volume interval: the bootstrap over people ([`BOOTSTRAP_REPLICATES`] resamples of `people`
+/// with replacement; a person drawn m times weighs m). Each replicate recomputes every distance's threshold for
+/// the target FMR from its people's impostor scores and every cell's FNMR from its people's genuine ones.
+/// `by_person[cell]` holds each cell's captures, the cells in the grid's order (distance-major).
+fn population_interval(
+    grid: &VolumeGrid,
+    by_person: &[Vec<PersonShot>],
+    people: usize,
+    criteria: Criteria,
+    cell_in3: f64,
+    seed: u64,
+) -> Option<Interval> {
+    let per_distance = grid.xs_mm.len() * grid.ys_mm.len();
+    let mut replicates: Vec<f64> = (0..BOOTSTRAP_REPLICATES)
+        .into_par_iter()
+        .map(|r| {
+            let mut weight = vec![0usize; people];
+            for i in resample_indices(people, people, seed ^ 0x766f_6c75_6d65, r) {
+                weight[i] += 1;
+            }
+            let mut recognised = 0usize;
+            for cells in by_person.chunks(per_distance) {
+                let mut pool: Vec<f64> = Vec::new();
+                for (person, _, impostors) in cells.iter().flatten() {
+                    for _ in 0..weight[*person] {
+                        pool.extend_from_slice(impostors);
+                    }
+                }
+                if pool.is_empty() {
+                    continue;
+                }
+                let t = threshold_at_fmr(&mut pool, criteria.fmr);
+                for cell in cells {
+                    let (mut n, mut misses) = (0usize, 0usize);
+                    for (person, genuine, _) in cell {
+                        n += weight[*person];
+                        if *genuine < t {
+                            misses += weight[*person];
+                        }
+                    }
+                    if n > 0 && misses as f64 <= criteria.max_fnmr * n as f64 {
+                        recognised += 1;
+                    }
+                }
+            }
+            recognised as f64 * cell_in3
+        })
+        .collect();
+    percentile_interval(&mut replicates, CONFIDENCE)
 }
 
 /// A camera's volume from its cells, with the bootstrap over each cell's captures.
@@ -813,6 +965,7 @@ fn summarise(
     VolumeResult {
         located_iris_inside,
         located_unshifted_iris_inside,
+        threshold_at_fmr_per_distance: Vec::new(),
         patch_grid_per_distance: Vec::new(),
         patch_interpolation_error: 0.0,
         frames_iris_inside,
@@ -855,6 +1008,8 @@ mod tests {
             trials: 2,
             impostors: 3,
             sources: 2,
+            people: 1,
+            criteria: Criteria::default(),
         };
         assert!(spec(grid()).validate(4).is_ok());
         for (g, what) in [
@@ -905,6 +1060,63 @@ mod tests {
         .validate(1)
         .unwrap_err();
         assert!(e.to_string().contains("impostors"), "{e}");
+        // People: none, past the most, or a population too large for the frames a run may capture; bad criteria.
+        for (people, what) in [(0, "people"), (MAX_PEOPLE + 1, "people")] {
+            let e = VolumeSpec {
+                people,
+                ..spec(grid())
+            }
+            .validate(1)
+            .unwrap_err();
+            assert!(e.to_string().contains(what), "{e}");
+        }
+        let wide = VolumeGrid {
+            xs_mm: (0..200).map(|i| i as f64).collect(),
+            ys_mm: (0..20).map(|i| i as f64).collect(),
+            ..grid()
+        };
+        assert!(spec(wide.clone()).validate(4).is_ok());
+        let e = VolumeSpec {
+            people: 20,
+            ..spec(wide)
+        }
+        .validate(4)
+        .unwrap_err();
+        assert!(e.to_string().contains("people"), "{e}");
+        let e = VolumeSpec {
+            people: 2,
+            criteria: Criteria {
+                fmr: f64::NAN,
+                max_fnmr: 0.01,
+            },
+            ..spec(grid())
+        }
+        .validate(1)
+        .unwrap_err();
+        assert!(e.to_string().contains("fmr"), "{e}");
+    }
+
+    #[test]
+    fn a_populations_interval_resamples_its_people() {
+        // One position at two distances, three people, two further impostor scores a capture. At the first distance
+        // every genuine score clears every impostor: recognised in every resample. At the second, person 2 is not
+        // found (genuine 0): FNMR 1/3 with all three, 0 in the resamples that leave person 2 out ((2/3)³ ≈ 30 %).
+        let g = VolumeGrid {
+            xs_mm: vec![0.0],
+            ys_mm: vec![0.0],
+            distances_mm: vec![500.0, 600.0],
+        };
+        let shot = |person: usize, genuine: f64| (person, genuine, vec![0.1, 0.12]);
+        let by_person = vec![
+            vec![shot(0, 0.5), shot(1, 0.45), shot(2, 0.4)],
+            vec![shot(0, 0.5), shot(1, 0.45), shot(2, 0.0)],
+        ];
+        let iv = population_interval(&g, &by_person, 3, Criteria::default(), 1.0, 7).unwrap();
+        assert_eq!((iv.lo, iv.hi), (1.0, 2.0), "{iv:?}");
+        // Nobody fails: both cells in every resample.
+        let all = vec![by_person[0].clone(), by_person[0].clone()];
+        let iv = population_interval(&g, &all, 3, Criteria::default(), 1.0, 7).unwrap();
+        assert_eq!((iv.lo, iv.hi), (2.0, 2.0), "{iv:?}");
     }
 
     #[test]

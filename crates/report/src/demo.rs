@@ -198,6 +198,8 @@ pub fn run(out: &Path, progress: &(dyn Fn(Progress) + Sync)) -> Result<PathBuf> 
         trials: 1,
         impostors: 3,
         sources: DEFAULT_SOURCES,
+        people: 1,
+        criteria: Default::default(),
     };
     let report = run_volume(&pipeline, &cameras, &settings, &spec, progress)?;
     let mut volume = Vec::new();

@@ -208,6 +208,8 @@ mod tests {
                     iris_inside: captured,
                     genuine: if captured { vec![g] } else { vec![] },
                     impostor_max: if captured { vec![0.1] } else { vec![] },
+                    fnmr_at_fmr: None,
+                    fnmr_ci95: None,
                     no_eye: 0,
                     located: 0,
                     located_unshifted: 0,
@@ -223,6 +225,8 @@ mod tests {
         VolumeReport {
             trials: 1,
             impostors: 1,
+            people: 1,
+            criteria: None,
             threshold: 0.3,
             cell_in3,
             cameras: vec![VolumeResult {
@@ -240,6 +244,7 @@ mod tests {
                 no_eye_iris_inside: 0,
                 located_iris_inside: 0,
                 located_unshifted_iris_inside: 0,
+                threshold_at_fmr_per_distance: Vec::new(),
                 wrong_filter: 0,
                 patch_grid_per_distance: vec![[1, 1]; 3],
                 patch_interpolation_error: 0.0,
