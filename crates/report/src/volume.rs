@@ -302,6 +302,20 @@ mod tests {
         for f in [slice_file(0, 0), "volume-depth.png".into()] {
             assert!(std::fs::metadata(dir.join(&f)).unwrap().len() > 1000, "{f}");
         }
+        assert!(html.contains("One enrolled eye"), "{html}");
+        // A population's page states its criterion instead of one eye's.
+        let population = VolumeReport {
+            people: 20,
+            criteria: Some(wfiris_experiment::population::Criteria::default()),
+            ..report()
+        };
+        let html =
+            std::fs::read_to_string(write_volume_report(&dir, &population).unwrap()).unwrap();
+        assert!(
+            html.contains("A population: 20 people") && html.contains("0.001"),
+            "{html}"
+        );
+        assert!(!html.contains("One enrolled eye"), "{html}");
         std::fs::remove_dir_all(&dir).ok();
     }
 }
