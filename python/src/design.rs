@@ -27,7 +27,7 @@ fn design_error(e: DesignError) -> PyErr {
 
 /// The CLI's classification of a design run's errors (crates/cli/src/error.rs): files are OSError, the design file
 /// and the cameras ValueError, the rest RuntimeError.
-fn report_error(e: ReportError) -> PyErr {
+pub(crate) fn report_error(e: ReportError) -> PyErr {
     match e {
         ReportError::Io { .. } | ReportError::Image(_) => PyOSError::new_err(e.to_string()),
         ReportError::Optics(o) => optics_error(o),

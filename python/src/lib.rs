@@ -998,9 +998,10 @@ fn simulate<'py>(
 /// the axis, `distances_in` — through each camera (on `sensor`, a preset name, if given), each frame decoded,
 /// searched for eyes, encoded and scored. Returns the dict `wfiris volume --format json` prints for the same
 /// arguments: per camera `optics`, `volume_in3`, its interval, and every cell. With `people` ≥ 2, a population at
-/// every position, a position recognised where its FNMR at `fmr` is at most `max_fnmr`. The defaults are the CLI's.
+/// every position, a position recognised where its FNMR at `fmr` is at most `max_fnmr`. With `report_dir`, also
+/// writes `wfiris volume --report`'s figures and `volume.html` there. The defaults are the CLI's.
 #[pyfunction]
-#[pyo3(signature = (x_mm = None, y_mm = None, distances_in = None, optics = None, sensor = None, trials = 2, impostors = 5, decode = "bank3", seed = 2005, recognizer = None, design_distances_in = None, people = 1, fmr = 1e-3, max_fnmr = 0.01))]
+#[pyo3(signature = (x_mm = None, y_mm = None, distances_in = None, optics = None, sensor = None, trials = 2, impostors = 5, decode = "bank3", seed = 2005, recognizer = None, design_distances_in = None, people = 1, fmr = 1e-3, max_fnmr = 0.01, report_dir = None))]
 #[allow(clippy::too_many_arguments)]
 fn volume<'py>(
     py: Python<'py>,
@@ -1018,6 +1019,7 @@ fn volume<'py>(
     people: usize,
     fmr: f64,
     max_fnmr: f64,
+    report_dir: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
     use wfiris_experiment::volume::{
         VolumeGrid, VolumeSpec, DEFAULT_DISTANCES_IN, DEFAULT_OPTICS, DEFAULT_SOURCES,
@@ -1052,9 +1054,23 @@ fn volume<'py>(
         people,
         criteria: wfiris_experiment::population::Criteria { fmr, max_fnmr },
     };
+    spec.validate(list.len()).map_err(experiment_error)?;
+    // A report folder that is a file is refused before any work, as the CLI refuses it.
+    if let Some(dir) = &report_dir {
+        if dir.exists() && !dir.is_dir() {
+            return Err(PyValueError::new_err(format!(
+                "{}: is a file, not a folder",
+                dir.display()
+            )));
+        }
+    }
     let report = py
         .detach(|| wfiris_experiment::run_volume(&pipeline, &list, &settings, &spec, &|_| {}))
         .map_err(experiment_error)?;
+    if let Some(dir) = &report_dir {
+        py.detach(|| wfiris_report::volume::write_volume_report(dir, &report))
+            .map_err(design::report_error)?;
+    }
     to_python(py, &report)
 }
 

@@ -82,6 +82,20 @@ def test_the_volume_equals_the_cli_and_follows_the_optics(cli):
     assert got["cameras"][0]["volume_in3"] == pytest.approx(got["cell_in3"])
 
 
+def test_the_volume_report_is_written_and_a_file_is_refused_before_any_work(tmp_path):
+    out = tmp_path / "report"
+    got = wfiris.volume(optics=["traditional"], x_mm=[0], y_mm=[0], distances_in=[21.5], trials=1, impostors=1,
+                        report_dir=out)
+    html = (out / "volume.html").read_text()
+    assert "traditional" in html and (out / "volume-depth.png").stat().st_size > 1000
+    assert got["cameras"][0]["optics"] == "traditional"
+    blocker = tmp_path / "a-file"
+    blocker.write_text("keep")
+    with pytest.raises(ValueError, match="not a folder"):
+        wfiris.volume(optics=["traditional"], x_mm=[0], y_mm=[0], distances_in=[21.5], report_dir=blocker)
+    assert blocker.read_text() == "keep"
+
+
 def test_a_population_volume_equals_the_cli(cli):
     # Two people at focus on the axis: each capture scored against its own enrolment, the other person's and one
     # further impostor's; recognised where FNMR at FMR 1e-3 is at most 1 %.
