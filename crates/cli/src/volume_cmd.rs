@@ -148,23 +148,32 @@ pub fn run(args: VolumeArgs) -> CliResult {
 
 fn csv(r: &VolumeReport) -> String {
     let mut out = String::from(
-        "optics,x_mm,y_mm,distance_in,iris_inside,genuine_mean,impostor_max,no_eye,wrong_filter,recognised\n",
+        "optics,x_mm,y_mm,distance_in,iris_inside,captures,genuine_mean,impostor_max,no_eye,located,\
+         located_unshifted,wrong_filter,fnmr_at_fmr,recognised\n",
     );
     for c in &r.cameras {
         for cell in &c.cells {
             let imp = cell.impostor_max.iter().copied().fold(0.0, f64::max);
+            // Empty for one person (the FNMR is a population's).
+            let fnmr = cell
+                .fnmr_at_fmr
+                .map_or(String::new(), |f| format!("{f:.4}"));
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{:.4},{:.4},{},{},{}",
+                "{},{},{},{},{},{},{:.4},{:.4},{},{},{},{},{},{}",
                 c.optics,
                 cell.x_mm,
                 cell.y_mm,
                 cell.distance_in,
                 cell.iris_inside,
+                cell.genuine.len(),
                 cell.genuine_mean,
                 imp,
                 cell.no_eye,
+                cell.located,
+                cell.located_unshifted,
                 cell.wrong_filter,
+                fnmr,
                 cell.recognised
             );
         }

@@ -212,6 +212,44 @@ fn a_population_is_recognised_where_its_fnmr_at_the_fmr_is_low() {
         iv["lo"].as_f64().unwrap() <= cam["volume_in3"].as_f64().unwrap(),
         "{cam}"
     );
+    // The CSV carries the same cells: one row each, with the captures, located counts and FNMR.
+    let csv = wfiris(&[
+        "volume",
+        "--optics",
+        "traditional",
+        "--people",
+        "3",
+        "--x-mm",
+        "0",
+        "--y-mm",
+        "0",
+        "--distances-in",
+        "21.5,30",
+        "--trials",
+        "2",
+        "--impostors",
+        "2",
+        "--format",
+        "csv",
+    ]);
+    let text = String::from_utf8(csv.stdout).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3, "{text}");
+    let col = |name: &str| rows[0].iter().position(|h| *h == name).unwrap();
+    for (row, cell) in rows[1..].iter().zip(cells) {
+        assert_eq!(row[col("captures")], "6", "{text}");
+        assert_eq!(row[col("located")], cell["located"].to_string(), "{text}");
+        let fnmr: f64 = row[col("fnmr_at_fmr")].parse().unwrap();
+        assert!(
+            (fnmr - cell["fnmr_at_fmr"].as_f64().unwrap()).abs() < 1e-4,
+            "{text}"
+        );
+        assert_eq!(
+            row[col("recognised")],
+            cell["recognised"].to_string(),
+            "{text}"
+        );
+    }
 }
 
 #[test]
