@@ -149,7 +149,7 @@ fn past_its_filters_range_a_masked_camera_moves_the_eye_where_its_optics_say() {
 fn a_population_is_recognised_where_its_fnmr_at_the_fmr_is_low() {
     // Three people through the plain lens, on the axis: at focus every capture of every person clears the
     // distance's threshold (FNMR 0); at 30 in, past its depth of field, they do not.
-    let out = wfiris(&[
+    let run = [
         "volume",
         "--optics",
         "traditional",
@@ -166,8 +166,8 @@ fn a_population_is_recognised_where_its_fnmr_at_the_fmr_is_low() {
         "--impostors",
         "2",
         "--format",
-        "json",
-    ]);
+    ];
+    let out = wfiris(&[&run[..], &["json"]].concat());
     assert!(
         out.status.success(),
         "{}",
@@ -213,25 +213,7 @@ fn a_population_is_recognised_where_its_fnmr_at_the_fmr_is_low() {
         "{cam}"
     );
     // The CSV carries the same cells: one row each, with the captures, located counts and FNMR.
-    let csv = wfiris(&[
-        "volume",
-        "--optics",
-        "traditional",
-        "--people",
-        "3",
-        "--x-mm",
-        "0",
-        "--y-mm",
-        "0",
-        "--distances-in",
-        "21.5,30",
-        "--trials",
-        "2",
-        "--impostors",
-        "2",
-        "--format",
-        "csv",
-    ]);
+    let csv = wfiris(&[&run[..], &["csv"]].concat());
     let text = String::from_utf8(csv.stdout).unwrap();
     let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 3, "{text}");
