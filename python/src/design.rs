@@ -31,7 +31,7 @@ pub(crate) fn report_error(e: ReportError) -> PyErr {
     match e {
         ReportError::Io { .. } | ReportError::Image(_) => PyOSError::new_err(e.to_string()),
         ReportError::Optics(o) => optics_error(o),
-        ReportError::NoMask(_) => value_error(e),
+        ReportError::NoMask(_) | ReportError::NotAFolder(_) => value_error(e),
         ReportError::Design(d) => design_error(d),
         ReportError::Experiment(x) => experiment_error(x),
         other => PyRuntimeError::new_err(other.to_string()),

@@ -1057,12 +1057,7 @@ fn volume<'py>(
     spec.validate(list.len()).map_err(experiment_error)?;
     // A report folder that is a file is refused before any work, as the CLI refuses it.
     if let Some(dir) = &report_dir {
-        if dir.exists() && !dir.is_dir() {
-            return Err(PyValueError::new_err(format!(
-                "{}: is a file, not a folder",
-                dir.display()
-            )));
-        }
+        wfiris_report::check_report_dir(dir).map_err(design::report_error)?;
     }
     let report = py
         .detach(|| wfiris_experiment::run_volume(&pipeline, &list, &settings, &spec, &|_| {}))

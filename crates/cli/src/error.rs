@@ -135,7 +135,9 @@ classify! {
     };
     ReportError => |e| match &e {
         ReportError::Figure(f) => figure_kind(f),
-        ReportError::Optics(_) | ReportError::NoMask(_) => Kind::Input,
+        ReportError::Optics(_) | ReportError::NoMask(_) | ReportError::NotAFolder(_) => {
+            Kind::Input
+        }
         ReportError::Design(d) => design_kind(d),
         ReportError::Experiment(x) => experiment_kind(x),
         ReportError::Io { .. } | ReportError::Image(_) => Kind::Storage,

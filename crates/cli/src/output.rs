@@ -93,12 +93,7 @@ pub fn check_figure_path(path: &Path) -> CliResult {
 
 /// Checks that `dir` is a folder that can be written (made if needed).
 pub fn check_writable_dir(dir: &Path) -> CliResult {
-    if dir.exists() && !dir.is_dir() {
-        return Err(CliError::input(format!(
-            "{}: is a file, not a folder",
-            dir.display()
-        )));
-    }
+    wfiris_report::check_report_dir(dir)?;
     std::fs::create_dir_all(dir)
         .map_err(|e| CliError::storage(format!("{}: {e}", dir.display())))?;
     check_writable(&dir.join("probe"))

@@ -31,6 +31,9 @@ pub enum ReportError {
     /// A figure asked for something the results do not hold.
     #[error("{0}")]
     Invalid(String),
+    /// A report folder that is a file.
+    #[error("{}: is a file, not a folder", .0.display())]
+    NotAFolder(PathBuf),
     #[error("report template: {0}")]
     Template(#[from] minijinja::Error),
 }

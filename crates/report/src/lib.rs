@@ -26,3 +26,11 @@ pub mod templates;
 pub mod volume;
 
 pub use error::{ReportError, Result};
+
+/// Refuses a report folder that exists as a file (before any work: the writers would fail only at the end).
+pub fn check_report_dir(dir: &std::path::Path) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(ReportError::NotAFolder(dir.to_path_buf()));
+    }
+    Ok(())
+}
