@@ -555,7 +555,8 @@ pub fn run_volume(
                  p: usize,
                  ci: usize,
                  k: usize,
-                 drawn: &mut Vec<(SceneKey, Arc<(Scene, FaceTruth)>)>|
+                 drawn: &mut Vec<(SceneKey, Arc<(Scene, FaceTruth)>)>,
+                 eye_psfs: &mut [Option<Arc<Psf>>]|
      -> Result<Vec<Shot>, ExperimentError> {
         let (d, xy) = (grid.distances_mm[di], positions[p]);
         let ((rig, locate), field) = (&rigs[ci], &fields_at[di][ci]);
@@ -603,10 +604,14 @@ pub fn run_volume(
         });
         let clean = field.blur(camera, scene, &rig.detector)?;
         // The optics' PSF at the enrolled eye's field point (the axis' where the camera file models no field
-        // aberrations), for the decoded system's displacement.
-        let eye_psf = match &axis_psfs[di][ci] {
-            Some(psf) => Arc::clone(psf),
-            None => Arc::new(rig.engine().psf_checked(&camera.pupil_phase_at(d, xy)?)?),
+        // aberrations), for the decoded system's displacement: the same for every person at this position.
+        let eye_psf = match (&axis_psfs[di][ci], &eye_psfs[ci]) {
+            (Some(psf), _) | (None, Some(psf)) => Arc::clone(psf),
+            (None, None) => {
+                let psf = Arc::new(rig.engine().psf_checked(&camera.pupil_phase_at(d, xy)?)?);
+                eye_psfs[ci] = Some(Arc::clone(&psf));
+                psf
+            }
         };
         let light = Exposure::of(camera, d);
         let decoder = match rig.decoder().mode() {
@@ -701,17 +706,19 @@ pub fn run_volume(
         .par_iter()
         .map(|&(di, p)| -> Result<Vec<Vec<Shot>>, ExperimentError> {
             let mut by_camera: Vec<Vec<Shot>> = (0..rigs.len()).map(|_| Vec::new()).collect();
+            let mut eye_psfs: Vec<Option<Arc<Psf>>> = vec![None; rigs.len()];
             for k in 0..spec.people {
                 let mut drawn = Vec::new();
                 for (ci, shots) in by_camera.iter_mut().enumerate() {
-                    shots.extend(shoot(di, p, ci, k, &mut drawn)?);
+                    shots.extend(shoot(di, p, ci, k, &mut drawn, &mut eye_psfs)?);
                 }
             }
             Ok(by_camera)
         })
         .collect::<Result<_, _>>()?;
     let population = (spec.people > 1).then_some(spec.criteria);
-    // Each cell's shots by person (person, genuine, impostor scores), for a population's bootstrap over people.
+    // Each cell's shots by person (person, genuine, impostor scores), for a population's bootstrap over people
+    // (kept only for a population).
     let mut person_shots: Vec<Vec<Vec<PersonShot>>> =
         vec![Vec::with_capacity(grid.cells()); cameras.len()];
     let mut thresholds: Vec<Vec<Option<f64>>> = vec![Vec::new(); cameras.len()];
@@ -733,11 +740,13 @@ pub fn run_volume(
             for (p, &(x_mm, y_mm)) in positions.iter().enumerate() {
                 let own = &shots[p][c];
                 let distance_in = (d / MM_PER_IN * 1e6).round() / 1e6;
-                person_shots[c].push(
-                    own.iter()
-                        .map(|s| (s.person, s.genuine, s.impostors.clone()))
-                        .collect(),
-                );
+                if population.is_some() {
+                    person_shots[c].push(
+                        own.iter()
+                            .map(|s| (s.person, s.genuine, s.impostors.clone()))
+                            .collect(),
+                    );
+                }
                 if own.is_empty() {
                     cells.push(VolumeCell {
                         x_mm,
