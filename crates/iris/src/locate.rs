@@ -7,7 +7,8 @@
 //! at a scale where the smallest iris is ≈ 12 px across its radius: each edge pixel votes, 1/r per radius, for the
 //! centres its gradient points away from, so the concentric pupil and limbus of an eye pile their votes on one
 //! centre whatever their size. Each candidate is then *verified* by segmenting a window around it, and the window
-//! re-framed on the limbus found and segmented again, and the segmentation must then look like an eye by the ISO/IEC
+//! re-framed on the limbus found and segmented again (a window centred on the eye even at the frame's edge, past
+//! which its crop repeats the edge's pixels: the segmenter is made for centred eyes), and the segmentation must then look like an eye by the ISO/IEC
 //! 29794-6 metrics of [`LocateConfig::eye_policy`] (a pupil darker than its iris, in proportion to it): a brow, a
 //! nostril or a frame with no eye is refused there. The result is the [`FoundEye`]s, each with its [`Window`],
 //! [`Segmentation`] and [`IsoQuality`]; none is "no eye".
@@ -34,7 +35,8 @@
 use crate::error::{IrisError, Result};
 use crate::segment::gradients::{percentile, sobel};
 use crate::segment::{
-    iso_quality, segment, IsoQuality, QualityPolicy, SegmentConfig, Segmentation,
+    iso_quality, margin_adequacy_pct, segment, IsoQuality, QualityPolicy, SegmentConfig,
+    Segmentation,
 };
 use serde::Serialize;
 use wfiris_image::{Circle, GreyImage};
@@ -137,24 +139,27 @@ impl LocateConfig {
     }
 }
 
-/// A rectangle of a frame, px.
+/// A rectangle of a frame's plane, px: it may reach past the frame's edges, where [`Window::crop`] repeats the
+/// frame's edge pixels (so that an eye near the edge still sits at its window's centre, as the segmenter expects).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct Window {
-    pub x0: usize,
-    pub y0: usize,
+    /// Its top-left pixel in the frame's px (negative past the frame's left or top edge).
+    pub x0: i64,
+    pub y0: i64,
     pub width: usize,
     pub height: usize,
 }
 
 impl Window {
-    /// The window of `width` × `height` centred as near (`cx`, `cy`) as the frame allows (smaller where the frame
-    /// is).
+    /// The window of `width` × `height` centred on (`cx`, `cy`), wherever that puts it; at most as large as the
+    /// frame, and overlapping it by at least half its size in each direction.
     fn around(cx: f32, cy: f32, width: f32, height: f32, frame: &GreyImage) -> Self {
         let place = |c: f32, size: f32, limit: usize| {
             let size = (size.round() as usize).clamp(1, limit);
+            let half = (size / 2) as f32;
             let start = (c - 0.5 * size as f32)
                 .round()
-                .clamp(0.0, (limit - size) as f32) as usize;
+                .clamp(-half, limit as f32 - half) as i64;
             (start, size)
         };
         let (x0, width) = place(cx, width, frame.width());
@@ -167,17 +172,17 @@ impl Window {
         }
     }
 
-    /// This window's pixels of `frame`.
+    /// This window's pixels of `frame`; past the frame's edges, the nearest edge pixel's value.
     pub fn crop(&self, frame: &GreyImage) -> GreyImage {
-        let w = frame.width();
-        let data = (self.y0..self.y0 + self.height)
+        let (w, h) = (frame.width() as i64, frame.height() as i64);
+        let data = (self.y0..self.y0 + self.height as i64)
             .flat_map(|y| {
-                frame.data()[y * w + self.x0..y * w + self.x0 + self.width]
-                    .iter()
-                    .copied()
+                let row = y.clamp(0, h - 1) * w;
+                (self.x0..self.x0 + self.width as i64)
+                    .map(move |x| frame.data()[(row + x.clamp(0, w - 1)) as usize])
             })
             .collect();
-        GreyImage::new(self.width, self.height, data).expect("the window lies in the frame")
+        GreyImage::new(self.width, self.height, data).expect("the window's size")
     }
 
     fn to_frame(self, c: Circle) -> Circle {
@@ -395,7 +400,9 @@ fn verify(frame: &GreyImage, cfg: &LocateConfig, cx: f32, cy: f32, votes: f32) -
     if !(in_range && near) {
         return None;
     }
-    let iso = iso_quality(&window.crop(frame), &seg).ok()?;
+    let mut iso = iso_quality(&window.crop(frame), &seg).ok()?;
+    // The margins are the frame's: the window's repeated edge pixels are not image.
+    iso.margin_adequacy_pct = margin_adequacy_pct(limbus, frame.width(), frame.height());
     cfg.policy.check(&iso).is_empty().then_some(FoundEye {
         window,
         segmentation: seg,
@@ -432,10 +439,15 @@ mod tests {
 
     /// A pupil (r 20) of level `pupil` in an iris (r 50, level 0.4, a faint texture) on sclera, at (170, 120).
     fn disc_eye(pupil: f32) -> GreyImage {
+        disc_eye_at(pupil, 170.0, 120.0)
+    }
+
+    /// The same eye centred at (`cx`, `cy`) of a 340 × 240 frame.
+    fn disc_eye_at(pupil: f32, cx: f32, cy: f32) -> GreyImage {
         let (w, h) = (340, 240);
         let data = (0..w * h)
             .map(|i| {
-                let (x, y) = ((i % w) as f32 - 170.0, (i / w) as f32 - 120.0);
+                let (x, y) = ((i % w) as f32 - cx, (i / w) as f32 - cy);
                 let d = x.hypot(y);
                 if d < 20.0 {
                     pupil
@@ -447,6 +459,42 @@ mod tests {
             })
             .collect();
         GreyImage::new(w, h, data).unwrap()
+    }
+
+    #[test]
+    fn an_eye_at_the_frames_edge_is_segmented_at_its_windows_centre() {
+        // The limbus 3 px from the right and then the top edge: the window reaches past the frame, which its crop
+        // fills with the edge's pixels, so that the eye sits at the window's centre as the segmenter expects.
+        let cfg = LocateConfig::for_iris_radius_px(40.0, 60.0);
+        for (cx, cy) in [(340.0 - 1.0 - 53.0, 120.0), (170.0, 53.0)] {
+            let frame = disc_eye_at(0.08, cx, cy);
+            let found = locate_eyes(&frame, &cfg).unwrap();
+            assert_eq!(found.len(), 1, "({cx}, {cy})");
+            let (l, win) = (found[0].limbus, found[0].window);
+            assert!(
+                (l.x - cx).hypot(l.y - cy) < 1.5 && (l.r - 50.0).abs() < 2.0,
+                "({cx}, {cy}): {l:?}"
+            );
+            assert!(
+                win.x0 + win.width as i64 > 340 || win.y0 < 0,
+                "the window reaches past the frame: {win:?}"
+            );
+            let lc = (l.x - win.x0 as f32, l.y - win.y0 as f32);
+            assert!(
+                (lc.0 - 0.5 * win.width as f32).abs() < 3.0
+                    && (lc.1 - 0.5 * win.height as f32).abs() < 3.0,
+                "{lc:?} in {win:?}"
+            );
+            // The crop repeats the frame's edge beyond it (sclera there), and the quality's margins are the
+            // frame's: ≈ 3.5 px of the 30 px (0.6 R) a side needs, or of the 10 px (0.2 R) the top needs.
+            let crop = win.crop(&frame);
+            assert_eq!(crop.at(win.width - 1, win.height - 1), 0.75);
+            assert!(
+                found[0].iso.margin_adequacy_pct < 40.0,
+                "{:?}",
+                found[0].iso
+            );
+        }
     }
 
     #[test]
