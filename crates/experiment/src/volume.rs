@@ -673,7 +673,7 @@ pub fn run_volume(
                     .iter()
                     .map(|f| {
                         pipeline
-                            .encode(&f.window.crop(&decoded.image))
+                            .encode_found(&decoded.image, f)
                             .ok()
                             .map(|e| e.code)
                     })

@@ -36,7 +36,7 @@ use crate::error::{IrisError, Result};
 use crate::segment::gradients::{percentile, sobel};
 use crate::segment::{
     iso_quality, margin_adequacy_pct, segment, IsoQuality, QualityPolicy, SegmentConfig,
-    Segmentation,
+    Segmentation, MASK_OUTSIDE,
 };
 use serde::Serialize;
 use wfiris_image::{Circle, GreyImage};
@@ -185,6 +185,21 @@ impl Window {
         GreyImage::new(self.width, self.height, data).expect("the window's size")
     }
 
+    /// Flags `seg`'s pixels (of this window's crop) that lie past `frame`'s edges as [`MASK_OUTSIDE`]: the crop
+    /// repeats the edge there, which is not image, so no code bit and no quality statistic may come from them.
+    pub fn mark_outside(&self, frame: &GreyImage, seg: &mut Segmentation) {
+        let (fw, fh) = (frame.width() as i64, frame.height() as i64);
+        for (i, flags) in seg.noise.iter_mut().enumerate() {
+            let (x, y) = (
+                self.x0 + (i % self.width) as i64,
+                self.y0 + (i / self.width) as i64,
+            );
+            if !(0..fw).contains(&x) || !(0..fh).contains(&y) {
+                *flags |= MASK_OUTSIDE;
+            }
+        }
+    }
+
     fn to_frame(self, c: Circle) -> Circle {
         Circle {
             x: c.x + self.x0 as f32,
@@ -197,9 +212,10 @@ impl Window {
 /// An eye found in a frame.
 #[derive(Debug, Clone)]
 pub struct FoundEye {
-    /// The window it was segmented in: [`Window::crop`] gives the eye image to encode.
+    /// The window it was segmented in: [`Window::crop`] gives the eye image, [`crate::Pipeline::encode_found`]
+    /// its code.
     pub window: Window,
-    /// Its segmentation, in the window's px.
+    /// Its segmentation, in the window's px, with the window's pixels past the frame flagged [`MASK_OUTSIDE`].
     pub segmentation: Segmentation,
     /// Its pupil and limbus in the frame's px.
     pub pupil: Circle,
@@ -390,10 +406,11 @@ fn verify(frame: &GreyImage, cfg: &LocateConfig, cx: f32, cy: f32, votes: f32) -
         WINDOW_RADII.1 * limbus.r,
         frame,
     );
-    let (window, seg) = match segment(&second.crop(frame), &cfg.segment) {
+    let (window, mut seg) = match segment(&second.crop(frame), &cfg.segment) {
         Ok(s) => (second, s),
         Err(_) => (first, seg),
     };
+    window.mark_outside(frame, &mut seg);
     let (pupil, limbus) = (window.to_frame(seg.pupil), window.to_frame(seg.limbus));
     let in_range = limbus.r >= 0.8 * r_min && limbus.r <= 1.2 * r_max;
     let near = (limbus.x - cx).hypot(limbus.y - cy) <= 0.6 * r_max;
@@ -495,6 +512,34 @@ mod tests {
                 found[0].iso
             );
         }
+    }
+
+    #[test]
+    fn no_code_bit_comes_from_past_the_frames_edge() {
+        // A centred eye's segmentation, its window then taken as if it reached 60 px past the frame's top (the
+        // top of the iris, which starts 17 px into the window, is then outside): those pixels are flagged, are not
+        // usable iris, and give no code bit.
+        let frame = disc_eye(0.08);
+        let found = locate_eyes(&frame, &LocateConfig::for_iris_radius_px(40.0, 60.0)).unwrap();
+        let eye = &found[0];
+        let pipeline = crate::Pipeline::new(crate::IrisConfig::default()).unwrap();
+        let whole = pipeline.encode_found(&frame, eye).unwrap();
+        let mut cut = eye.clone();
+        cut.window = Window {
+            y0: -60,
+            ..eye.window
+        };
+        cut.window.mark_outside(&frame, &mut cut.segmentation);
+        let crop = eye.window.crop(&frame);
+        let usable = |seg: &Segmentation| iso_quality(&crop, seg).unwrap().usable_iris_area_pct;
+        let (before, after) = (usable(&eye.segmentation), usable(&cut.segmentation));
+        assert!(after < before - 10.0, "usable iris {before} -> {after} %");
+        let texture = |seg: &Segmentation| {
+            crate::normalize(&crop, seg, &pipeline.config().normalize).valid_fraction()
+        };
+        let (v0, v1) = (texture(&eye.segmentation), texture(&cut.segmentation));
+        assert!(v1 < v0 - 0.1, "valid code samples {v0} -> {v1}");
+        assert!(whole.texture.valid_fraction() == v0);
     }
 
     #[test]

@@ -9,7 +9,7 @@
 
 use serde::Serialize;
 
-use super::segmentation::{Segmentation, MASK_SPECULAR};
+use super::segmentation::{Segmentation, MASK_OUTSIDE, MASK_SPECULAR};
 use crate::error::{IrisError, Result};
 use wfiris_image::{Circle, GreyImage};
 
@@ -316,13 +316,14 @@ impl Regions {
                     }
                 } else if dp2 <= core2 {
                     let flags = seg.noise[y as usize * w as usize + x as usize];
-                    if flags & MASK_SPECULAR == 0 && between_lids(seg, fx, fy) {
+                    if flags & (MASK_SPECULAR | MASK_OUTSIDE) == 0 && between_lids(seg, fx, fy) {
                         r.pupil.push(v8);
                     }
                 } else if dl2 >= sclera_in2
                     && dl2 <= sclera_out2
                     && (fy - limbus.y).abs() <= tan30 * (fx - limbus.x).abs()
                     && between_lids(seg, fx, fy)
+                    && seg.noise[y as usize * w as usize + x as usize] & MASK_OUTSIDE == 0
                 {
                     r.sclera.push(v8);
                 }

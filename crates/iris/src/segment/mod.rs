@@ -39,7 +39,7 @@ pub use iso::{
     SHARPNESS_STRIDE_PX,
 };
 pub use policy::{Bound, QualityFailure, QualityPolicy};
-pub use segmentation::{Quality, Segmentation, MASK_LASH, MASK_SPECULAR};
+pub use segmentation::{Quality, Segmentation, MASK_LASH, MASK_OUTSIDE, MASK_SPECULAR};
 pub use wfiris_image::{Circle, Eyelid};
 
 use crate::error::Result;

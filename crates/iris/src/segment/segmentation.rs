@@ -23,6 +23,9 @@ pub struct Quality {
 /// Noise-mask flags per pixel.
 pub const MASK_LASH: u8 = 1;
 pub const MASK_SPECULAR: u8 = 2;
+/// A pixel that is not image: past the frame's edge, where a whole-frame search's window repeats the edge
+/// ([`crate::locate::Window::mark_outside`]).
+pub const MASK_OUTSIDE: u8 = 4;
 
 /// Everything segmentation found in one image.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,7 +34,7 @@ pub struct Segmentation {
     pub limbus: Circle,
     pub upper_lid: Option<Eyelid>,
     pub lower_lid: Option<Eyelid>,
-    /// Per pixel of the image: [`MASK_LASH`] | [`MASK_SPECULAR`], 0 elsewhere.
+    /// Per pixel of the image: [`MASK_LASH`] | [`MASK_SPECULAR`] | [`MASK_OUTSIDE`], 0 elsewhere.
     pub noise: Vec<u8>,
     pub width: usize,
     pub quality: Quality,
