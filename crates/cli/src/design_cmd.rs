@@ -25,6 +25,10 @@ pub struct DesignArgs {
     /// Prints the shipped default design file and exits.
     #[arg(long)]
     print_config: bool,
+    /// Puts the base lens on this sensor preset (icx204: the paper's 1/3-in; icx285: 2/3-in), in place of the
+    /// design file's `sensor`.
+    #[arg(long)]
+    sensor: Option<String>,
     /// Skips the Monte Carlo tolerance analysis.
     #[arg(long)]
     no_tolerance: bool,
@@ -50,7 +54,7 @@ pub fn run(args: DesignArgs) -> CliResult {
     if args.trials == 0 {
         return Err(CliError::input("--trials must be at least 1"));
     }
-    let config = match &args.config {
+    let mut config = match &args.config {
         Some(path) => {
             let text = wfiris_config::read_settings_file(path)
                 .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
@@ -58,6 +62,11 @@ pub fn run(args: DesignArgs) -> CliResult {
         }
         None => DesignConfig::from_toml(DEFAULT_CONFIG, "default design")?,
     };
+    if let Some(name) = &args.sensor {
+        // Refused here, before any work, if it names no preset.
+        wfiris_optics::spec::SensorSpec::preset(name)?;
+        config.sensor = Some(name.clone());
+    }
     let report_dir = args
         .report
         .clone()

@@ -7,6 +7,9 @@ use wfiris_optics::spec::MaskKind;
 
 use crate::error::DesignError;
 
+/// Most field points a design samples (each multiplies the merit's cost for a lens with field aberrations).
+pub const MAX_FIELD_POINTS: usize = 16;
+
 /// The shipped default design file, with comments.
 pub const DEFAULT_CONFIG: &str = include_str!("../default-design.toml");
 
@@ -15,6 +18,9 @@ pub const DEFAULT_CONFIG: &str = include_str!("../default-design.toml");
 pub struct DesignConfig {
     /// The lens the mask is designed for: a preset name or a camera file (a mask it has is replaced).
     pub base: String,
+    /// A sensor preset to put the base on (`icx204`, the paper's 1/3-in; `icx285`, 2/3-in), as `wfiris volume
+    /// --sensor` does; the base's own sensor when absent.
+    pub sensor: Option<String>,
     /// Name of the designed camera (and of its file's `name`).
     pub name: String,
     pub mask: MaskFamily,
@@ -46,6 +52,10 @@ pub struct MaskFamily {
 pub struct RangeConfig {
     /// Object distances the merit is evaluated at (inches unless a unit follows).
     pub distances: String,
+    /// Field points the merit is evaluated at, as fractions of the sensor's half-width and half-height ([x, y],
+    /// +y down): at each distance the object point imaged there. They matter only for a base lens whose file models
+    /// field aberrations (`[lens.field]`); for any other the PSF is the axis' everywhere and only the axis is used.
+    pub field: Vec<[f64; 2]>,
 }
 
 /// Weights and limits of the merit function (lower is better).
@@ -122,6 +132,7 @@ impl Default for DesignConfig {
     fn default() -> Self {
         Self {
             base: "traditional".into(),
+            sensor: None,
             name: "wfc-designed".into(),
             mask: MaskFamily::default(),
             range: RangeConfig::default(),
@@ -149,6 +160,7 @@ impl Default for RangeConfig {
     fn default() -> Self {
         Self {
             distances: "17:30:1".into(),
+            field: vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]],
         }
     }
 }
@@ -338,6 +350,25 @@ impl DesignConfig {
                 ),
             );
         }
+        let f = &self.range.field;
+        if f.is_empty() || f.len() > MAX_FIELD_POINTS {
+            return bad(
+                "range.field",
+                format!("1 to {MAX_FIELD_POINTS} field points, got {}", f.len()),
+            );
+        }
+        if let Some(p) = f
+            .iter()
+            .find(|p| !p.iter().all(|v| v.is_finite() && v.abs() <= 1.0))
+        {
+            return bad(
+                "range.field",
+                format!(
+                    "fractions of the sensor's half-width and half-height, in [-1, 1], got [{}, {}]",
+                    p[0], p[1]
+                ),
+            );
+        }
         if self.task.enabled && self.task.trials == 0 {
             return bad("task.trials", "must be at least 1".into());
         }
@@ -373,6 +404,9 @@ mod tests {
             ("[optimizer]\nmax_evaluations = 0", "optimizer"),
             ("colour = 3", "unknown field"),
             ("[merit]\nweight_phase = nan", "merit.weight_phase"),
+            ("[range]\nfield = []", "range.field"),
+            ("[range]\nfield = [[0.0, 1.5]]", "range.field"),
+            ("[range]\nfield = [[nan, 0.0]]", "range.field"),
         ];
         for (text, needle) in cases {
             let e = DesignConfig::from_toml(text, "t.toml")

@@ -1,10 +1,11 @@
-//! The merit function (lower is better), evaluated from the integrated OTF at each design distance:
+//! The merit function (lower is better), evaluated from the integrated OTF at each design distance and field point
+//! (along fx, and along fy where the two can differ: astigmatism, coma, a non-separable mask):
 //!
-//! - main term: the soft minimum of the system MTF (optics × pixel, before decoding) over the iris code's band and
-//!   the distance range — what the decoding filter cannot restore (paper Sec. 5.B);
+//! - main term: the soft minimum of the system MTF (optics × pixel, before decoding) over the iris code's band, the
+//!   distance range and the field — what the decoding filter cannot restore (paper Sec. 5.B);
 //! - the OTF phase after decoding beyond ±limit up to `phase_max_lpmm` (paper Fig. 20), less its linear part (an
-//!   image shift) by default, with the decoding filters designed as `bank3` designs them (1-D MMSE along fx, the
-//!   same signal and noise model);
+//!   image shift) by default, with the decoding filters designed as `bank3` designs them (1-D MMSE along fx from
+//!   the axis' OTF, the same signal and noise model) and applied at every field point, as the decoder does;
 //! - the geometric RMS spot radius beyond its bound (the specular reflection grows with the PSF);
 //! - ln(noise gain) of the filters and the decoded MTF's overshoot above 1.05 (ringing artefacts);
 //! - fabrication: sag peak-to-valley and slope beyond their limits.
@@ -16,9 +17,9 @@ use wfiris_capture::Detector;
 use wfiris_decode::bank::{ranges_mm, serving};
 use wfiris_decode::{FilterDesign, Wiener, BANK3_RANGES_IN};
 use wfiris_optics::range::parse_distances_mm;
-use wfiris_optics::spec::{CameraSpec, MaskKind, MaskSpec, MaskUnit};
+use wfiris_optics::spec::{CameraSpec, MaskKind, MaskSpec, MaskUnit, SensorSpec};
 use wfiris_optics::units::LengthUnit;
-use wfiris_optics::{Camera, Material, PsfEngine};
+use wfiris_optics::{Camera, Material, PsfEngine, PupilPhase};
 
 use crate::config::{DesignConfig, MeritConfig};
 use crate::error::DesignError;
@@ -65,6 +66,9 @@ pub struct Problem {
     material: Material,
     sag_um_per_wave: f64,
     pub distances_mm: Vec<f64>,
+    /// The field points the merit samples besides the axis, object mm at each distance (empty where the base lens
+    /// models no field aberrations: its PSF is the axis' everywhere).
+    field_mm: Vec<Vec<(f64, f64)>>,
     /// For each distance, the bank filters that serve it (ties: several).
     groups: Vec<Vec<usize>>,
     freqs_lpmm: Vec<f64>,
@@ -83,12 +87,19 @@ impl Problem {
         cfg.validate()?;
         let mut base = CameraSpec::resolve(&cfg.base)?;
         base.mask = None;
+        if let Some(name) = &cfg.sensor {
+            base = base.with_sensor(&SensorSpec::preset(name)?);
+        }
         let camera = Camera::from_spec(&base)?;
         let distances_mm =
             parse_distances_mm("range.distances", &cfg.range.distances, LengthUnit::Inch)?;
         for &d in &distances_mm {
             camera.check_distance(d)?;
         }
+        let field_mm = distances_mm
+            .iter()
+            .map(|&d| field_points_mm(&camera, d, &cfg.range.field))
+            .collect::<Result<_, _>>()?;
         let material = Material::parse("mask.material", &cfg.mask.material)?;
         let sag_um_per_wave = material.waves_to_sag_um(1.0, camera.wavelength_nm());
         let bank = ranges_mm(&BANK3_RANGES_IN);
@@ -145,6 +156,7 @@ impl Problem {
             material,
             sag_um_per_wave,
             distances_mm,
+            field_mm,
             groups,
             freqs_lpmm,
             band,
@@ -211,33 +223,61 @@ impl Problem {
         spec
     }
 
-    /// The system OTF (optics × pixel) along fx at each grid frequency, for each distance: integrated directly
-    /// ([`PupilModel::otf_x`]), or through the FFT PSF engine for a non-separable mask.
+    /// The system OTF (optics × pixel) along fx at each grid frequency, for each distance, on the axis: integrated
+    /// directly ([`PupilModel::otf_x`]), or through the FFT PSF engine for a non-separable mask.
     pub fn system_otf(&self, camera: &Camera) -> Vec<Vec<Complex64>> {
-        let fc = self.camera.cutoff_lpmm();
         self.distances_mm
             .par_iter()
-            .map(|&d| {
-                let phase = camera.pupil_phase(d).expect("distances checked");
-                match &self.engine {
-                    Some(engine) => engine
-                        .psf(&phase)
-                        .otf_x(&self.freqs_lpmm)
-                        .iter()
-                        .zip(&self.pixel)
-                        .map(|(h, &p)| h * p)
-                        .collect(),
-                    None => {
-                        let pupil = PupilModel::new(phase);
-                        self.freqs_lpmm
-                            .iter()
-                            .zip(&self.pixel)
-                            .map(|(&f, &p)| pupil.otf_x(2.0 * f / fc) * p)
-                            .collect()
-                    }
+            .map(|&d| self.otf_curves(&camera.pupil_phase(d).expect("distances checked"), false))
+            .map(|mut c| c.swap_remove(0))
+            .collect()
+    }
+
+    /// Every system OTF the merit judges at each distance: the axis' along fx first (the one the decoding filters
+    /// are designed from), then along fy where it can differ, then each field point's along fx and fy.
+    pub fn field_otfs(&self, camera: &Camera) -> Vec<Vec<Vec<Complex64>>> {
+        self.distances_mm
+            .par_iter()
+            .zip(&self.field_mm)
+            .map(|(&d, points)| {
+                let mut curves =
+                    self.otf_curves(&camera.pupil_phase(d).expect("distances checked"), true);
+                for &xy in points {
+                    let phase = camera.pupil_phase_at(d, xy).expect("field points checked");
+                    curves.extend(self.otf_curves(&phase, true));
                 }
+                curves
             })
             .collect()
+    }
+
+    /// The system OTF of `phase` along fx and, with `both` and where it can differ, along fy.
+    fn otf_curves(&self, phase: &PupilPhase, both: bool) -> Vec<Vec<Complex64>> {
+        let fc = self.camera.cutoff_lpmm();
+        let times_pixel = |h: Vec<Complex64>| -> Vec<Complex64> {
+            h.iter().zip(&self.pixel).map(|(h, &p)| h * p).collect()
+        };
+        match &self.engine {
+            Some(engine) => {
+                let psf = engine.psf(phase);
+                let mut out = vec![times_pixel(psf.otf_x(&self.freqs_lpmm))];
+                if both {
+                    out.push(times_pixel(psf.otf_along([0.0, 1.0], &self.freqs_lpmm)));
+                }
+                out
+            }
+            None => {
+                let pupil = PupilModel::new(phase.clone());
+                let along = |f: &dyn Fn(f64) -> Complex64| {
+                    times_pixel(self.freqs_lpmm.iter().map(|&v| f(2.0 * v / fc)).collect())
+                };
+                let mut out = vec![along(&|s| pupil.otf_x(s))];
+                if both && pupil.is_anisotropic() {
+                    out.push(along(&|s| pupil.otf_y(s)));
+                }
+                out
+            }
+        }
     }
 
     pub fn freqs_lpmm(&self) -> &[f64] {
@@ -269,13 +309,20 @@ impl Problem {
             .collect()
     }
 
-    /// The decoded system OTF at each distance: its group's filter × its system OTF.
-    pub fn decoded(&self, h: &[Vec<Complex64>], g: &[Vec<Complex64>]) -> Vec<Vec<Complex64>> {
-        h.iter()
+    /// Each distance's curves ([`Problem::field_otfs`]) × its group's filter.
+    fn decoded_curves(
+        &self,
+        curves: &[Vec<Vec<Complex64>>],
+        g: &[Vec<Complex64>],
+    ) -> Vec<Vec<Complex64>> {
+        curves
+            .iter()
             .enumerate()
-            .map(|(k, hk)| {
-                let grp = self.groups[k][0];
-                hk.iter().zip(&g[grp]).map(|(a, b)| a * b).collect()
+            .flat_map(|(k, ck)| {
+                let grp = &g[self.groups[k][0]];
+                ck.iter()
+                    .map(|h| h.iter().zip(grp).map(|(a, b)| a * b).collect::<Vec<_>>())
+                    .collect::<Vec<_>>()
             })
             .collect()
     }
@@ -347,12 +394,14 @@ impl Problem {
         };
         let mask = &camera.mask().expect("a candidate has a mask").phase;
         let m = &self.cfg;
-        let h = self.system_otf(&camera);
+        let curves = self.field_otfs(&camera);
+        let h: Vec<Vec<Complex64>> = curves.iter().map(|c| c[0].clone()).collect();
         let g = self.filters(&h);
-        let dec = self.decoded(&h, &g);
+        let dec = self.decoded_curves(&curves, &g);
 
-        let band: Vec<f64> = h
+        let band: Vec<f64> = curves
             .iter()
+            .flatten()
             .flat_map(|hk| self.band.iter().map(move |&i| hk[i].norm()))
             .collect();
         let min_mtf = band.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -393,10 +442,16 @@ impl Problem {
         let max_rms_spot_um = self
             .distances_mm
             .iter()
-            .map(|&d| {
-                PupilModel::new(camera.pupil_phase(d).expect("distances checked"))
-                    .rms_spot_radius_um(fno, lambda_um)
+            .zip(&self.field_mm)
+            .flat_map(|(&d, points)| {
+                let camera = &camera;
+                std::iter::once(camera.pupil_phase(d).expect("distances checked")).chain(
+                    points.iter().map(move |&xy| {
+                        camera.pupil_phase_at(d, xy).expect("field points checked")
+                    }),
+                )
             })
+            .map(|phase| PupilModel::new(phase).rms_spot_radius_um(fno, lambda_um))
             .fold(0.0, f64::max);
         let stats = mask.stats(self.sag_um_per_wave, self.camera.epd_mm() / 2.0, 101);
 
@@ -425,6 +480,31 @@ impl Problem {
             },
         }
     }
+}
+
+/// The object points (mm, frames upright) imaged at the sensor fractions `field` (of its half-width and
+/// half-height) at `distance_mm`, less the axis; none where `camera` models no field aberrations.
+fn field_points_mm(
+    camera: &Camera,
+    distance_mm: f64,
+    field: &[[f64; 2]],
+) -> Result<Vec<(f64, f64)>, DesignError> {
+    if !camera.has_field_model() {
+        return Ok(Vec::new());
+    }
+    let m = camera.magnification(distance_mm)?;
+    let s = camera.sensor();
+    let half_mm = |px: u32| 0.5 * px as f64 * s.pitch_um * 1e-3;
+    let mut out = Vec::new();
+    for &[fx, fy] in field {
+        if fx == 0.0 && fy == 0.0 {
+            continue;
+        }
+        let xy = (fx * half_mm(s.width_px) / m, fy * half_mm(s.height_px) / m);
+        camera.pupil_phase_at(distance_mm, xy)?;
+        out.push(xy);
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -477,5 +557,63 @@ mod tests {
             .phase_residual(&bent, true)
             .iter()
             .any(|(_, r)| r.abs() > 0.3));
+    }
+}
+
+#[cfg(test)]
+mod field_tests {
+    use super::*;
+    use wfiris_optics::spec::FieldSpec;
+
+    /// The default design file on `base`'s lens written to a file (the design file names its base by path).
+    fn problem_on(spec: &CameraSpec, tag: &str, sensor: Option<&str>) -> Problem {
+        let path =
+            std::env::temp_dir().join(format!("wfiris-merit-{}-{tag}.toml", std::process::id()));
+        std::fs::write(&path, spec.to_toml()).unwrap();
+        let cfg = DesignConfig {
+            base: path.display().to_string(),
+            sensor: sensor.map(str::to_string),
+            ..DesignConfig::default()
+        };
+        let p = Problem::new(&cfg).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        p
+    }
+
+    #[test]
+    fn the_field_is_sampled_only_where_the_lens_changes_over_it() {
+        // The presets' lens is corrected over its field: the field points would repeat the axis, so none is kept,
+        // and the merit is that of the axis alone.
+        let corrected = Problem::new(&DesignConfig::default()).unwrap();
+        assert!(corrected.field_mm.iter().all(|p| p.is_empty()));
+        let cubic = [0.0, 19.6, 0.0, 0.0, 0.0];
+        let curves = corrected.field_otfs(&corrected.candidate(&cubic).unwrap());
+        assert!(curves.iter().all(|c| c.len() == 1), "one curve a distance");
+
+        // A thin singlet on the 2/3-in sensor: three field points a distance besides the axis, at the sensor's
+        // edges and corner (object mm = sensor mm / m), each along fx and fy.
+        let mut spec = CameraSpec::traditional();
+        spec.lens.field = Some(FieldSpec::thin_lens());
+        let singlet = problem_on(&spec, "singlet", Some("icx285"));
+        let camera = singlet.base_camera();
+        assert_eq!(camera.sensor().width_px, 1392);
+        let d = singlet.distances_mm[4];
+        let m = camera.magnification(d).unwrap();
+        let corner = singlet.field_mm[4][2];
+        assert!((corner.0 * m - 0.5 * 1392.0 * 6.45e-3).abs() < 1e-9);
+        assert!((corner.1 * m - 0.5 * 1040.0 * 6.45e-3).abs() < 1e-9);
+        let curves = singlet.field_otfs(&singlet.candidate(&cubic).unwrap());
+        assert!(curves.iter().all(|c| c.len() == 7), "{}", curves[0].len());
+        // The field's astigmatism and curvature cost MTF the axis does not see: the band's minimum over the
+        // field is below the axis' alone, and it is the merit's.
+        let band_min = |curves: &mut dyn Iterator<Item = &Vec<Complex64>>| {
+            curves
+                .flat_map(|h| singlet.band.iter().map(move |&i| h[i].norm()))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let axis = band_min(&mut curves.iter().map(|c| &c[0]));
+        let field = band_min(&mut curves.iter().flatten());
+        assert!(field < axis - 0.01, "{field} vs {axis}");
+        assert_eq!(singlet.evaluate(&cubic).terms.min_mtf, field);
     }
 }

@@ -5,25 +5,57 @@
 //! geometric RMS spot radius from the wavefront slope.
 
 use num_complex::Complex64;
+use wfiris_optics::seidel::FieldAberrations;
 use wfiris_optics::{PhaseTerm, PupilPhase, SeparablePolynomial};
 
 use crate::quadrature::{composite, gauss_legendre};
 
-/// A camera's pupil phase at one object distance ([`wfiris_optics::Camera::pupil_phase`]), prepared for direct
-/// integration: the terms the fast path needs picked out, and a bound on the phase's curvature.
+/// A camera's pupil phase at one object distance ([`wfiris_optics::Camera::pupil_phase`], or
+/// [`wfiris_optics::Camera::pupil_phase_at`] at a field point), prepared for direct integration: the terms the fast
+/// path needs picked out, and a bound on the phase's curvature.
 #[derive(Debug, Clone)]
 pub struct PupilModel {
     phase: PupilPhase,
-    /// W020 and W040, waves, and the separable mask when the phase is defocus + spherical + at most one separable
-    /// mask (the fast path); `None` otherwise.
-    fast: Option<(f64, f64, Option<SeparablePolynomial>)>,
-    /// A bound on |∂²W/∂x²| over the disk, waves: it sets how finely the integrand's oscillation is resolved.
+    /// The terms of the fast path, when the phase is defocus + spherical + at most one separable mask + at most one
+    /// Seidel field term; `None` otherwise.
+    fast: Option<Fast>,
+    /// A bound on the second derivatives |∂²W/∂x²|, |∂²W/∂y²|, |∂²W/∂x∂y| over the disk, waves: it sets how finely
+    /// the integrand's oscillation is resolved (the same for the transposed phase).
     curvature: f64,
+    /// The phase is read as W(y, x): [`PupilModel::otf_y`]'s slow path.
+    transposed: bool,
+}
+
+/// The fast path's terms: W020 and W040 (waves), a separable mask, and one Seidel field term (its aberrations and
+/// the field's direction).
+#[derive(Debug, Clone)]
+struct Fast {
+    w020: f64,
+    w040: f64,
+    mask: Option<SeparablePolynomial>,
+    field: Option<(FieldAberrations, (f64, f64))>,
+}
+
+impl Fast {
+    /// The same terms for W(y, x): the mask's axes swapped, the field's direction reflected about y = x.
+    fn transposed(&self) -> Self {
+        Self {
+            mask: self.mask.as_ref().map(|p| {
+                SeparablePolynomial::with_axes(
+                    p.y_coefficients_waves().to_vec(),
+                    p.coefficients_waves().to_vec(),
+                )
+            }),
+            field: self.field.map(|(a, (c, s))| (a, (s, c))),
+            ..self.clone()
+        }
+    }
 }
 
 impl PupilModel {
     pub fn new(phase: PupilPhase) -> Self {
-        let (mut w020, mut w040, mut masks, mut other) = (0.0, 0.0, Vec::new(), false);
+        let (mut w020, mut w040, mut masks, mut fields, mut other) =
+            (0.0, 0.0, Vec::new(), Vec::new(), false);
         let mut curvature = 0.0;
         for term in &phase.terms {
             match term {
@@ -37,34 +69,76 @@ impl PupilModel {
                 }
                 PhaseTerm::Separable(p) => {
                     masks.push(p.clone());
-                    curvature += p
-                        .coefficients_waves()
-                        .iter()
-                        .enumerate()
-                        .map(|(k, c)| (k * k.saturating_sub(1)) as f64 * c.abs())
-                        .sum::<f64>();
+                    let bound = |c: &[f64]| {
+                        c.iter()
+                            .enumerate()
+                            .map(|(k, c)| (k * k.saturating_sub(1)) as f64 * c.abs())
+                            .sum::<f64>()
+                    };
+                    curvature += bound(p.coefficients_waves()).max(bound(p.y_coefficients_waves()));
                 }
-                t @ (PhaseTerm::Zernike(_) | PhaseTerm::Field { .. }) => {
+                PhaseTerm::Field {
+                    aberrations,
+                    direction,
+                } => {
+                    fields.push((*aberrations, *direction));
+                    curvature += sampled_curvature(|x, y| term.waves(x, y));
+                }
+                t @ PhaseTerm::Zernike(_) => {
                     other = true;
                     curvature += sampled_curvature(|x, y| t.waves(x, y));
                 }
             }
         }
-        let fast = (!other && masks.len() <= 1).then(|| (w020, w040, masks.pop()));
+        let fast = (!other && masks.len() <= 1 && fields.len() <= 1).then(|| Fast {
+            w020,
+            w040,
+            mask: masks.pop(),
+            field: fields.pop(),
+        });
         Self {
             phase,
             fast,
             curvature,
+            transposed: false,
         }
     }
 
     /// Phase in waves at (x, y).
     pub fn waves(&self, x: f64, y: f64) -> f64 {
-        self.phase.waves(x, y)
+        if self.transposed {
+            self.phase.waves(y, x)
+        } else {
+            self.phase.waves(x, y)
+        }
     }
 
-    fn separable(&self) -> bool {
-        self.fast.is_some()
+    /// Whether the OTF along fy can differ from the one along fx: a field term, a Zernike term, or a mask whose
+    /// axes differ (a decentred one).
+    pub fn is_anisotropic(&self) -> bool {
+        match &self.fast {
+            Some(f) => {
+                f.field.is_some()
+                    || f.mask
+                        .as_ref()
+                        .is_some_and(|p| p.coefficients_waves() != p.y_coefficients_waves())
+            }
+            None => true,
+        }
+    }
+
+    /// The OTF along fy at shear `s`: the OTF along fx of the transposed phase W(y, x).
+    pub fn otf_y(&self, s: f64) -> Complex64 {
+        if !self.is_anisotropic() {
+            return self.otf_x(s);
+        }
+        Self {
+            phase: self.phase.clone(),
+            fast: self.fast.as_ref().map(Fast::transposed),
+            curvature: self.curvature,
+            transposed: !self.transposed,
+        }
+        .otf_x(s)
     }
 
     /// The OTF along fx at shear `s` (normalised frequency f/f_c = s/2), phase referred to the chief ray, with the
@@ -87,40 +161,50 @@ impl PupilModel {
                 [(x, w * dx), (-x, w * dx)]
             })
             .collect();
-        // y: the separable part of a mask cancels in the difference, leaving only W040's smooth y² term; a
-        // non-separable mask oscillates in y as fast as its mixed derivative allows.
-        let y_rule = if self.separable() {
-            gauss_legendre(12)
-        } else {
-            let panels = ((2.0 * s * self.curvature).ceil() as usize + 2).min(200);
-            let nodes = composite(-1.0, 1.0, panels, &rule);
-            (
-                nodes.iter().map(|n| n.0).collect(),
-                nodes.iter().map(|n| n.1).collect(),
-            )
-        };
         let tau = std::f64::consts::TAU;
         let mut acc = Complex64::new(0.0, 0.0);
-        if let Some((w2, w4, sep)) = &self.fast {
+        if let Some(fast) = &self.fast {
             // f(x) + g(y): g cancels; W020's and W040's differences are −2xs·W020 and −2xs(2x² + s²/2 + 2y²)·W040,
-            // so the y integral is ∫ exp(−iβy²) dy over [−Y, Y], β = 8π·W040·x·s, by its power series.
-            let (w2, w4) = (*w2, *w4);
+            // and a Seidel field term's (cubic at most) is a + b·y + q·y² exactly, so the y integral is
+            // ∫ exp(i2π(b·y + q·y²)) dy over [−Y, Y], β = 8π·W040·x·s − 2π·q.
+            let (w2, w4, h) = (fast.w020, fast.w040, s / 2.0);
+            let field = fast.field.map(|(aberrations, direction)| PhaseTerm::Field {
+                aberrations,
+                direction,
+            });
             for &(x, wx) in &xs {
-                let edge = 1.0 - (x.abs() + s / 2.0).powi(2);
+                let edge = 1.0 - (x.abs() + h).powi(2);
                 if edge <= 0.0 {
                     continue;
                 }
                 let half = edge.sqrt();
-                let a = sep
-                    .as_ref()
-                    .map_or(0.0, |p| p.f(x - s / 2.0) - p.f(x + s / 2.0))
-                    - 2.0 * x * s * w2
-                    - 2.0 * x * s * (2.0 * x * x + s * s / 2.0) * w4;
-                let beta = 4.0 * tau * w4 * x * s;
-                acc += Complex64::from_polar(wx, tau * a) * fresnel_chord(beta, half);
+                let (mut a, mut beta, mut b) = (
+                    fast.mask.as_ref().map_or(0.0, |p| p.f(x - h) - p.f(x + h))
+                        - 2.0 * x * s * w2
+                        - 2.0 * x * s * (2.0 * x * x + s * s / 2.0) * w4,
+                    4.0 * tau * w4 * x * s,
+                    0.0,
+                );
+                if let Some(t) = &field {
+                    let d = |y: f64| t.waves(x - h, y) - t.waves(x + h, y);
+                    let (d0, dp, dm) = (d(0.0), d(1.0), d(-1.0));
+                    a += d0;
+                    b = tau * 0.5 * (dp - dm);
+                    beta -= tau * (0.5 * (dp + dm) - d0);
+                }
+                acc += Complex64::from_polar(wx, tau * a) * chord(b, beta, half);
             }
             return acc / std::f64::consts::PI;
         }
+        // y: a non-separable phase oscillates in y as fast as its mixed derivative allows.
+        let y_rule = {
+            let panels = ((2.0 * s * self.curvature).ceil() as usize + 2).min(200);
+            let nodes = composite(-1.0, 1.0, panels, &rule);
+            (
+                nodes.iter().map(|n| n.0).collect::<Vec<_>>(),
+                nodes.iter().map(|n| n.1).collect::<Vec<_>>(),
+            )
+        };
         for &(x, wx) in &xs {
             let edge = 1.0 - (x.abs() + s / 2.0).powi(2);
             if edge <= 0.0 {
@@ -164,6 +248,108 @@ impl PupilModel {
     }
 }
 
+/// ∫_{−Y}^{Y} exp(i(b·y − β·y²)) dy: [`fresnel_chord`] without a linear term; Gauss–Legendre panels (two per
+/// oscillation) up to [`CHORD_PANEL_CYCLES`] oscillations; beyond, in closed form: by the Fresnel integrals after
+/// completing the square (Abramowitz & Stegun 7.3), or, for a quadratic term too small for that to be accurate,
+/// the linear phase's integral with the quadratic term to first order.
+fn chord(b: f64, beta: f64, half: f64) -> Complex64 {
+    if b == 0.0 {
+        return fresnel_chord(beta, half);
+    }
+    let y2 = half * half;
+    let cycles = (b.abs() * half + beta.abs() * y2) / std::f64::consts::TAU;
+    if cycles <= CHORD_PANEL_CYCLES {
+        let panels = (2.0 * cycles).ceil() as usize + 1;
+        return composite(-half, half, panels, &gauss_legendre(8))
+            .into_iter()
+            .map(|(y, w)| Complex64::from_polar(w, b * y - beta * y * y))
+            .sum();
+    }
+    if beta.abs() * y2 < 1e-6 {
+        // ∫ e^{iby}(1 − iβy²) dy: the even moments of e^{iby} over [−Y, Y] (|bY| > 3π here, so no cancellation);
+        // the next term is (βY²)²/2 of the integral.
+        let (sn, cs) = (b * half).sin_cos();
+        let m0 = 2.0 * sn / b;
+        let m2 = 2.0 * ((y2 / b - 2.0 / b.powi(3)) * sn + 2.0 * half / (b * b) * cs);
+        return Complex64::new(m0, -beta * m2);
+    }
+    // b·y − β·y² = −β(y − y₀)² + β·y₀², y₀ = b/(2β); ∫ e^{−iβu²} du over [A, B] = √(π/2|β|)·(ΔC ∓ i·ΔS) at
+    // t = u·√(2|β|/π).
+    let y0 = b / (2.0 * beta);
+    let k = (2.0 * beta.abs() / std::f64::consts::PI).sqrt();
+    let (c1, s1) = fresnel_cs((half - y0) * k);
+    let (c0, s0) = fresnel_cs((-half - y0) * k);
+    let sign = beta.signum();
+    let inner = Complex64::new(c1 - c0, -sign * (s1 - s0)) / k;
+    inner * Complex64::from_polar(1.0, beta * y0 * y0)
+}
+
+/// Oscillations of the chord's integrand up to which [`chord`] uses Gauss–Legendre panels.
+const CHORD_PANEL_CYCLES: f64 = 3.0;
+
+/// The Fresnel integrals C(x) = ∫₀ˣ cos(πt²/2) dt and S(x) = ∫₀ˣ sin(πt²/2) dt, to ≈ 1e-15: the power series
+/// for |x| ≤ 1.5, the continued fraction of the complementary error function beyond (Press et al., *Numerical
+/// Recipes*, 3rd ed., §6.8).
+fn fresnel_cs(x: f64) -> (f64, f64) {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    const EPS: f64 = 1e-16;
+    let ax = x.abs();
+    let (c, s) = if ax < 1e-150 {
+        (ax, 0.0)
+    } else if ax <= 1.5 {
+        let fact = FRAC_PI_2 * ax * ax;
+        let (mut sum, mut sums, mut sumc) = (0.0f64, 0.0f64, ax);
+        let (mut sign, mut odd, mut term, mut n) = (1.0f64, true, ax, 3.0f64);
+        for k in 1..200 {
+            term *= fact / k as f64;
+            sum += sign * term / n;
+            let test = sum.abs() * EPS;
+            if odd {
+                sign = -sign;
+                sums = sum;
+                sum = sumc;
+            } else {
+                sumc = sum;
+                sum = sums;
+            }
+            if term < test {
+                break;
+            }
+            odd = !odd;
+            n += 2.0;
+        }
+        (sumc, sums)
+    } else {
+        let pix2 = PI * ax * ax;
+        let mut b = Complex64::new(1.0, -pix2);
+        let mut cc = Complex64::new(1e300, 0.0);
+        let mut d = b.inv();
+        let mut h = d;
+        let mut n = -1.0f64;
+        for _ in 2..200 {
+            n += 2.0;
+            let a = -n * (n + 1.0);
+            b += 4.0;
+            d = (d * a + b).inv();
+            cc = b + cc.inv() * a;
+            let del = cc * d;
+            h *= del;
+            if (del.re - 1.0).abs() + del.im.abs() < EPS {
+                break;
+            }
+        }
+        h *= Complex64::new(ax, -ax);
+        let cs = Complex64::new(0.5, 0.5)
+            * (Complex64::new(1.0, 0.0) - Complex64::from_polar(1.0, 0.5 * pix2) * h);
+        (cs.re, cs.im)
+    };
+    if x < 0.0 {
+        (-c, -s)
+    } else {
+        (c, s)
+    }
+}
+
 /// ∫_{−Y}^{Y} exp(−iβy²) dy = 2Y·Σ_n (−iβY²)ⁿ / (n!(2n + 1)); the series for |βY²| ≤ 6, Gauss–Legendre beyond.
 fn fresnel_chord(beta: f64, half: f64) -> Complex64 {
     let z = beta * half * half;
@@ -187,7 +373,7 @@ fn fresnel_chord(beta: f64, half: f64) -> Complex64 {
         .sum()
 }
 
-/// max(|∂²W/∂x²|, |∂²W/∂x∂y|) on a 33² grid over the disk, by central differences, with a margin.
+/// max(|∂²W/∂x²|, |∂²W/∂y²|, |∂²W/∂x∂y|) on a 33² grid over the disk, by central differences, with a margin.
 fn sampled_curvature(w: impl Fn(f64, f64) -> f64) -> f64 {
     let h = 1e-3;
     let mut best = 0.0f64;
@@ -198,9 +384,10 @@ fn sampled_curvature(w: impl Fn(f64, f64) -> f64) -> f64 {
                 continue;
             }
             let xx = (w(x + h, y) - 2.0 * w(x, y) + w(x - h, y)) / (h * h);
+            let yy = (w(x, y + h) - 2.0 * w(x, y) + w(x, y - h)) / (h * h);
             let xy = (w(x + h, y + h) - w(x + h, y - h) - w(x - h, y + h) + w(x - h, y - h))
                 / (4.0 * h * h);
-            best = best.max(xx.abs()).max(xy.abs());
+            best = best.max(xx.abs()).max(yy.abs()).max(xy.abs());
         }
     }
     1.5 * best
@@ -215,6 +402,47 @@ mod tests {
         let mut terms = vec![PhaseTerm::Defocus { w020_waves }];
         terms.extend(mask.map(PhaseTerm::Separable));
         PupilModel::new(PupilPhase::new(terms))
+    }
+
+    /// ∫_{−Y}^{Y} exp(i(b·y − β·y²)) dy by brute force: 4,000 Gauss–Legendre panels.
+    fn chord_by_brute_force(b: f64, beta: f64, half: f64) -> Complex64 {
+        composite(-half, half, 4000, &gauss_legendre(8))
+            .into_iter()
+            .map(|(y, w)| Complex64::from_polar(w, b * y - beta * y * y))
+            .sum()
+    }
+
+    #[test]
+    fn the_chord_integral_matches_brute_force_in_every_regime() {
+        // Few oscillations (panels), many (Fresnel integrals, either sign), a quadratic term too small for the
+        // Fresnel form (first order), and none.
+        for &(b, beta) in &[
+            (2.0, 0.5),
+            (-3.0, 1.0),
+            (40.0, 0.3),
+            (-75.0, 12.0),
+            (30.0, -25.0),
+            (5.0, 60.0),
+            (-120.0, -0.004),
+            (90.0, 3e-8),
+            (-60.0, -5e-9),
+            (55.0, 0.0),
+        ] {
+            for half in [0.05, 0.4, 0.9, 1.0] {
+                let (got, want) = (chord(b, beta, half), chord_by_brute_force(b, beta, half));
+                assert!(
+                    (got - want).norm() < 1e-9,
+                    "b {b}, β {beta}, Y {half}: {got} vs {want}"
+                );
+            }
+        }
+        // The Fresnel integrals' known values: C(∞) = S(∞) = ½; C(1) = 0.7798934, S(1) = 0.4382591 (A&S Table 7.7).
+        let (c, s) = fresnel_cs(1.0);
+        assert!((c - 0.779_893_400_376_8).abs() < 1e-12 && (s - 0.438_259_147_390_4).abs() < 1e-12);
+        let (c, s) = fresnel_cs(-2.0);
+        assert!((c + 0.488_253_406_075_3).abs() < 1e-12 && (s + 0.343_415_678_363_7).abs() < 1e-12);
+        let (c, s) = fresnel_cs(1e4);
+        assert!((c - 0.5).abs() < 1e-4 && (s - 0.5).abs() < 1e-4);
     }
 
     #[test]

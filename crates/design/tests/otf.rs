@@ -1,7 +1,7 @@
 //! The integrated OTF against the FFT optics model (two independent computations of the same physics).
 
 use wfiris_design::otf::PupilModel;
-use wfiris_optics::spec::{CameraSpec, MaskKind, MaskSpec, MaskUnit};
+use wfiris_optics::spec::{CameraSpec, FieldSpec, MaskKind, MaskSpec, MaskUnit};
 use wfiris_optics::units::MM_PER_IN;
 use wfiris_optics::Camera;
 
@@ -63,4 +63,64 @@ fn integrated_otf_matches_the_fft_model_for_a_zernike_mask() {
         decenter: Vec::new(),
     });
     check(&Camera::from_spec(&spec).unwrap(), &[19.0, 21.5, 26.0]);
+}
+
+/// A thin singlet (`[lens.field] model = "thin-lens"`, stop at the lens) with `mask`, on the 2/3-in sensor.
+fn singlet(mask: Option<MaskSpec>) -> Camera {
+    let mut spec = CameraSpec::traditional();
+    spec.name = "singlet-test".into();
+    spec.lens.field = Some(FieldSpec::thin_lens());
+    spec.mask = mask;
+    Camera::from_spec(&spec)
+        .unwrap()
+        .on_sensor_preset("icx285")
+        .unwrap()
+}
+
+/// The integrated OTF along fx and fy at object points off the axis against the FFT PSF's (`Camera::psf_at`,
+/// `Psf::otf_along`): astigmatism makes the two directions differ, coma makes them complex.
+fn check_field(camera: &Camera, distances_in: &[f64], points: &[(f64, f64)]) -> f64 {
+    let freqs = [5.0, 10.0, 20.0, 40.0, 60.0];
+    let fc = camera.cutoff_lpmm();
+    let mut anisotropy = 0.0f64;
+    for &d_in in distances_in {
+        let d = d_in * MM_PER_IN;
+        for &xy in points {
+            let psf = camera.psf_at(d, xy).unwrap();
+            let model = PupilModel::new(camera.pupil_phase_at(d, xy).unwrap());
+            for (dir, want) in [
+                ([1.0, 0.0], psf.otf_along([1.0, 0.0], &freqs)),
+                ([0.0, 1.0], psf.otf_along([0.0, 1.0], &freqs)),
+            ] {
+                for (f, want) in freqs.iter().zip(want) {
+                    let s = 2.0 * f / fc;
+                    let got = if dir[0] == 1.0 {
+                        model.otf_x(s)
+                    } else {
+                        model.otf_y(s)
+                    };
+                    assert!(
+                        (got - want).norm() < 0.01,
+                        "{d_in} in, {xy:?} mm, along {dir:?}, {f} lp/mm: {got} vs FFT {want}"
+                    );
+                }
+            }
+            for f in freqs {
+                let s = 2.0 * f / fc;
+                anisotropy = anisotropy.max((model.otf_x(s) - model.otf_y(s)).norm());
+            }
+        }
+    }
+    anisotropy
+}
+
+#[test]
+fn integrated_otf_off_the_axis_matches_the_fft_model_in_both_directions() {
+    // The 2/3-in sensor's edge-x, edge-y and corner at 21.5 in (89 × 67 mm of field there): several waves of
+    // astigmatism and field curvature (docs/volume.md), along x, y and the diagonal.
+    let points = [(40.0, 0.0), (0.0, -30.0), (-40.0, 30.0)];
+    let plain = check_field(&singlet(None), &[18.0, 21.5, 28.0], &points);
+    assert!(plain > 0.05, "astigmatism must tell fx from fy: {plain}");
+    let cubic = CameraSpec::wfc_cubic().mask;
+    check_field(&singlet(cubic), &[18.0, 24.0], &points);
 }

@@ -167,9 +167,18 @@ pub fn run(req: &DesignRequest, progress: &(dyn Fn(Progress) + Sync)) -> Result<
     }
 
     stage("report: score against distance");
+    // The comparison cameras on the designed camera's sensor (the design file's `sensor`), so that all three see
+    // the same pixels.
+    let on_sensor = |name: &str| -> Result<Camera> {
+        let preset = Camera::preset(name)?;
+        Ok(match &req.config.sensor {
+            Some(sensor) => preset.on_sensor_preset(sensor)?,
+            None => preset,
+        })
+    };
     let cameras = vec![
-        Camera::preset("traditional")?,
-        Camera::preset("wfc-cubic")?,
+        on_sensor("traditional")?,
+        on_sensor("wfc-cubic")?,
         camera.clone(),
     ];
     for c in &cameras {
