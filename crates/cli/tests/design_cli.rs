@@ -105,6 +105,11 @@ fn bad_design_files_are_refused_with_one_line() {
             "no-such-camera",
         ),
         (write("broken.toml", "[mask\n"), "broken.toml"),
+        (
+            write("field.toml", "[range]\nfield = [[0.0, 1.5]]"),
+            "range.field",
+        ),
+        (write("sensor.toml", "sensor = \"icx999\""), "icx999"),
     ];
     for (path, needle) in &cases {
         let out = dir.join("never.toml");
@@ -128,6 +133,19 @@ fn bad_design_files_are_refused_with_one_line() {
         ]),
         "missing.toml",
     );
+    // A sensor that is no preset, on the command line: refused before any work.
+    let out = dir.join("never.toml");
+    assert_bad_input(
+        &wfiris(&[
+            "design",
+            "--sensor",
+            "icx999",
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "icx999",
+    );
+    assert!(!out.exists());
 }
 
 #[test]
