@@ -272,18 +272,18 @@ impl Pipeline {
 
     /// Encodes an eye [`crate::locate::locate_eyes`] found in `frame`: its window's crop with the segmentation the
     /// search made (so the same boundaries, and no code bit from the window's pixels past the frame's edge), after
-    /// this pipeline's `[quality]` policy. The search segments with [`crate::locate::LocateConfig::segment`]: give it
-    /// this pipeline's settings for the code [`Pipeline::encode`] of the crop would give.
+    /// this pipeline's `[quality]` policy on the search's quality record (whose margins are the frame's). The search
+    /// segments with [`crate::locate::LocateConfig::segment`]: give it this pipeline's settings for the code
+    /// [`Pipeline::encode`] of the crop would give.
     pub fn encode_found(
         &self,
         frame: &GreyImage,
         eye: &crate::locate::FoundEye,
     ) -> Result<Encoded> {
-        let img = eye.window.crop(frame);
         if let Some(policy) = &self.config.quality {
-            policy.accept(&iso_quality(&img, &eye.segmentation)?)?;
+            policy.accept(&eye.iso)?;
         }
-        Ok(self.finish(&img, eye.segmentation.clone()))
+        Ok(self.finish(&eye.window.crop(frame), eye.segmentation.clone()))
     }
 
     /// Reads and encodes an image file; errors name the file.
