@@ -53,8 +53,9 @@ pub struct RangeConfig {
     /// Object distances the merit is evaluated at (inches unless a unit follows).
     pub distances: String,
     /// Field points the merit is evaluated at, as fractions of the sensor's half-width and half-height ([x, y],
-    /// +y down): at each distance the object point imaged there. They matter only for a base lens whose file models
-    /// field aberrations (`[lens.field]`); for any other the PSF is the axis' everywhere and only the axis is used.
+    /// +y down): at each distance the object point imaged there, besides the axis, which is always evaluated. They
+    /// matter only for a base lens whose file models field aberrations (`[lens.field]`); for any other the PSF is
+    /// the axis' everywhere and only the axis is used.
     pub field: Vec<[f64; 2]>,
 }
 

@@ -483,7 +483,8 @@ impl Problem {
 }
 
 /// The object points (mm, frames upright) imaged at the sensor fractions `field` (of its half-width and
-/// half-height) at `distance_mm`, less the axis; none where `camera` models no field aberrations.
+/// half-height) at `distance_mm`, less the axis where its PSF is the plain axis phase's; none where `camera` models
+/// no field aberrations.
 fn field_points_mm(
     camera: &Camera,
     distance_mm: f64,
@@ -497,7 +498,12 @@ fn field_points_mm(
     let half_mm = |px: u32| 0.5 * px as f64 * s.pitch_um * 1e-3;
     let mut out = Vec::new();
     for &[fx, fy] in field {
-        if fx == 0.0 && fy == 0.0 {
+        // The axis is always evaluated; its field point only where the field model changes it there (a lens design's
+        // Zernike table at height 0).
+        if fx == 0.0
+            && fy == 0.0
+            && camera.pupil_phase_at(distance_mm, (0.0, 0.0))? == camera.pupil_phase(distance_mm)?
+        {
             continue;
         }
         let xy = (fx * half_mm(s.width_px) / m, fy * half_mm(s.height_px) / m);

@@ -165,8 +165,8 @@ impl PupilModel {
         let mut acc = Complex64::new(0.0, 0.0);
         if let Some(fast) = &self.fast {
             // f(x) + g(y): g cancels; W020's and W040's differences are −2xs·W020 and −2xs(2x² + s²/2 + 2y²)·W040,
-            // and a Seidel field term's (cubic at most) is a + b·y + q·y² exactly, so the y integral is
-            // ∫ exp(i2π(b·y + q·y²)) dy over [−Y, Y], β = 8π·W040·x·s − 2π·q.
+            // and a Seidel field term's (cubic at most) is a + B·y + q·y² waves exactly, so the y integral is
+            // ∫ exp(i(b·y − β·y²)) dy over [−Y, Y], b = 2π·B, β = 8π·W040·x·s − 2π·q.
             let (w2, w4, h) = (fast.w020, fast.w040, s / 2.0);
             let field = fast.field.map(|(aberrations, direction)| PhaseTerm::Field {
                 aberrations,
@@ -248,7 +248,7 @@ impl PupilModel {
     }
 }
 
-/// ∫_{−Y}^{Y} exp(i(b·y − β·y²)) dy: [`fresnel_chord`] without a linear term; Gauss–Legendre panels (two per
+/// ∫_{−Y}^{Y} exp(i(b·y − β·y²)) dy: without a linear term (b = 0), [`fresnel_chord`]; Gauss–Legendre panels (two per
 /// oscillation) up to [`CHORD_PANEL_CYCLES`] oscillations; beyond, in closed form: by the Fresnel integrals after
 /// completing the square (Abramowitz & Stegun 7.3), or, for a quadratic term too small for that to be accurate,
 /// the linear phase's integral with the quadratic term to first order.

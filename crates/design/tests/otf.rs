@@ -43,6 +43,22 @@ fn integrated_otf_matches_the_fft_model_for_a_decentred_cubic() {
     let sep = phase.separable().unwrap();
     assert_ne!(sep.coefficients_waves(), sep.y_coefficients_waves());
     check(&camera, &[18.0, 21.5, 28.0]);
+    // Its OTF along fy is the transposed phase's along fx: the y polynomial's.
+    let fc = camera.cutoff_lpmm();
+    let freqs = [5.0, 20.0, 40.0];
+    for d_in in [18.0, 24.0] {
+        let d = d_in * MM_PER_IN;
+        let want = camera.psf(d).unwrap().otf_along([0.0, 1.0], &freqs);
+        let model = PupilModel::new(camera.pupil_phase(d).unwrap());
+        assert!(model.is_anisotropic());
+        for (f, want) in freqs.iter().zip(want) {
+            let got = model.otf_y(2.0 * f / fc);
+            assert!(
+                (got - want).norm() < 0.005,
+                "{d_in} in, {f} lp/mm along fy: {got} vs FFT {want}"
+            );
+        }
+    }
 }
 
 #[test]

@@ -35,8 +35,8 @@
 use crate::error::{IrisError, Result};
 use crate::segment::gradients::{percentile, sobel};
 use crate::segment::{
-    iso_quality, margin_adequacy_pct, segment, IsoQuality, QualityPolicy, SegmentConfig,
-    Segmentation, MASK_OUTSIDE,
+    iso_quality, margin_adequacy_pct, remeasure_texture, segment, sharpness_pct, sharpness_power,
+    IsoQuality, QualityPolicy, SegmentConfig, Segmentation, MASK_OUTSIDE,
 };
 use serde::Serialize;
 use wfiris_image::{Circle, GreyImage};
@@ -152,14 +152,13 @@ pub struct Window {
 
 impl Window {
     /// The window of `width` × `height` centred on (`cx`, `cy`), wherever that puts it; at most as large as the
-    /// frame, and overlapping it by at least half its size in each direction.
+    /// frame, and overlapping it by at least half its size (rounded up) in each direction.
     fn around(cx: f32, cy: f32, width: f32, height: f32, frame: &GreyImage) -> Self {
         let place = |c: f32, size: f32, limit: usize| {
             let size = (size.round() as usize).clamp(1, limit);
-            let half = (size / 2) as f32;
-            let start = (c - 0.5 * size as f32)
-                .round()
-                .clamp(-half, limit as f32 - half) as i64;
+            // At least ⌈size/2⌉ of the window's pixels on the frame on either side.
+            let (lo, hi) = ((size / 2) as f32, (limit - size.div_ceil(2)) as f32);
+            let start = (c - 0.5 * size as f32).round().clamp(-lo, hi) as i64;
             (start, size)
         };
         let (x0, width) = place(cx, width, frame.width());
@@ -183,6 +182,30 @@ impl Window {
             })
             .collect();
         GreyImage::new(self.width, self.height, data).expect("the window's size")
+    }
+
+    /// Whether the window reaches past any of `frame`'s edges.
+    pub fn reaches_past(&self, frame: &GreyImage) -> bool {
+        self.x0 < 0
+            || self.y0 < 0
+            || self.x0 + self.width as i64 > frame.width() as i64
+            || self.y0 + self.height as i64 > frame.height() as i64
+    }
+
+    /// The part of the window that lies on `frame` (the window itself when it does not reach past it).
+    pub fn inside(&self, frame: &GreyImage) -> Window {
+        let span = |start: i64, size: usize, limit: usize| {
+            let (a, b) = (start.max(0), (start + size as i64).min(limit as i64));
+            (a, (b - a).max(1) as usize)
+        };
+        let (x0, width) = span(self.x0, self.width, frame.width());
+        let (y0, height) = span(self.y0, self.height, frame.height());
+        Window {
+            x0,
+            y0,
+            width,
+            height,
+        }
     }
 
     /// Flags `seg`'s pixels (of this window's crop) that lie past `frame`'s edges as [`MASK_OUTSIDE`]: the crop
@@ -224,7 +247,8 @@ pub struct FoundEye {
     /// radius r: a strength to rank candidates by (every px of a boundary's edge band and every radius within 2 px
     /// of the true one add to it), not a count of circles.
     pub votes: f32,
-    /// Its ISO/IEC 29794-6 quality in the window, which passed [`LocateConfig::policy`].
+    /// Its ISO/IEC 29794-6 quality in the window (its margins and sharpness the frame's), which passed
+    /// [`LocateConfig::policy`].
     pub iso: IsoQuality,
 }
 
@@ -410,16 +434,25 @@ fn verify(frame: &GreyImage, cfg: &LocateConfig, cx: f32, cy: f32, votes: f32) -
         Ok(s) => (second, s),
         Err(_) => (first, seg),
     };
-    window.mark_outside(frame, &mut seg);
+    let crop = window.crop(frame);
+    if window.reaches_past(frame) {
+        // The usable iris and the sharpness without the repeated edge, and the segmenter's limit on them.
+        window.mark_outside(frame, &mut seg);
+        remeasure_texture(&crop, &mut seg, &cfg.segment).ok()?;
+    }
     let (pupil, limbus) = (window.to_frame(seg.pupil), window.to_frame(seg.limbus));
     let in_range = limbus.r >= 0.8 * r_min && limbus.r <= 1.2 * r_max;
     let near = (limbus.x - cx).hypot(limbus.y - cy) <= 0.6 * r_max;
     if !(in_range && near) {
         return None;
     }
-    let mut iso = iso_quality(&window.crop(frame), &seg).ok()?;
-    // The margins are the frame's: the window's repeated edge pixels are not image.
+    let mut iso = iso_quality(&crop, &seg).ok()?;
+    // The margins and the sharpness are the frame's: the window's repeated edge pixels are not image.
     iso.margin_adequacy_pct = margin_adequacy_pct(limbus, frame.width(), frame.height());
+    if window.reaches_past(frame) {
+        iso.sharpness_power = sharpness_power(&window.inside(frame).crop(frame));
+        iso.sharpness_pct = sharpness_pct(iso.sharpness_power);
+    }
     cfg.policy.check(&iso).is_empty().then_some(FoundEye {
         window,
         segmentation: seg,

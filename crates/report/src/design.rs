@@ -167,14 +167,13 @@ pub fn run(req: &DesignRequest, progress: &(dyn Fn(Progress) + Sync)) -> Result<
     }
 
     stage("report: score against distance");
-    // The comparison cameras on the designed camera's sensor (the design file's `sensor`), so that all three see
-    // the same pixels.
+    // The comparison cameras on the designed camera's sensor (its array: size, pitch, fill factor), so that all
+    // three see the same pixels.
     let on_sensor = |name: &str| -> Result<Camera> {
         let preset = Camera::preset(name)?;
-        Ok(match &req.config.sensor {
-            Some(sensor) => preset.on_sensor_preset(sensor)?,
-            None => preset,
-        })
+        Ok(Camera::from_spec(
+            &preset.spec().clone().with_sensor(&outcome.spec.sensor),
+        )?)
     };
     let cameras = vec![
         on_sensor("traditional")?,

@@ -370,7 +370,7 @@ fn pupil_boundary_circularity_pct(img: &GreyImage, seg: &Segmentation, threshold
                 let specular = seg
                     .noise
                     .get(yi * seg.width + xi)
-                    .is_some_and(|&f| f & MASK_SPECULAR != 0);
+                    .is_some_and(|&f| f & (MASK_SPECULAR | MASK_OUTSIDE) != 0);
                 if between_lids(seg, x, y) && !specular {
                     *radius = r;
                 }

@@ -88,3 +88,14 @@ pub fn segment(img: &GreyImage, cfg: &SegmentConfig) -> Result<Segmentation> {
     quality::accept(&seg.quality, cfg)?;
     Ok(seg)
 }
+
+/// Measures `seg`'s usable iris fraction and sharpness again from `img` and applies `cfg`'s usable-fraction limit:
+/// after pixels have been flagged in its noise mask (a whole-frame search's pixels past the frame's edge).
+pub(crate) fn remeasure_texture(
+    img: &GreyImage,
+    seg: &mut Segmentation,
+    cfg: &SegmentConfig,
+) -> Result<()> {
+    quality::measure_texture(img, seg);
+    quality::accept(&seg.quality, cfg)
+}
