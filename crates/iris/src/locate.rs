@@ -573,6 +573,29 @@ mod tests {
         let (v0, v1) = (texture(&eye.segmentation), texture(&cut.segmentation));
         assert!(v1 < v0 - 0.1, "valid code samples {v0} -> {v1}");
         assert!(whole.texture.valid_fraction() == v0);
+
+        // An iris the frame's left edge cuts (centre 35 px right of it), where no eyelid hides the cut: its usable
+        // fraction counts no pixel past the edge, so it is at most the annulus' share inside the frame.
+        let cut = disc_eye_at(0.08, 35.0, 120.0);
+        let found = locate_eyes(&cut, &LocateConfig::for_iris_radius_px(40.0, 60.0)).unwrap();
+        assert_eq!(found.len(), 1);
+        let (l, p) = (found[0].limbus, found[0].pupil);
+        let (mut annulus, mut inside) = (0usize, 0usize);
+        for y in (l.y - l.r) as i64 - 1..=(l.y + l.r) as i64 + 1 {
+            for x in (l.x - l.r) as i64 - 1..=(l.x + l.r) as i64 + 1 {
+                let (fx, fy) = (x as f32, y as f32);
+                if (fx - l.x).hypot(fy - l.y) <= l.r && (fx - p.x).hypot(fy - p.y) >= p.r {
+                    annulus += 1;
+                    inside += usize::from(x >= 0);
+                }
+            }
+        }
+        let share = inside as f32 / annulus as f32;
+        let usable = found[0].segmentation.quality.usable_iris_fraction;
+        assert!(
+            share < 0.9 && usable <= share,
+            "usable {usable}, in the frame {share}"
+        );
     }
 
     #[test]
