@@ -273,7 +273,8 @@ impl Problem {
                 };
                 let mut out = vec![along(&|s| pupil.otf_x(s))];
                 if both && pupil.is_anisotropic() {
-                    out.push(along(&|s| pupil.otf_y(s)));
+                    let transposed = pupil.transposed();
+                    out.push(along(&|s| transposed.otf_x(s)));
                 }
                 out
             }

@@ -129,16 +129,18 @@ impl PupilModel {
 
     /// The OTF along fy at shear `s`: the OTF along fx of the transposed phase W(y, x).
     pub fn otf_y(&self, s: f64) -> Complex64 {
-        if !self.is_anisotropic() {
-            return self.otf_x(s);
-        }
+        self.transposed().otf_x(s)
+    }
+
+    /// The model of the transposed phase W(y, x), whose OTF along fx is this one's along fy (build it once to
+    /// evaluate many frequencies).
+    pub fn transposed(&self) -> Self {
         Self {
             phase: self.phase.clone(),
             fast: self.fast.as_ref().map(Fast::transposed),
             curvature: self.curvature,
             transposed: !self.transposed,
         }
-        .otf_x(s)
     }
 
     /// The OTF along fx at shear `s` (normalised frequency f/f_c = s/2), phase referred to the chief ray, with the
