@@ -275,6 +275,56 @@ fn locked_damaged_and_tampered_galleries_are_clear_errors() {
     std::fs::remove_dir_all(dir).ok();
 }
 
+/// The open-iris sample (another camera than CASIA's, 640 × 480, lashes and a specular spot) is sharp, and its
+/// boundaries were checked on the overlay (docs/recognition.md: pupil radius ≈ 63 px, iris radius ≈ 119 px). A blur
+/// measured past the pupil's rise, into the limbus', once read its edge as σ ≈ 25 px and took the limbus for the
+/// pupil (pupil radius 109 px).
+#[test]
+fn the_open_iris_sample_is_segmented_on_its_boundaries() {
+    let image = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/open-iris-sample/anonymized.png");
+    if !image.is_file() {
+        assert!(
+            !in_ci(),
+            "CI must have ../shared/data/open-iris-sample ({})",
+            image.display()
+        );
+        println!(
+            "skipped: {} not found (the open-iris sample is not shipped with wfiris)",
+            image.display()
+        );
+        return;
+    }
+    let out = wfiris(&["segment", s(&image), "--format", "json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let seg = &r[0];
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    let (pupil_r, limbus_r) = (f(&seg["pupil"]["r"]), f(&seg["limbus"]["r"]));
+    assert!(
+        (57.0..=69.0).contains(&pupil_r),
+        "pupil radius {pupil_r} px"
+    );
+    assert!(
+        (112.0..=126.0).contains(&limbus_r),
+        "iris radius {limbus_r} px"
+    );
+    assert!(
+        f(&seg["quality"]["edge_blur_px"]) < 3.0,
+        "{}",
+        seg["quality"]
+    );
+    assert!(
+        f(&seg["quality"]["usable_iris_fraction"]) > 0.7,
+        "{}",
+        seg["quality"]
+    );
+}
+
 #[test]
 fn casia_iris_v1_evaluation_meets_the_targets() {
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/casia-iris-v1");

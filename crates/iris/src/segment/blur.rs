@@ -13,41 +13,14 @@ const DIRECTIONS: usize = 72;
 const DR_PX: f32 = 0.5;
 
 /// The edge blur of the pupil boundary, σ of the Gaussian that would blur a step as much, full-resolution px:
-/// the 25–75 % rise of the mean radial profile around `pupil` (from the darkest level inside to the brightest
-/// within 1.8 radii) divided by [`QUARTILE_SPAN_SIGMAS`]; the profile is the median over directions. `None` when
-/// the profile has no rise (no dark disc there).
+/// the 25–75 % rise of the mean radial profile around `pupil` divided by [`QUARTILE_SPAN_SIGMAS`]. The rise runs from
+/// the darkest level inside to the brightest before the profile stops rising ([`PupilRise`]); the profile is the
+/// median over directions. `None` when the profile has no rise (no dark disc there).
 pub(super) fn edge_sigma_px(img: &GreyImage, pupil: Circle) -> Option<f32> {
-    let r_max = 1.8 * pupil.r;
-    let n = (r_max / DR_PX) as usize + 1;
-    let dirs = full_circle(DIRECTIONS);
-    let mut values = Vec::with_capacity(DIRECTIONS);
-    let profile: Vec<f32> = (0..n)
-        .map(|k| {
-            let r = k as f32 * DR_PX;
-            values.clear();
-            values.extend(
-                dirs.iter()
-                    .filter_map(|&(dx, dy)| img.sample(pupil.x + r * dx, pupil.y + r * dy)),
-            );
-            if values.len() < DIRECTIONS / 2 {
-                return f32::NAN;
-            }
-            // The median over directions: a specular spot or the lashes crossing a few of them do not widen it.
-            let mid = values.len() / 2;
-            *values.select_nth_unstable_by(mid, f32::total_cmp).1
-        })
-        .collect();
-    if profile.iter().any(|v| !v.is_finite()) {
-        return None;
-    }
-    // The darkest level inside the estimate, and the brightest beyond it.
-    let inner_end = ((pupil.r / DR_PX) as usize).min(n - 1);
-    let (k_lo, lo) = profile[..=inner_end]
-        .iter()
-        .copied()
-        .enumerate()
-        .min_by(|a, b| a.1.total_cmp(&b.1))?;
-    let (k_hi, hi) = profile[k_lo..]
+    let profile = radial_profile(img, pupil);
+    let rise = PupilRise::of(&profile, pupil.r)?;
+    let (k_lo, lo) = (rise.k_lo, profile[rise.k_lo]);
+    let (k_hi, hi) = profile[k_lo..=rise.k_end]
         .iter()
         .copied()
         .enumerate()
@@ -66,6 +39,80 @@ pub(super) fn edge_sigma_px(img: &GreyImage, pupil: Circle) -> Option<f32> {
     let (q1, q3) = (crossing(0.25)?, crossing(0.75)?);
     Some(((q3 - q1) / QUARTILE_SPAN_SIGMAS).max(0.0))
 }
+
+/// Where the pupil's blurred edge has risen to the iris' level around `pupil`, px from its centre: the end of the
+/// rise in the radial profile ([`PupilRise`]). `None` when the profile has no rise.
+pub(super) fn rise_end_px(img: &GreyImage, pupil: Circle) -> Option<f32> {
+    let profile = radial_profile(img, pupil);
+    PupilRise::of(&profile, pupil.r).map(|rise| rise.k_end as f32 * DR_PX)
+}
+
+/// The median over [`DIRECTIONS`] of the image along rays from `c`'s centre, every [`DR_PX`] out to
+/// [`PROFILE_REACH_RADII`] radii or until fewer than half the rays are inside the image.
+fn radial_profile(img: &GreyImage, c: Circle) -> Vec<f32> {
+    let n = (PROFILE_REACH_RADII * c.r / DR_PX) as usize + 1;
+    let dirs = full_circle(DIRECTIONS);
+    let mut values = Vec::with_capacity(DIRECTIONS);
+    let mut profile: Vec<f32> = Vec::with_capacity(n);
+    for k in 0..n {
+        let r = k as f32 * DR_PX;
+        values.clear();
+        values.extend(
+            dirs.iter()
+                .filter_map(|&(dx, dy)| img.sample(c.x + r * dx, c.y + r * dy)),
+        );
+        if values.len() < DIRECTIONS / 2 {
+            break;
+        }
+        // The median over directions: a specular spot or the lashes crossing a few of them do not widen it.
+        let mid = values.len() / 2;
+        profile.push(*values.select_nth_unstable_by(mid, f32::total_cmp).1);
+    }
+    profile
+}
+
+/// The pupil's edge in a radial profile (samples [`DR_PX`] apart): the darkest sample inside the pupil's radius,
+/// the edge as the first peak of the slope (over ±1 px) beyond it that reaches half the steepest slope within two
+/// radii (the limbus, further out, may be steeper), and the rise's end, the slope's first minimum below half that
+/// peak: the iris' plateau, before the limbus rises.
+struct PupilRise {
+    k_lo: usize,
+    k_end: usize,
+}
+
+impl PupilRise {
+    fn of(profile: &[f32], pupil_r: f32) -> Option<Self> {
+        let inner_end = (pupil_r / DR_PX) as usize;
+        let n = profile.len();
+        if n <= inner_end + 2 {
+            return None;
+        }
+        let (k_lo, _) = profile[..=inner_end]
+            .iter()
+            .copied()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(&b.1))?;
+        let slope = |k: usize| profile[(k + 2).min(n - 1)] - profile[k.saturating_sub(2)];
+        let steepest = (k_lo..n.min((2.0 * pupil_r / DR_PX) as usize))
+            .map(slope)
+            .fold(0.0f32, f32::max);
+        if steepest <= 0.0 {
+            return None;
+        }
+        let k_peak = (k_lo..n)
+            .find(|&k| slope(k) >= 0.5 * steepest && (k + 1 == n || slope(k + 1) <= slope(k)))?;
+        let peak = slope(k_peak);
+        let k_end = (k_peak + 1..n)
+            .find(|&k| slope(k) < 0.5 * peak && (k + 1 == n || slope(k + 1) >= slope(k)))
+            .unwrap_or(n - 1);
+        Some(Self { k_lo, k_end })
+    }
+}
+
+/// How far the blur's radial profile reaches, in radii of the pupil it is measured around: far enough past a first
+/// estimate half the pupil's size for the rise to end inside it; the rise's end, not the reach, bounds it before the
+/// limbus.
+const PROFILE_REACH_RADII: f32 = 3.0;
 
 /// Edges blurred beyond this (σ, full-resolution px) are searched at the blur's scale; sharper ones as before.
 pub(super) const BLURRED_ABOVE_PX: f32 = 3.0;
@@ -170,12 +217,24 @@ mod tests {
 
     /// A dark disc of radius 40 px on a grey ground, blurred by a Gaussian of σ px.
     fn blurred_disc(sigma: f32) -> GreyImage {
-        let (w, h) = (200, 200);
+        blurred_eye(sigma, 40.0, None)
+    }
+
+    /// A dark pupil of radius `pupil_r` px (0.1) in an iris (0.5), optionally inside a limbus of radius `limbus_r`
+    /// with a brighter sclera (0.9) beyond it, centred in a 300 × 300 image, blurred by a Gaussian of σ px.
+    fn blurred_eye(sigma: f32, pupil_r: f32, limbus_r: Option<f32>) -> GreyImage {
+        let (w, h) = (300, 300);
         let mut data = vec![0.0f32; w * h];
         for y in 0..h {
             for x in 0..w {
-                let r = ((x as f32 - 100.0).powi(2) + (y as f32 - 100.0).powi(2)).sqrt();
-                data[y * w + x] = if r < 40.0 { 0.1 } else { 0.5 };
+                let r = ((x as f32 - 150.0).powi(2) + (y as f32 - 150.0).powi(2)).sqrt();
+                data[y * w + x] = if r < pupil_r {
+                    0.1
+                } else if limbus_r.is_some_and(|l| r >= l) {
+                    0.9
+                } else {
+                    0.5
+                };
             }
         }
         let img = GreyImage::new(w, h, data).unwrap();
@@ -189,8 +248,8 @@ mod tests {
     #[test]
     fn the_edge_blur_of_a_gaussian_blurred_disc_is_its_sigma() {
         let c = Circle {
-            x: 100.0,
-            y: 100.0,
+            x: 150.0,
+            y: 150.0,
             r: 40.0,
         };
         for sigma in [2.0f32, 4.0, 8.0] {
@@ -208,8 +267,8 @@ mod tests {
     #[test]
     fn the_area_radius_of_a_blurred_disc_is_its_radius_where_the_steepest_circle_is_not() {
         let c = Circle {
-            x: 100.0,
-            y: 100.0,
+            x: 150.0,
+            y: 150.0,
             r: 40.0,
         };
         let dirs = full_circle(72);
@@ -224,6 +283,38 @@ mod tests {
             )
             .unwrap();
             assert!((r - 40.0).abs() < 0.3, "σ {sigma}: {r}");
+        }
+    }
+
+    /// The rise ends at the iris' level, not at the brighter sclera beyond a limbus 1.9 pupil radii out (a large
+    /// pupil's, 3.6 σ past its edge at σ = 14 px), and a first estimate half the pupil's radius still sees the whole
+    /// rise.
+    #[test]
+    fn the_edge_blur_is_the_pupils_with_a_limbus_near_it_and_from_a_small_first_estimate() {
+        for sigma in [4.0f32, 8.0, 14.0] {
+            let expected = (sigma * sigma + 1.0 / 12.0).sqrt();
+            let near_limbus = blurred_eye(sigma, 55.0, Some(105.0));
+            let at = |r: f32| Circle {
+                x: 150.0,
+                y: 150.0,
+                r,
+            };
+            let got = edge_sigma_px(&near_limbus, at(55.0)).unwrap();
+            assert!(
+                (got - expected).abs() < 0.1 * expected + 0.2,
+                "σ {sigma}, limbus 1.9 radii out: measured {got}"
+            );
+            let end = rise_end_px(&near_limbus, at(55.0)).unwrap();
+            assert!(
+                end > 55.0 + sigma && end < 105.0,
+                "σ {sigma}: rise ends at {end}"
+            );
+            let small = blurred_eye(sigma, 33.0, Some(105.0));
+            let got = edge_sigma_px(&small, at(17.0)).unwrap();
+            assert!(
+                (got - expected).abs() < 0.15 * expected + 0.2,
+                "σ {sigma}, estimate of half the radius: measured {got}"
+            );
         }
     }
 

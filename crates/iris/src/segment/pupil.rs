@@ -2,7 +2,7 @@
 //! refinement at full resolution.
 
 use super::blob::dark_blob;
-use super::blur::{area_radius_px, full_circle, SearchScale};
+use super::blur::{area_radius_px, full_circle, rise_end_px, SearchScale};
 use super::config::SegmentConfig;
 use super::contour::{fit_circle_robust, ray_edges};
 use super::hough::hough;
@@ -103,11 +103,16 @@ fn refine_blurred(
         }
         centre = (pupil.x, pupil.y);
     }
+    // The window holds the blurred edge, and ends where it has risen to the iris' level: further out the limbus'
+    // rise would count as darkness the pupil holds.
     let window = 2.5 * blur_px;
+    let outer = rise_end_px(&work.full, pupil).map_or(pupil.r + window, |end| {
+        end.clamp(pupil.r + blur_px, pupil.r + window)
+    });
     let r = area_radius_px(
         &work.full,
         pupil,
-        (pupil.r - window, pupil.r + window),
+        (pupil.r - window, outer),
         &full_circle(96),
         0.5 * blur_px,
     )
