@@ -2,6 +2,7 @@
 //! CASIA-IrisV1 image when ../shared is present), the same from the image file (JPEG decoding included, the
 //! "Recognition that generalises" issue's end-to-end figure), and 1:N matching of 2048-bit masked codes, without and
 //! with ±8 shifts; and issue 15's whole-frame eye search (`locate_eyes`) on a face in a 1/3-in and a 2/3-in frame.
+//! `WFIRIS_BENCH_IMAGES=DIR` adds file → code over every image of DIR (the interleaved run beside the Masek port).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use wfiris_iris::code::compare_words;
@@ -30,6 +31,28 @@ fn pipeline(c: &mut Criterion) {
         c.bench_function("file_to_code_casia_001_1_1", |b| {
             b.iter(|| black_box(p.encode(&GreyImage::open(&casia).unwrap()).unwrap()))
         });
+    }
+    // The same for every image of a folder (`WFIRIS_BENCH_IMAGES`), one iteration encoding them all: with
+    // `Throughput::Elements` criterion reports images per second, whose inverse is the mean time per image. For
+    // timing the peer on the same images interleaved with it (docs/benchmarks.md).
+    if let Ok(dir) = std::env::var("WFIRIS_BENCH_IMAGES") {
+        let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(&dir)
+            .expect("WFIRIS_BENCH_IMAGES is a folder")
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "jpg" || x == "png"))
+            .collect();
+        files.sort();
+        let mut group = c.benchmark_group("file_to_code_folder");
+        group.throughput(Throughput::Elements(files.len() as u64));
+        group.bench_function("images", |b| {
+            b.iter(|| {
+                for f in &files {
+                    // An image the pipeline refuses still costs its time; the peer times those too.
+                    let _ = black_box(GreyImage::open(f).map(|img| p.encode(&img)));
+                }
+            })
+        });
+        group.finish();
     }
 }
 

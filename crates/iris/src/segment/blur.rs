@@ -17,8 +17,9 @@ const DR_PX: f32 = 0.5;
 /// the darkest level inside to the brightest before the profile stops rising ([`PupilRise`]); the profile is the
 /// median over directions. `None` when the profile has no rise (no dark disc there).
 pub(super) fn edge_sigma_px(img: &GreyImage, pupil: Circle) -> Option<f32> {
-    let profile = radial_profile(img, pupil);
-    let rise = PupilRise::of(&profile, pupil.r)?;
+    let mut profile = RadialProfile::new(img, pupil);
+    let rise = PupilRise::of(&mut profile, pupil.r)?;
+    let profile = &profile.samples;
     let (k_lo, lo) = (rise.k_lo, profile[rise.k_lo]);
     let (k_hi, hi) = profile[k_lo..=rise.k_end]
         .iter()
@@ -43,32 +44,73 @@ pub(super) fn edge_sigma_px(img: &GreyImage, pupil: Circle) -> Option<f32> {
 /// Where the pupil's blurred edge has risen to the iris' level around `pupil`, px from its centre: the end of the
 /// rise in the radial profile ([`PupilRise`]). `None` when the profile has no rise.
 pub(super) fn rise_end_px(img: &GreyImage, pupil: Circle) -> Option<f32> {
-    let profile = radial_profile(img, pupil);
-    PupilRise::of(&profile, pupil.r).map(|rise| rise.k_end as f32 * DR_PX)
+    let mut profile = RadialProfile::new(img, pupil);
+    PupilRise::of(&mut profile, pupil.r).map(|rise| rise.k_end as f32 * DR_PX)
 }
 
-/// The median over [`DIRECTIONS`] of the image along rays from `c`'s centre, every [`DR_PX`] out to
-/// [`PROFILE_REACH_RADII`] radii or until fewer than half the rays are inside the image.
-fn radial_profile(img: &GreyImage, c: Circle) -> Vec<f32> {
-    let n = (PROFILE_REACH_RADII * c.r / DR_PX) as usize + 1;
-    let dirs = full_circle(DIRECTIONS);
-    let mut values = Vec::with_capacity(DIRECTIONS);
-    let mut profile: Vec<f32> = Vec::with_capacity(n);
-    for k in 0..n {
-        let r = k as f32 * DR_PX;
-        values.clear();
-        values.extend(
-            dirs.iter()
-                .filter_map(|&(dx, dy)| img.sample(c.x + r * dx, c.y + r * dy)),
-        );
-        if values.len() < DIRECTIONS / 2 {
-            break;
+/// The median over [`DIRECTIONS`] of the image along rays from a circle's centre, every [`DR_PX`] out to
+/// [`PROFILE_REACH_RADII`] radii or until fewer than half the rays are inside the image; sampled outwards only as
+/// far as it is read (a sharp pupil's rise ends soon past its edge).
+struct RadialProfile<'a> {
+    img: &'a GreyImage,
+    centre: (f32, f32),
+    dirs: Vec<(f32, f32)>,
+    values: Vec<f32>,
+    samples: Vec<f32>,
+    reach: usize,
+    ended: bool,
+}
+
+impl<'a> RadialProfile<'a> {
+    fn new(img: &'a GreyImage, c: Circle) -> Self {
+        Self {
+            img,
+            centre: (c.x, c.y),
+            dirs: full_circle(DIRECTIONS),
+            values: Vec::with_capacity(DIRECTIONS),
+            samples: Vec::new(),
+            reach: (PROFILE_REACH_RADII * c.r / DR_PX) as usize + 1,
+            ended: false,
         }
-        // The median over directions: a specular spot or the lashes crossing a few of them do not widen it.
-        let mid = values.len() / 2;
-        profile.push(*values.select_nth_unstable_by(mid, f32::total_cmp).1);
     }
-    profile
+
+    /// Sample `k`, `None` past the profile's end.
+    fn at(&mut self, k: usize) -> Option<f32> {
+        while self.samples.len() <= k && !self.ended {
+            let k = self.samples.len();
+            if k >= self.reach {
+                self.ended = true;
+                break;
+            }
+            let r = k as f32 * DR_PX;
+            let (cx, cy) = self.centre;
+            self.values.clear();
+            let img = self.img;
+            self.values.extend(
+                self.dirs
+                    .iter()
+                    .filter_map(|&(dx, dy)| img.sample(cx + r * dx, cy + r * dy)),
+            );
+            if self.values.len() < DIRECTIONS / 2 {
+                self.ended = true;
+                break;
+            }
+            // The median over directions: a specular spot or the lashes crossing a few of them do not widen it.
+            let mid = self.values.len() / 2;
+            let median = *self.values.select_nth_unstable_by(mid, f32::total_cmp).1;
+            self.samples.push(median);
+        }
+        self.samples.get(k).copied()
+    }
+
+    /// The slope over ±1 px at sample `k` (which exists): the samples 2 beyond and 2 before, or the last one.
+    fn slope(&mut self, k: usize) -> f32 {
+        let ahead = match self.at(k + 2) {
+            Some(v) => v,
+            None => *self.samples.last().expect("sample k exists"),
+        };
+        ahead - self.samples[k.saturating_sub(2)]
+    }
 }
 
 /// The pupil's edge in a radial profile (samples [`DR_PX`] apart): the darkest sample inside the pupil's radius,
@@ -81,30 +123,46 @@ struct PupilRise {
 }
 
 impl PupilRise {
-    fn of(profile: &[f32], pupil_r: f32) -> Option<Self> {
+    fn of(p: &mut RadialProfile, pupil_r: f32) -> Option<Self> {
         let inner_end = (pupil_r / DR_PX) as usize;
-        let n = profile.len();
-        if n <= inner_end + 2 {
-            return None;
-        }
-        let (k_lo, _) = profile[..=inner_end]
+        p.at(inner_end + 2)?;
+        let (k_lo, _) = p.samples[..=inner_end]
             .iter()
             .copied()
             .enumerate()
             .min_by(|a, b| a.1.total_cmp(&b.1))?;
-        let slope = |k: usize| profile[(k + 2).min(n - 1)] - profile[k.saturating_sub(2)];
-        let steepest = (k_lo..n.min((2.0 * pupil_r / DR_PX) as usize))
-            .map(slope)
-            .fold(0.0f32, f32::max);
+        let two_radii = (2.0 * pupil_r / DR_PX) as usize;
+        let mut steepest = 0.0f32;
+        let mut k = k_lo;
+        while k < two_radii && p.at(k).is_some() {
+            steepest = steepest.max(p.slope(k));
+            k += 1;
+        }
         if steepest <= 0.0 {
             return None;
         }
-        let k_peak = (k_lo..n)
-            .find(|&k| slope(k) >= 0.5 * steepest && (k + 1 == n || slope(k + 1) <= slope(k)))?;
-        let peak = slope(k_peak);
-        let k_end = (k_peak + 1..n)
-            .find(|&k| slope(k) < 0.5 * peak && (k + 1 == n || slope(k + 1) >= slope(k)))
-            .unwrap_or(n - 1);
+        // The first sample from `from` on where `test(slope here, slope at the next sample or None at the end)`.
+        let first =
+            |p: &mut RadialProfile, from: usize, test: &dyn Fn(f32, Option<f32>) -> bool| {
+                let mut k = from;
+                while p.at(k).is_some() {
+                    let here = p.slope(k);
+                    let next = p.at(k + 1).is_some().then(|| p.slope(k + 1));
+                    if test(here, next) {
+                        return Some(k);
+                    }
+                    k += 1;
+                }
+                None
+            };
+        let k_peak = first(p, k_lo, &|s, next| {
+            s >= 0.5 * steepest && next.is_none_or(|n| n <= s)
+        })?;
+        let peak = p.slope(k_peak);
+        let k_end = first(p, k_peak + 1, &|s, next| {
+            s < 0.5 * peak && next.is_none_or(|n| n >= s)
+        })
+        .unwrap_or(p.samples.len() - 1);
         Some(Self { k_lo, k_end })
     }
 }
