@@ -80,6 +80,7 @@ fn a_small_design_writes_a_usable_camera_file_and_a_report() {
     ] {
         assert!(report.join(f).is_file(), "{f} missing");
     }
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -146,6 +147,7 @@ fn bad_design_files_are_refused_with_one_line() {
         "icx999",
     );
     assert!(!out.exists());
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]

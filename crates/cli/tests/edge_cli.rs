@@ -109,6 +109,7 @@ fn captured_edge_frames_measure_within_0_03_of_the_model() {
         Some("cycles_per_px,lpmm,measured,model,difference")
     );
     assert_eq!(csv.lines().count(), 4);
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -177,4 +178,5 @@ fn a_frame_without_an_edge_is_a_one_line_error_with_exit_2() {
     ]);
     assert_bad_input(&out, "--trials");
     assert!(!out_dir.exists());
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -1045,4 +1045,5 @@ fn bad_photometry_in_a_camera_file_or_on_the_command_line_is_one_line() {
             "{arg}: the sweep ran first"
         );
     }
+    std::fs::remove_dir_all(&dir).ok();
 }

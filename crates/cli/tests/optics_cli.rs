@@ -361,4 +361,5 @@ fn off_axis_reports_the_thin_lens_astigmatism_and_the_cos4_fall_off() {
         &wfiris(&["optics", "off-axis", "--freq-lpmm", "1000"]),
         "--freq-lpmm",
     );
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -80,6 +80,7 @@ fn population_run_reports_fnmr_per_distance_and_the_range() {
     }
     assert_eq!(cam["depth_in"], 1.0);
     assert!(std::fs::metadata(&plot).unwrap().len() > 1000);
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -166,4 +167,5 @@ fn bad_simulation_input_is_refused_with_one_line() {
         "--distances-in",
     );
     assert_bad_input(&wfiris(&["simulate", "--decode", "magic"]), "--decode");
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -22,6 +22,7 @@
 //! assert!(v.accepted && v.score == 1.0);
 //! // Codes of another encoder are not compared.
 //! assert!(matching::verify("alice", &stored, &Probe::new(&code, 0), "other", &cfg).is_err());
+//! drop(g); // closed first, so that SQLite removes its -wal and -shm files
 //! std::fs::remove_file(&path).ok();
 //! ```
 
