@@ -61,7 +61,9 @@ pub(super) struct CircleSearch {
 /// `centre_step_px` steps) and radius (in `radii_px`) maximising the Gaussian-smoothed radial derivative of the mean
 /// intensity on the circle, with the brighter side outside. With `sectors` = n and `keep` the circle is split into n
 /// sectors, each differentiated on its own, and the score is the mean of the `keep` strongest: occluded sectors
-/// (eyelids, lashes) drop out instead of blurring the step. Returns the circle and its score.
+/// (eyelids, lashes) drop out instead of blurring the step. The best centre is then placed to a fraction of a step
+/// (the parabola through its neighbours' scores, along x and along y); the radius and the score are the grid's.
+/// Returns the circle and its score.
 pub(super) fn integro_differential(
     img: &GreyImage,
     start: Circle,
@@ -73,6 +75,9 @@ pub(super) fn integro_differential(
     // Whole-pixel centre steps move every sample by whole pixels: its bilinear weights are the same at every centre.
     let taps = (step.fract() == 0.0 && step >= 1.0).then(|| Taps::new(&op, img, start));
     let mut best = (f32::NEG_INFINITY, start);
+    let side = (2 * steps + 1) as usize;
+    let mut scores = vec![f32::NEG_INFINITY; side * side];
+    let mut best_at = (0usize, 0usize);
     for sy in -steps..=steps {
         for sx in -steps..=steps {
             let (cx, cy) = (start.x + sx as f32 * step, start.y + sy as f32 * step);
@@ -87,10 +92,33 @@ pub(super) fn integro_differential(
             }
             op.differentiate();
             if let Some((s, r)) = op.best_radius(r_floor) {
+                let (ix, iy) = ((sx + steps) as usize, (sy + steps) as usize);
+                scores[iy * side + ix] = s;
                 if s > best.0 {
                     best = (s, Circle { x: cx, y: cy, r });
+                    best_at = (ix, iy);
                 }
             }
+        }
+    }
+    // The centre to a fraction of a step, in x and in y: the vertex of the parabola through the best score and its
+    // neighbours on the grid (as `ray_edges` places an edge between its samples); a peak on the grid's edge stays.
+    {
+        let vertex = |a: f32, b: f32, c: f32| {
+            let d = a - 2.0 * b + c;
+            if a.is_finite() && c.is_finite() && d < 0.0 {
+                (0.5 * (a - c) / d).clamp(-0.5, 0.5)
+            } else {
+                0.0
+            }
+        };
+        let (ix, iy) = best_at;
+        let at = |x: usize, y: usize| scores[y * side + x];
+        if ix > 0 && ix + 1 < side {
+            best.1.x += step * vertex(at(ix - 1, iy), at(ix, iy), at(ix + 1, iy));
+        }
+        if iy > 0 && iy + 1 < side {
+            best.1.y += step * vertex(at(ix, iy - 1), at(ix, iy), at(ix, iy + 1));
         }
     }
     (best.1, best.0)
@@ -544,5 +572,41 @@ mod tests {
             assert!((c.x - cx).abs() <= 1.0 && (c.y - cy).abs() <= 1.0, "{c:?}");
             assert!((c.r - 24.5).abs() <= 1.0, "{c:?}");
         }
+    }
+
+    /// A disc whose centre lies between the grid's whole-pixel steps: the grid alone can only be within half a step
+    /// of it, the parabola through the scores places it closer.
+    #[test]
+    fn the_centre_is_found_between_the_grid_steps() {
+        let mut worst: f32 = 0.0;
+        for (cx, cy) in [(60.3, 55.7), (59.6, 54.4), (60.45, 55.05), (60.0, 55.5)] {
+            let (w, h) = (120, 110);
+            let data = (0..w * h)
+                .map(|i| {
+                    // The disc's coverage of each pixel, 8 × 8 subsamples: an edge at sub-pixel positions.
+                    let (px, py) = ((i % w) as f32, (i / w) as f32);
+                    let inside = (0..64)
+                        .filter(|k| {
+                            let (x, y) = (
+                                px + ((k % 8) as f32 + 0.5) / 8.0 - 0.5 - cx,
+                                py + ((k / 8) as f32 + 0.5) / 8.0 - 0.5 - cy,
+                            );
+                            (x * x + y * y).sqrt() < 24.5
+                        })
+                        .count() as f32
+                        / 64.0;
+                    0.7 - 0.6 * inside
+                })
+                .collect();
+            let img = GreyImage::new(w, h, data).unwrap().blurred(1.0);
+            let start = Circle {
+                x: 60.0,
+                y: 55.0,
+                r: 26.0,
+            };
+            let (c, _) = integro_differential(&img, start, &search(16, 11));
+            worst = worst.max((c.x - cx).abs()).max((c.y - cy).abs());
+        }
+        assert!(worst <= 0.2, "centre off by up to {worst} px");
     }
 }
