@@ -281,20 +281,9 @@ fn locked_damaged_and_tampered_galleries_are_clear_errors() {
 /// pupil (pupil radius 109 px).
 #[test]
 fn the_open_iris_sample_is_segmented_on_its_boundaries() {
-    let image = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/open-iris-sample/anonymized.png");
-    if !image.is_file() {
-        assert!(
-            !in_ci(),
-            "CI must have ../shared/data/open-iris-sample ({})",
-            image.display()
-        );
-        println!(
-            "skipped: {} not found (the open-iris sample is not shipped with wfiris)",
-            image.display()
-        );
+    let Some(image) = shared_data("open-iris-sample/anonymized.png", "the open-iris sample") else {
         return;
-    }
+    };
     let out = wfiris(&["segment", s(&image), "--format", "json"]);
     assert!(
         out.status.success(),
@@ -327,19 +316,9 @@ fn the_open_iris_sample_is_segmented_on_its_boundaries() {
 
 #[test]
 fn casia_iris_v1_evaluation_meets_the_targets() {
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/casia-iris-v1");
-    if !data.is_dir() {
-        assert!(
-            std::env::var("CI").is_err(),
-            "CI must have ../shared/data/casia-iris-v1 ({})",
-            data.display()
-        );
-        println!(
-            "skipped: {} not found (CASIA-IrisV1 is not shipped with wfiris)",
-            data.display()
-        );
+    let Some(data) = shared_data("casia-iris-v1", "CASIA-IrisV1") else {
         return;
-    }
+    };
     let out = wfiris(&["evaluate", s(&data), "--format", "json"]);
     assert!(
         out.status.success(),
@@ -419,6 +398,26 @@ fn evaluate_folds_are_checked_before_any_work_and_split_by_eye() {
     assert!(table.contains("001L–001R"), "{table}");
     assert!(table.contains("4 impostor pairs"), "{table}");
     std::fs::remove_dir_all(dir).ok();
+}
+
+/// `../shared/data/REL`, or `None` after printing why the test skips; a CI run must have it.
+fn shared_data(rel: &str, what: &str) -> Option<std::path::PathBuf> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data")
+        .join(rel);
+    if path.exists() {
+        return Some(path);
+    }
+    assert!(
+        !in_ci(),
+        "CI must have ../shared/data/{rel} ({})",
+        path.display()
+    );
+    println!(
+        "skipped: {} not found ({what} is not shipped with wfiris)",
+        path.display()
+    );
+    None
 }
 
 /// Whether this is a CI run (`CI` set, and not to false or 0).
