@@ -1,15 +1,14 @@
 //! Dark blobs: connected regions below an intensity threshold, scored by how much they look like a pupil.
 
-use super::gradients::percentile;
+use super::gradients::percentile_pair;
 use wfiris_image::Circle;
 use wfiris_image::GreyImage;
 
 /// A dark, round, compact region: the pupil's first estimate. Thresholds at 20, 30 and 45 % of the way from the
 /// darkest pixels (0.5th percentile) to the median, and returns the best region of the first that has one.
 pub(super) fn dark_blob(img: &GreyImage, r_min_px: f32, r_max_px: f32) -> Option<Circle> {
-    let sorted: Vec<f32> = img.data().iter().step_by(3).copied().collect();
-    let lo = percentile(&sorted, 0.005);
-    let median = percentile(&sorted, 0.5);
+    let sample: Vec<f32> = img.data().iter().step_by(3).copied().collect();
+    let (lo, median) = percentile_pair(&sample, 0.005, 0.5);
     [0.2f32, 0.3, 0.45].into_iter().find_map(|frac| {
         let t = lo + frac * (median - lo);
         roundest_region(img, t, r_min_px, r_max_px)

@@ -53,6 +53,27 @@ pub(crate) fn percentile(values: &[f32], q: f32) -> f32 {
     from_total_order_key(*key)
 }
 
+/// The `lo`- and `hi`-quantiles of `values` as [`percentile`] gives them (`lo` ≤ `hi`), from one set of keys: the
+/// `hi` rank is selected first, and the `lo` rank among the values below it (they are the smallest ones), so the
+/// second selection covers only part of the values.
+pub(crate) fn percentile_pair(values: &[f32], lo: f32, hi: f32) -> (f32, f32) {
+    if values.is_empty() {
+        return (0.0, 0.0);
+    }
+    let rank = |q: f32| ((values.len() - 1) as f32 * q.clamp(0.0, 1.0)).round() as usize;
+    let (k_lo, k_hi) = (rank(lo), rank(hi));
+    debug_assert!(k_lo <= k_hi);
+    let mut keys: Vec<i32> = values.iter().map(|&v| total_order_key(v)).collect();
+    let (below, key_hi, _) = keys.select_nth_unstable(k_hi);
+    let key_hi = *key_hi;
+    let key_lo = if k_lo == k_hi {
+        key_hi
+    } else {
+        *below.select_nth_unstable(k_lo).1
+    };
+    (from_total_order_key(key_lo), from_total_order_key(key_hi))
+}
+
 /// An integer whose order is [`f32::total_cmp`]'s: negative floats' magnitude bits flipped.
 fn total_order_key(v: f32) -> i32 {
     let bits = v.to_bits() as i32;
@@ -105,5 +126,35 @@ mod tests {
         assert_eq!(percentile(&values, 0.8), values[20]);
         assert_eq!(percentile(&values, 1.0), 0.7);
         assert_eq!(percentile(&[], 0.5), 0.0);
+    }
+
+    #[test]
+    fn a_pair_of_percentiles_is_each_percentile() {
+        // Ties, a NaN-free mix of signs, and sizes where the two ranks coincide or are neighbours.
+        for n in [1usize, 2, 3, 10, 101, 1000] {
+            let values: Vec<f32> = (0..n)
+                .map(|i| ((i * 37 % 17) as f32 - 5.0) * 0.25)
+                .collect();
+            for (lo, hi) in [
+                (0.0, 1.0),
+                (0.005, 0.5),
+                (0.05, 0.95),
+                (0.5, 0.5),
+                (0.49, 0.51),
+            ] {
+                let (a, b) = percentile_pair(&values, lo, hi);
+                assert_eq!(
+                    a.to_bits(),
+                    percentile(&values, lo).to_bits(),
+                    "n {n} q {lo}"
+                );
+                assert_eq!(
+                    b.to_bits(),
+                    percentile(&values, hi).to_bits(),
+                    "n {n} q {hi}"
+                );
+            }
+        }
+        assert_eq!(percentile_pair(&[], 0.1, 0.9), (0.0, 0.0));
     }
 }

@@ -99,13 +99,23 @@ impl Accumulator {
         let x1 = ((ax + reach).ceil() as usize).min(grad.w - 2);
         let y0 = (ay - reach).floor().max(1.0) as usize;
         let y1 = ((ay + reach).ceil() as usize).min(grad.h - 2);
+        if x1 < x0 {
+            return;
+        }
+        // The row's edge pixels, gathered without a branch per pixel: which pixel is an edge is unpredictable (half
+        // of them are at the limbus' threshold), and a mispredicted branch cost more than the test.
+        let mut edges = vec![0u32; x1 - x0 + 1];
         for y in y0..=y1 {
-            for x in x0..=x1 {
+            let row = &grad.mag[y * grad.w..][x0..=x1];
+            let mut n = 0;
+            for (j, &m) in row.iter().enumerate() {
+                edges[n] = j as u32;
+                n += 1 - usize::from(m < edge_threshold);
+            }
+            for &j in &edges[..n] {
+                let x = x0 + j as usize;
                 let i = y * grad.w + x;
                 let m = grad.mag[i];
-                if m < edge_threshold {
-                    continue;
-                }
                 let (ux, uy) = (grad.gx[i] / m, grad.gy[i] / m);
                 if !accept(x as f32, y as f32, ux, uy) {
                     continue;

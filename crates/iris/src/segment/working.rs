@@ -2,7 +2,7 @@
 //! and blurred at full resolution.
 
 use super::config::SegmentConfig;
-use super::gradients::{percentile, sobel, Gradients};
+use super::gradients::{percentile_pair, sobel, Gradients};
 use crate::error::{IrisError, Result};
 use wfiris_image::GreyImage;
 
@@ -15,7 +15,7 @@ pub(super) fn check_input(img: &GreyImage) -> Result<()> {
         )));
     }
     let sample: Vec<f32> = img.data().iter().step_by(7).copied().collect();
-    let (p05, p95) = (percentile(&sample, 0.05), percentile(&sample, 0.95));
+    let (p05, p95) = percentile_pair(&sample, 0.05, 0.95);
     if p95 - p05 < 0.02 {
         return Err(IrisError::refused("blank image (no contrast)"));
     }
