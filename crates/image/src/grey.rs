@@ -78,10 +78,11 @@ impl GreyImage {
             return None;
         }
         let (fx, fy) = (x - x0 as f32, y - y0 as f32);
-        let i = y0 * self.width + x0;
-        let top = self.data[i] + (self.data[i + 1] - self.data[i]) * fx;
-        let bottom = self.data[i + self.width]
-            + (self.data[i + self.width + 1] - self.data[i + self.width]) * fx;
+        let (i, w) = (y0 * self.width + x0, self.width);
+        // One bounds check for the 2 × 2 block: the four reads are within the slice's known length.
+        let block = &self.data[i..i + w + 2];
+        let top = block[0] + (block[1] - block[0]) * fx;
+        let bottom = block[w] + (block[w + 1] - block[w]) * fx;
         Some(top + (bottom - top) * fy)
     }
 

@@ -453,7 +453,9 @@ fn min_max(values: &[i32]) -> (isize, isize) {
 #[inline(always)]
 fn bilinear(data: &[f32], w: usize, tap: Tap, offset: isize) -> f32 {
     let i = (tap.index + offset) as usize;
-    let (top, bottom) = (&data[i..i + 2], &data[i + w..i + w + 2]);
+    // One bounds check for the 2 × 2 block: the four reads are within the slice's known length.
+    let block = &data[i..i + w + 2];
+    let (top, bottom) = ([block[0], block[1]], [block[w], block[w + 1]]);
     let t = top[0] + (top[1] - top[0]) * tap.fx;
     let b = bottom[0] + (bottom[1] - bottom[0]) * tap.fx;
     t + (b - t) * tap.fy
