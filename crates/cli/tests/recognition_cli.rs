@@ -125,6 +125,54 @@ fn enrol_verify_identify_on_synthetic_eyes() {
     std::fs::remove_dir_all(dir).ok();
 }
 
+/// A gallery written by a newer wfiris (a schema above the one this binary reads) is refused by every command that
+/// opens it, in one line with exit code 2, and left byte for byte as it was.
+#[test]
+fn a_gallery_of_a_newer_schema_is_refused_and_left_as_it_was() {
+    let dir = scratch("newer-schema");
+    synth(&dir.join("eyes"), "1", "2");
+    let (first, second) = (
+        dir.join("eyes/001L/001L_1.png"),
+        dir.join("eyes/001L/001L_2.png"),
+    );
+    let db = dir.join("g.db");
+    assert!(enroll(&db, "p1", "left", &[&first]).status.success());
+    {
+        // What a later version would write: the same file, a higher schema number.
+        let c = rusqlite::Connection::open(&db).unwrap();
+        let version: i32 = c
+            .query_row("PRAGMA user_version", [], |r| r.get(0))
+            .unwrap();
+        c.execute_batch(&format!("PRAGMA user_version = {};", version + 1))
+            .unwrap();
+    }
+    let before = std::fs::read(&db).unwrap();
+    for args in [
+        vec!["gallery", "list", "--db", s(&db)],
+        vec!["verify", "--db", s(&db), "--id", "p1", s(&second)],
+        vec!["identify", "--db", s(&db), s(&second)],
+        vec![
+            "enroll",
+            "--db",
+            s(&db),
+            "--id",
+            "p2",
+            "--eye",
+            "left",
+            s(&second),
+        ],
+        vec!["gallery", "remove", "--db", s(&db), "--id", "p1"],
+    ] {
+        assert_bad_input(&wfiris(&args), "newer wfiris");
+    }
+    assert_eq!(
+        std::fs::read(&db).unwrap(),
+        before,
+        "the gallery was written to"
+    );
+    std::fs::remove_dir_all(dir).ok();
+}
+
 #[test]
 fn bad_images_are_refused_and_the_gallery_keeps_its_enrolments() {
     let dir = scratch("bad");

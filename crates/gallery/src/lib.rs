@@ -56,6 +56,9 @@ pub enum GalleryError {
     Locked(PathBuf),
     #[error("{path}: damaged or not a wfiris gallery ({reason})")]
     Damaged { path: PathBuf, reason: String },
+    /// A gallery written by a later wfiris, whose schema this one does not read: not damaged, and not written to.
+    #[error("{}: written by a newer wfiris (gallery schema {found}; this version reads up to {reads}): open it with that version", path.display())]
+    NewerSchema { path: PathBuf, found: i32, reads: i32 },
     #[error("no enrolment for '{0}'")]
     NotFound(String),
     #[error("invalid {field}: {reason}")]
@@ -285,9 +288,11 @@ impl Gallery {
             .query_row("PRAGMA user_version", [], |r| r.get(0))
             .map_err(|e| self.err(e))?;
         if version > SCHEMA_VERSION {
-            return Err(self.damaged(format!(
-                "written by a newer wfiris (schema {version}; this one reads {SCHEMA_VERSION})"
-            )));
+            return Err(GalleryError::NewerSchema {
+                path: self.path.clone(),
+                found: version,
+                reads: SCHEMA_VERSION,
+            });
         }
         self.schema = version.max(1);
         let mut stmt = self
