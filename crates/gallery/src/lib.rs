@@ -58,7 +58,11 @@ pub enum GalleryError {
     Damaged { path: PathBuf, reason: String },
     /// A gallery written by a later wfiris, whose schema this one does not read: not damaged, and not written to.
     #[error("{}: written by a newer wfiris (gallery schema {found}; this version reads up to {reads}): open it with that version", path.display())]
-    NewerSchema { path: PathBuf, found: i32, reads: i32 },
+    NewerSchema {
+        path: PathBuf,
+        found: i32,
+        reads: i32,
+    },
     #[error("no enrolment for '{0}'")]
     NotFound(String),
     #[error("invalid {field}: {reason}")]
