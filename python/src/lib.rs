@@ -20,7 +20,7 @@ use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyBytes;
+use pyo3::types::{PyBytes, PyDict};
 use serde::Serialize;
 
 use wfiris_decode::DecodeMode;
@@ -33,7 +33,7 @@ use wfiris_image::{GreyImage, ImageError};
 use wfiris_iris::template::Template;
 use wfiris_iris::{IrisConfig, IrisError, Pipeline, Probe};
 use wfiris_optics::range::parse_distances_mm;
-use wfiris_optics::spec::PRESETS;
+use wfiris_optics::spec::{Falloff, PhotometryOverrides, PRESETS};
 use wfiris_optics::units::{LengthUnit, MM_PER_IN};
 use wfiris_optics::{mtf_table, Camera, CameraSpec, OpticsError};
 
@@ -895,6 +895,69 @@ fn cameras(optics: Option<Vec<String>>, distances_mm: &[f64]) -> PyResult<Vec<Ca
         .collect()
 }
 
+/// The option names `light` takes: `wfiris simulate`'s light options (its `--irradiance-mw-per-cm2` … flags).
+const LIGHT_OPTIONS: &str =
+    "irradiance_mw_per_cm2, falloff, exposure_ms, full_well_e, read_noise_e, \
+                             quantum_efficiency, cornea_reflectance";
+
+/// `light`, a dict of `wfiris simulate`'s light options by their Python names, as photometry overrides: the same
+/// for every camera of the run, checked as a camera file is when they are applied ([`with_light`]).
+fn light_overrides(light: Option<&Bound<'_, PyDict>>) -> PyResult<PhotometryOverrides> {
+    let mut o = PhotometryOverrides::default();
+    let Some(light) = light else {
+        return Ok(o);
+    };
+    for (key, value) in light.iter() {
+        let key: String = key.extract().map_err(|_| {
+            value_error(format!(
+                "light: its keys are option names ({LIGHT_OPTIONS})"
+            ))
+        })?;
+        let number = || -> PyResult<Option<f64>> {
+            if value.is_instance_of::<pyo3::types::PyBool>() {
+                return Err(value_error(format!("light: {key} is a number, not a bool")));
+            }
+            value
+                .extract::<f64>()
+                .map(Some)
+                .map_err(|_| value_error(format!("light: {key} is a number")))
+        };
+        match key.as_str() {
+            "irradiance_mw_per_cm2" => o.irradiance_mw_per_cm2 = number()?,
+            "exposure_ms" => o.exposure_ms = number()?,
+            "full_well_e" => o.full_well_e = number()?,
+            "read_noise_e" => o.read_noise_e = number()?,
+            "quantum_efficiency" => o.quantum_efficiency = number()?,
+            "cornea_reflectance" => o.cornea_reflectance = number()?,
+            "falloff" => {
+                o.falloff = Some(match value.extract::<String>().as_deref() {
+                    Ok("inverse-square") => Falloff::InverseSquare,
+                    Ok("none") => Falloff::None,
+                    _ => return Err(value_error("light: falloff is 'inverse-square' or 'none'")),
+                })
+            }
+            other => {
+                return Err(value_error(format!(
+                    "light: unknown option '{other}' (the options: {LIGHT_OPTIONS})"
+                )))
+            }
+        }
+    }
+    Ok(o)
+}
+
+/// `cameras` with the light overrides (`wfiris simulate`'s `LightArgs::apply`): each camera file's
+/// `[illumination]` and `[sensor]` photometry replaced where `light` sets it, and checked again.
+fn with_light(cameras: Vec<Camera>, light: &PhotometryOverrides) -> PyResult<Vec<Camera>> {
+    if light.is_empty() {
+        return Ok(cameras);
+    }
+    cameras
+        .into_iter()
+        .map(|c| Camera::from_spec(&c.spec().clone().with_photometry(light)).map_err(optics_error))
+        .collect()
+}
+
 fn settings(
     distances_in: Option<Vec<f64>>,
     design_distances_in: Option<Vec<f64>>,
@@ -960,8 +1023,10 @@ fn recognizer_pipeline(recognizer: Option<&PyRecognizer>) -> PyResult<Pipeline> 
 
 /// The imaging-volume experiment for the synthetic pair of eyes (`wfiris simulate`): iris score against distance
 /// for each camera. Returns the dict `wfiris simulate --format json` prints, for the same arguments and seed.
+/// `light` is a dict of the CLI's light options by their Python names (`full_well_e`, `falloff`, …,
+/// docs/python.md), applied to every camera.
 #[pyfunction]
-#[pyo3(signature = (optics = None, distances_in = None, trials = 10, decode = "bank3", seed = 2005, sources = 3, recognizer = None, design_distances_in = None))]
+#[pyo3(signature = (optics = None, distances_in = None, trials = 10, decode = "bank3", seed = 2005, sources = 3, recognizer = None, design_distances_in = None, light = None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -973,11 +1038,15 @@ fn simulate<'py>(
     sources: u32,
     recognizer: Option<PyRef<'_, PyRecognizer>>,
     design_distances_in: Option<Vec<f64>>,
+    light: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let pipeline = recognizer_pipeline(recognizer.as_deref())?;
     wfiris_experiment::check_sources(sources).map_err(experiment_error)?;
     let settings = settings(distances_in, design_distances_in, trials, decode, seed)?;
-    let cameras = cameras(optics, &settings.distances_mm)?;
+    let cameras = with_light(
+        cameras(optics, &settings.distances_mm)?,
+        &light_overrides(light)?,
+    )?;
     let results = py
         .detach(|| {
             let (enrolled, impostor, enrol) = synthetic_pair(sources, seed);
@@ -1073,7 +1142,7 @@ fn volume<'py>(
 /// or a folder of real eyes (the evaluate layout). Returns the dict `wfiris simulate --population … --format json`
 /// prints: per camera and distance the FNMR at `fmr`, and the range where it stays ≤ `max_fnmr`.
 #[pyfunction]
-#[pyo3(signature = (population, optics = None, distances_in = None, trials = 10, decode = "bank3", seed = 2005, sources = 3, fmr = 1e-3, max_fnmr = 0.01, enrol_captures = 1, iris_diameter_mm = 11.0, recognizer = None, design_distances_in = None))]
+#[pyo3(signature = (population, optics = None, distances_in = None, trials = 10, decode = "bank3", seed = 2005, sources = 3, fmr = 1e-3, max_fnmr = 0.01, enrol_captures = 1, iris_diameter_mm = 11.0, recognizer = None, design_distances_in = None, light = None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate_population<'py>(
     py: Python<'py>,
@@ -1090,11 +1159,15 @@ fn simulate_population<'py>(
     iris_diameter_mm: f64,
     recognizer: Option<PyRef<'_, PyRecognizer>>,
     design_distances_in: Option<Vec<f64>>,
+    light: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let pipeline = recognizer_pipeline(recognizer.as_deref())?;
     wfiris_experiment::check_sources(sources).map_err(experiment_error)?;
     let settings = settings(distances_in, design_distances_in, trials, decode, seed)?;
-    let cameras = cameras(optics, &settings.distances_mm)?;
+    let cameras = with_light(
+        cameras(optics, &settings.distances_mm)?,
+        &light_overrides(light)?,
+    )?;
     let criteria = Criteria { fmr, max_fnmr };
     criteria.validate().map_err(experiment_error)?;
     wfiris_experiment::check_enrol_captures(enrol_captures).map_err(experiment_error)?;
@@ -1418,7 +1491,7 @@ impl PyPopulationSweep {
 impl PyPopulationSweep {
     /// The sweep `simulate_population` runs with the same arguments (every eye enrolled now, once).
     #[new]
-    #[pyo3(signature = (population, optics = None, distances_in = None, trials = 10, decode = "bank3", seed = 2005, sources = 3, fmr = 1e-3, max_fnmr = 0.01, enrol_captures = 1, iris_diameter_mm = 11.0, recognizer = None, design_distances_in = None))]
+    #[pyo3(signature = (population, optics = None, distances_in = None, trials = 10, decode = "bank3", seed = 2005, sources = 3, fmr = 1e-3, max_fnmr = 0.01, enrol_captures = 1, iris_diameter_mm = 11.0, recognizer = None, design_distances_in = None, light = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -1435,10 +1508,14 @@ impl PyPopulationSweep {
         iris_diameter_mm: f64,
         recognizer: Option<PyRef<'_, PyRecognizer>>,
         design_distances_in: Option<Vec<f64>>,
+        light: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let pipeline = recognizer_pipeline(recognizer.as_deref())?;
         let settings = settings(distances_in, design_distances_in, trials, decode, seed)?;
-        let cameras = cameras(optics, &settings.distances_mm)?;
+        let cameras = with_light(
+            cameras(optics, &settings.distances_mm)?,
+            &light_overrides(light)?,
+        )?;
         let recipe = SweepRecipe {
             eyes: population_spec(population)?,
             sources,

@@ -120,3 +120,39 @@ def test_a_population_volume_equals_the_cli(cli):
 def test_bad_volume_arguments_are_value_errors(kwargs):
     with pytest.raises(ValueError):
         wfiris.volume(**{**dict(optics=["traditional"], x_mm=[0], y_mm=[0], distances_in=[21.5]), **kwargs})
+
+
+def test_light_overrides_are_the_clis(cli):
+    # Less light, no fall-off, a smaller well and no corneal reflection: the same run as the CLI's light flags.
+    light = {"irradiance_mw_per_cm2": 0.4, "falloff": "none", "full_well_e": 8000, "read_noise_e": 20,
+             "exposure_ms": 5, "quantum_efficiency": 0.2, "cornea_reflectance": 0}
+    args = dict(optics=["traditional", "wfc-cubic"], distances_in=[21.5, 25], trials=2, seed=11)
+    got = wfiris.simulate(**args, light=light)
+    expected = json.loads(cli("simulate", "--optics", "traditional,wfc-cubic", "--distances-in", "21.5,25",
+                              "--trials", "2", "--seed", "11", "--irradiance-mw-per-cm2", "0.4", "--falloff", "none",
+                              "--full-well-e", "8000", "--read-noise-e", "20", "--exposure-ms", "5",
+                              "--quantum-efficiency", "0.2", "--cornea-reflectance", "0", "--format", "json"))
+    assert got == expected
+    assert got != wfiris.simulate(**args)
+    assert wfiris.simulate(**args, light={}) == wfiris.simulate(**args)
+    population = dict(optics=["traditional"], distances_in=[21.5], trials=1, sources=2)
+    assert wfiris.simulate_population(3, **population, light={"irradiance_mw_per_cm2": 0.2}) == json.loads(
+        cli("simulate", "--population", "3", "--optics", "traditional", "--distances-in", "21.5", "--trials", "1",
+            "--sources", "2", "--irradiance-mw-per-cm2", "0.2", "--format", "json"))
+
+
+@pytest.mark.parametrize("light", [
+    {"full_well_e": -1.0},
+    {"exposure_ms": 0},
+    {"irradiance_mw_per_cm2": float("nan")},
+    {"falloff": "sideways"},
+    {"full_well_e": "lots"},
+    {"read_noise_e": True},
+    {"colour": 1.0},
+])
+def test_bad_light_raises_value_error(light):
+    with pytest.raises(ValueError) as e:
+        wfiris.simulate(optics=["traditional"], distances_in=[21.5], trials=1, light=light)
+    assert "\n" not in str(e.value)
+    with pytest.raises(ValueError):
+        wfiris.PopulationSweep(2, optics=["traditional"], distances_in=[21.5], trials=1, light=light)
