@@ -898,7 +898,7 @@ fn cameras(optics: Option<Vec<String>>, distances_mm: &[f64]) -> PyResult<Vec<Ca
 /// The option names `light` takes: `wfiris simulate`'s light options (its `--irradiance-mw-per-cm2` … flags).
 const LIGHT_OPTIONS: &str =
     "irradiance_mw_per_cm2, falloff, exposure_ms, full_well_e, read_noise_e, \
-                             quantum_efficiency, cornea_reflectance";
+    quantum_efficiency, cornea_reflectance";
 
 /// `light`, a dict of `wfiris simulate`'s light options by their Python names, as photometry overrides: the same
 /// for every camera of the run, checked as a camera file is when they are applied ([`with_light`]).
