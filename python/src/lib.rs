@@ -1068,9 +1068,10 @@ fn simulate<'py>(
 /// searched for eyes, encoded and scored. Returns the dict `wfiris volume --format json` prints for the same
 /// arguments: per camera `optics`, `volume_in3`, its interval, and every cell. With `people` ≥ 2, a population at
 /// every position, a position recognised where its FNMR at `fmr` is at most `max_fnmr`. With `report_dir`, also
-/// writes `wfiris volume --report`'s figures and `volume.html` there. The defaults are the CLI's.
+/// writes `wfiris volume --report`'s figures and `volume.html` there. `light` is as `simulate`'s. The defaults are
+/// the CLI's.
 #[pyfunction]
-#[pyo3(signature = (x_mm = None, y_mm = None, distances_in = None, optics = None, sensor = None, trials = 2, impostors = 5, decode = "bank3", seed = 2005, recognizer = None, design_distances_in = None, people = 1, fmr = 1e-3, max_fnmr = 0.01, report_dir = None))]
+#[pyo3(signature = (x_mm = None, y_mm = None, distances_in = None, optics = None, sensor = None, trials = 2, impostors = 5, decode = "bank3", seed = 2005, recognizer = None, design_distances_in = None, people = 1, fmr = 1e-3, max_fnmr = 0.01, report_dir = None, light = None))]
 #[allow(clippy::too_many_arguments)]
 fn volume<'py>(
     py: Python<'py>,
@@ -1089,6 +1090,7 @@ fn volume<'py>(
     fmr: f64,
     max_fnmr: f64,
     report_dir: Option<PathBuf>,
+    light: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     use wfiris_experiment::volume::{
         VolumeGrid, VolumeSpec, DEFAULT_DISTANCES_IN, DEFAULT_OPTICS, DEFAULT_SOURCES,
@@ -1111,6 +1113,7 @@ fn volume<'py>(
             .map(|c| c.on_sensor_preset(&name).map_err(optics_error))
             .collect::<PyResult<_>>()?;
     }
+    let list = with_light(list, &light_overrides(light)?)?;
     let spec = VolumeSpec {
         grid: VolumeGrid {
             xs_mm: axis(x_mm, DEFAULT_X_MM)?,

@@ -156,3 +156,15 @@ def test_bad_light_raises_value_error(light):
     assert "\n" not in str(e.value)
     with pytest.raises(ValueError):
         wfiris.PopulationSweep(2, optics=["traditional"], distances_in=[21.5], trials=1, light=light)
+
+
+def test_the_volume_takes_the_same_light(cli):
+    args = dict(optics=["traditional"], x_mm=[0], y_mm=[0], distances_in=[21.5], trials=1, impostors=1)
+    got = wfiris.volume(**args, light={"cornea_reflectance": 0, "exposure_ms": 4})
+    expected = json.loads(cli("volume", "--optics", "traditional", "--x-mm", "0", "--y-mm", "0", "--distances-in",
+                              "21.5", "--trials", "1", "--impostors", "1", "--cornea-reflectance", "0",
+                              "--exposure-ms", "4", "--format", "json"))
+    assert got == expected
+    assert got != wfiris.volume(**args)
+    with pytest.raises(ValueError):
+        wfiris.volume(**args, light={"full_well_e": 0})

@@ -18,7 +18,7 @@ use crate::error::{CliError, CliResult};
 use crate::iris_cmd::RecognitionArgs;
 use crate::optics_cmd::{camera_on, distances_mm};
 use crate::output::{bar, check_writable_dir, print, show, to_json, Format};
-use crate::simulate_cmd::as_option;
+use crate::simulate_cmd::{as_option, LightArgs};
 
 #[derive(Args)]
 pub struct VolumeArgs {
@@ -80,6 +80,8 @@ pub struct VolumeArgs {
     #[arg(long)]
     report: Option<PathBuf>,
     #[command(flatten)]
+    light: LightArgs,
+    #[command(flatten)]
     recognition: RecognitionArgs,
 }
 
@@ -103,7 +105,9 @@ pub fn run(args: VolumeArgs) -> CliResult {
     let cameras = args
         .optics
         .split(',')
-        .map(|name| camera_on(name.trim(), args.sensor.as_deref()))
+        .map(|name| {
+            camera_on(name.trim(), args.sensor.as_deref()).and_then(|c| args.light.apply(c))
+        })
         .collect::<CliResult<Vec<_>>>()?;
     for c in &cameras {
         for &d in &grid.distances_mm {

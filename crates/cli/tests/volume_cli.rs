@@ -234,6 +234,54 @@ fn a_population_is_recognised_where_its_fnmr_at_the_fmr_is_low() {
     }
 }
 
+/// The light options reach every frame: the plain lens in focus on the axis recognises the eye in the default
+/// light (1 mW/cm²), and not with 2 % of it, where the photon noise swamps the iris' texture.
+#[test]
+fn the_light_options_reach_the_frames() {
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "volume",
+            "--optics",
+            "traditional",
+            "--x-mm",
+            "0",
+            "--y-mm",
+            "0",
+            "--distances-in",
+            "21.5",
+            "--trials",
+            "2",
+            "--impostors",
+            "1",
+            "--format",
+            "json",
+        ];
+        args.extend_from_slice(extra);
+        let out = wfiris(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let cell = v["cameras"][0]["cells"][0].clone();
+        let genuine: Vec<f64> = cell["genuine"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|g| g.as_f64().unwrap())
+            .collect();
+        (
+            cell["recognised"] == true,
+            genuine.iter().sum::<f64>() / 2.0,
+        )
+    };
+    let (lit, lit_mean) = run(&[]);
+    let (dim, dim_mean) = run(&["--irradiance-mw-per-cm2", "0.02"]);
+    assert!(lit && lit_mean > 0.5, "default light: {lit_mean}");
+    assert!(!dim && dim_mean < lit_mean - 0.3, "2 % of it: {dim_mean}");
+}
+
 #[test]
 fn bad_grids_are_one_line_and_exit_2() {
     for (args, needle) in [
@@ -253,6 +301,14 @@ fn bad_grids_are_one_line_and_exit_2() {
             "more than",
         ),
         (&["volume", "--decode", "magic"][..], "--decode"),
+        // The light options are simulate's, checked as a camera file is.
+        (&["volume", "--full-well-e=-5"][..], "full_well_e"),
+        (&["volume", "--exposure-ms", "0"][..], "exposure_ms"),
+        (
+            &["volume", "--irradiance-mw-per-cm2", "nan"][..],
+            "irradiance_mw_per_cm2",
+        ),
+        (&["volume", "--falloff", "sideways"][..], "sideways"),
         // A report folder that is a file is refused before any work.
         (&["volume", "--report", "Cargo.toml"][..], "not a folder"),
     ] {
