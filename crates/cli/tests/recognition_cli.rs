@@ -147,23 +147,14 @@ fn a_gallery_of_a_newer_schema_is_refused_and_left_as_it_was() {
             .unwrap();
     }
     let before = std::fs::read(&db).unwrap();
-    for args in [
-        vec!["gallery", "list", "--db", s(&db)],
-        vec!["verify", "--db", s(&db), "--id", "p1", s(&second)],
-        vec!["identify", "--db", s(&db), s(&second)],
-        vec![
-            "enroll",
-            "--db",
-            s(&db),
-            "--id",
-            "p2",
-            "--eye",
-            "left",
-            s(&second),
-        ],
-        vec!["gallery", "remove", "--db", s(&db), "--id", "p1"],
+    for out in [
+        wfiris(&["gallery", "list", "--db", s(&db)]),
+        wfiris(&["verify", "--db", s(&db), "--id", "p1", s(&second)]),
+        wfiris(&["identify", "--db", s(&db), s(&second)]),
+        enroll(&db, "p2", "left", &[&second]),
+        wfiris(&["gallery", "remove", "--db", s(&db), "--id", "p1"]),
     ] {
-        assert_bad_input(&wfiris(&args), "newer wfiris");
+        assert_bad_input(&out, "newer wfiris");
     }
     assert_eq!(
         std::fs::read(&db).unwrap(),

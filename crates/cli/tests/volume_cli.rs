@@ -5,6 +5,16 @@ mod common;
 
 use common::{assert_bad_input, wfiris};
 
+/// The JSON a successful run printed (its stderr in the failure message otherwise).
+fn json_of(out: &std::process::Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 #[test]
 fn the_plain_lens_recognises_the_eye_in_focus_and_in_the_field_only() {
     // traditional on its 1/3-in sensor: at 21.5 in the field is 47 × 36 mm, so an eye 40 mm off the axis is
@@ -29,12 +39,7 @@ fn the_plain_lens_recognises_the_eye_in_focus_and_in_the_field_only() {
         "--format",
         "json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = json_of(&out);
     let cam = &v["cameras"][0];
     assert_eq!(cam["optics"], "traditional");
     let cell = |x: f64, d: f64| {
@@ -119,12 +124,7 @@ fn past_its_filters_range_a_masked_camera_moves_the_eye_where_its_optics_say() {
         "--format",
         "json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = json_of(&out);
     let cam = &v["cameras"][0];
     let cell = &cam["cells"][0];
     assert_eq!(cell["iris_inside"], true, "{cell}");
@@ -168,12 +168,7 @@ fn a_population_is_recognised_where_its_fnmr_at_the_fmr_is_low() {
         "--format",
     ];
     let out = wfiris(&[&run[..], &["json"]].concat());
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = json_of(&out);
     assert_eq!(v["people"], 3);
     assert_eq!(v["criteria"]["fmr"], 1e-3);
     let cam = &v["cameras"][0];
@@ -258,12 +253,7 @@ fn the_light_options_reach_the_frames() {
         ];
         args.extend_from_slice(extra);
         let out = wfiris(&args);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let v = json_of(&out);
         let cell = v["cameras"][0]["cells"][0].clone();
         let genuine: Vec<f64> = cell["genuine"]
             .as_array()
