@@ -1,6 +1,7 @@
 //! A boundary as edge points on rays, and a circle fitted to them robustly: where an eyelid covers part of a
 //! blurred limbus the rays there find the lid's edge instead, inside the circle, and the fit leaves them out.
 
+use super::geometry::peak_offset;
 use wfiris_image::{Circle, GreyImage};
 
 /// One ray's edge: where along it the intensity rises most (brighter outwards), and how steeply.
@@ -90,13 +91,7 @@ pub(super) fn ray_edges(
         if peak > 0.0 {
             // The peak to a fraction of a sample: the vertex of the parabola through it and its neighbours.
             let frac = if i > 0 && i + 1 < slopes.len() {
-                let (a, b, c) = (slopes[i - 1], peak, slopes[i + 1]);
-                let d = a - 2.0 * b + c;
-                if d < 0.0 {
-                    (0.5 * (a - c) / d).clamp(-0.5, 0.5)
-                } else {
-                    0.0
-                }
+                peak_offset(slopes[i - 1], peak, slopes[i + 1])
             } else {
                 0.0
             };

@@ -23,3 +23,15 @@ impl PixelBox {
         }
     }
 }
+
+/// Where the peak lies between samples, in samples from the middle one, −½ … ½: the vertex of the parabola through
+/// three neighbouring values `a`, `b`, `c` with `b` the largest; 0 when the three do not curve down or an end is not
+/// finite (a neighbour that could not be scored).
+pub(super) fn peak_offset(a: f32, b: f32, c: f32) -> f32 {
+    let d = a - 2.0 * b + c;
+    if a.is_finite() && c.is_finite() && d < 0.0 {
+        (0.5 * (a - c) / d).clamp(-0.5, 0.5)
+    } else {
+        0.0
+    }
+}

@@ -1,6 +1,7 @@
 //! Daugman's integro-differential operator (the paper's Eq. 1): max over (r, x₀, y₀) of
 //! |G_σ(r) ∗ ∂/∂r ∮ I(x, y) ds / 2πr|, the circle across which the mean intensity steps most.
 
+use super::geometry::peak_offset;
 use wfiris_image::Circle;
 use wfiris_image::GreyImage;
 
@@ -104,21 +105,13 @@ pub(super) fn integro_differential(
     // The centre to a fraction of a step, in x and in y: the vertex of the parabola through the best score and its
     // neighbours on the grid (as `ray_edges` places an edge between its samples); a peak on the grid's edge stays.
     {
-        let vertex = |a: f32, b: f32, c: f32| {
-            let d = a - 2.0 * b + c;
-            if a.is_finite() && c.is_finite() && d < 0.0 {
-                (0.5 * (a - c) / d).clamp(-0.5, 0.5)
-            } else {
-                0.0
-            }
-        };
         let (ix, iy) = best_at;
         let at = |x: usize, y: usize| scores[y * side + x];
         if ix > 0 && ix + 1 < side {
-            best.1.x += step * vertex(at(ix - 1, iy), at(ix, iy), at(ix + 1, iy));
+            best.1.x += step * peak_offset(at(ix - 1, iy), at(ix, iy), at(ix + 1, iy));
         }
         if iy > 0 && iy + 1 < side {
-            best.1.y += step * vertex(at(ix, iy - 1), at(ix, iy), at(ix, iy + 1));
+            best.1.y += step * peak_offset(at(ix, iy - 1), at(ix, iy), at(ix, iy + 1));
         }
     }
     (best.1, best.0)
