@@ -946,15 +946,12 @@ fn light_overrides(light: Option<&Bound<'_, PyDict>>) -> PyResult<PhotometryOver
     Ok(o)
 }
 
-/// `cameras` with the light overrides (`wfiris simulate`'s `LightArgs::apply`): each camera file's
-/// `[illumination]` and `[sensor]` photometry replaced where `light` sets it, and checked again.
+/// `cameras` with the light overrides ([`Camera::with_photometry`], as `wfiris simulate`'s light options): each
+/// camera file's `[illumination]` and `[sensor]` photometry replaced where `light` sets it, and checked again.
 fn with_light(cameras: Vec<Camera>, light: &PhotometryOverrides) -> PyResult<Vec<Camera>> {
-    if light.is_empty() {
-        return Ok(cameras);
-    }
     cameras
         .into_iter()
-        .map(|c| Camera::from_spec(&c.spec().clone().with_photometry(light)).map_err(optics_error))
+        .map(|c| c.with_photometry(light).map_err(optics_error))
         .collect()
 }
 

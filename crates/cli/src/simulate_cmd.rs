@@ -125,8 +125,7 @@ pub struct LightArgs {
 }
 
 impl LightArgs {
-    /// `camera` with these overrides ([`wfiris_optics::spec::CameraSpec::with_photometry`]), checked as a camera
-    /// file is.
+    /// `camera` with these overrides ([`Camera::with_photometry`]), checked as a camera file is.
     pub fn apply(&self, camera: Camera) -> CliResult<Camera> {
         let o = PhotometryOverrides {
             irradiance_mw_per_cm2: self.irradiance_mw_per_cm2,
@@ -140,12 +139,7 @@ impl LightArgs {
             quantum_efficiency: self.quantum_efficiency,
             cornea_reflectance: self.cornea_reflectance,
         };
-        if o.is_empty() {
-            return Ok(camera);
-        }
-        Ok(Camera::from_spec(
-            &camera.spec().clone().with_photometry(&o),
-        )?)
+        Ok(camera.with_photometry(&o)?)
     }
 }
 

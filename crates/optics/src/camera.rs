@@ -248,6 +248,15 @@ impl Camera {
         Camera::from_spec(&self.spec().clone().with_sensor(&sensor))
     }
 
+    /// This camera with `o`'s light in place of its own ([`crate::spec::CameraSpec::with_photometry`]), checked as a
+    /// camera file is (a negative full well, a zero exposure, a NaN irradiance are errors); itself when `o` is empty.
+    pub fn with_photometry(self, o: &crate::spec::PhotometryOverrides) -> Result<Camera> {
+        if o.is_empty() {
+            return Ok(self);
+        }
+        Camera::from_spec(&self.spec().clone().with_photometry(o))
+    }
+
     /// The file this camera came from, normalised.
     pub fn spec(&self) -> &CameraSpec {
         &self.spec
@@ -905,6 +914,39 @@ fn interpolate_clamped(table: &[(f64, f64)], x: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::units::MM_PER_IN;
+
+    #[test]
+    fn a_light_override_replaces_the_files_value_and_is_checked() {
+        use crate::spec::PhotometryOverrides;
+        let c = Camera::preset("wfc-cubic").unwrap();
+        let same = c
+            .clone()
+            .with_photometry(&PhotometryOverrides::default())
+            .unwrap();
+        assert_eq!(same.spec(), c.spec());
+        let o = PhotometryOverrides {
+            full_well_e: Some(8000.0),
+            cornea_reflectance: Some(0.0),
+            ..Default::default()
+        };
+        let lit = c.clone().with_photometry(&o).unwrap();
+        assert_eq!(lit.spec().sensor.full_well_e, 8000.0);
+        assert_eq!(lit.spec().illumination.cornea_reflectance, 0.0);
+        // Everything else is the file's.
+        assert_eq!(lit.spec().mask, c.spec().mask);
+        for bad in [
+            PhotometryOverrides {
+                full_well_e: Some(-1.0),
+                ..Default::default()
+            },
+            PhotometryOverrides {
+                irradiance_mw_per_cm2: Some(f64::NAN),
+                ..Default::default()
+            },
+        ] {
+            assert!(c.clone().with_photometry(&bad).is_err(), "{bad:?}");
+        }
+    }
 
     #[test]
     fn the_field_of_view_is_the_sensor_over_the_magnification() {
