@@ -9,7 +9,7 @@
 //! the decoder sees the scene without the reflection. It reads nothing but the frame and the camera's PSF.
 
 use wfiris_image::GreyImage;
-use wfiris_optics::{Camera, PsfEngine};
+use wfiris_optics::{Camera, Psf, PsfEngine};
 
 /// A pixel at or above this (white = 1, the ADC's top code as read) is clipped: half a 10-bit ADC's step below 1.
 pub const SATURATED: f32 = 0.9995;
@@ -25,8 +25,10 @@ const RING_PX: (usize, usize) = (6, 12);
 /// part of the ring).
 const BACKGROUND_QUANTILE: f64 = 0.1;
 
-/// Most distances a [`ReflectionModel`] holds the PSF of.
-pub const MAX_DISTANCES: usize = 8;
+/// Most distances a [`ReflectionModel`] holds the PSF of: every one of the default design range (18–28 in by
+/// 0.5 in, 21). With 8 of them, 1.5 in apart, the fit often took the PSF of another distance, whose clipped L has
+/// another shape, and left more of the reflection in the frame (`reflection_residual` example, docs/simulation.md).
+pub const MAX_DISTANCES: usize = 24;
 
 /// The camera's pixel-level PSFs at several distances, each at every sub-pixel phase of its chief ray.
 #[derive(Debug, Clone)]
@@ -66,11 +68,7 @@ impl ReflectionModel {
         subpixels: usize,
     ) -> wfiris_optics::Result<Self> {
         let k = subpixels.max(1);
-        // A pixel collects its central active × active sub-pixels (the fill factor), as the capture integrates it.
         let active = wfiris_capture::edge::active_subpixels(camera, k);
-        let off = (k - active) / 2;
-        let collects =
-            |o: isize| (off..off + active).contains(&(o.rem_euclid(k as isize) as usize));
         let n = distances_mm.len();
         let picked: Vec<f64> = if n <= MAX_DISTANCES {
             distances_mm.to_vec()
@@ -88,31 +86,11 @@ impl ReflectionModel {
             })
             .collect::<wfiris_optics::Result<Vec<_>>>()?;
         let side = (psfs.iter().map(|p| p.size()).max().unwrap_or(1) / k + 3) | 1;
-        let half = (side / 2) as isize;
         let mut kernels = Vec::with_capacity(psfs.len() * k * k);
         for psf in &psfs {
-            let m = psf.size();
-            let c = (m / 2) as isize;
             for phase_y in 0..k {
                 for phase_x in 0..k {
-                    let mut kernel = vec![0.0f32; side * side];
-                    for iy in 0..m {
-                        let sy = iy as isize - c + phase_y as isize;
-                        let py = sy.div_euclid(k as isize) + half;
-                        for ix in 0..m {
-                            let sx = ix as isize - c + phase_x as isize;
-                            let px = sx.div_euclid(k as isize) + half;
-                            if collects(sx)
-                                && collects(sy)
-                                && (0..side as isize).contains(&px)
-                                && (0..side as isize).contains(&py)
-                            {
-                                kernel[py as usize * side + px as usize] += psf.data()[iy * m + ix];
-                            }
-                        }
-                    }
-                    let total: f32 = kernel.iter().sum();
-                    kernel.iter_mut().for_each(|v| *v /= total);
+                    let kernel = pixel_kernel(psf, k, active, (phase_x, phase_y), side);
                     let mut sorted = kernel.clone();
                     sorted.sort_by(|a, b| b.total_cmp(a));
                     kernels.push((kernel, sorted));
@@ -232,6 +210,43 @@ impl ReflectionModel {
         }
         Some(out)
     }
+}
+
+/// `psf` (sampled at pitch/`k`, chief ray at its centre) integrated over the pixels of a `side` × `side` kernel, the
+/// chief ray in pixel `side/2` at sub-pixel `phase`, each pixel collecting its central `active` × `active`
+/// sub-pixels (the fill factor) as the capture integrates it; normalised to unit sum.
+pub fn pixel_kernel(
+    psf: &Psf,
+    k: usize,
+    active: usize,
+    phase: (usize, usize),
+    side: usize,
+) -> Vec<f32> {
+    let off = (k - active.min(k)) / 2;
+    let collects = |o: isize| (off..off + active).contains(&(o.rem_euclid(k as isize) as usize));
+    let half = (side / 2) as isize;
+    let m = psf.size();
+    let c = (m / 2) as isize;
+    let mut kernel = vec![0.0f32; side * side];
+    for iy in 0..m {
+        let sy = iy as isize - c + phase.1 as isize;
+        let py = sy.div_euclid(k as isize) + half;
+        if !collects(sy) || !(0..side as isize).contains(&py) {
+            continue;
+        }
+        for ix in 0..m {
+            let sx = ix as isize - c + phase.0 as isize;
+            let px = sx.div_euclid(k as isize) + half;
+            if collects(sx) && (0..side as isize).contains(&px) {
+                kernel[py as usize * side + px as usize] += psf.data()[iy * m + ix];
+            }
+        }
+    }
+    let total: f32 = kernel.iter().sum();
+    if total > 0.0 {
+        kernel.iter_mut().for_each(|v| *v /= total);
+    }
+    kernel
 }
 
 /// The clipped pixels of the reflection, as (x, y): the largest 8-connected region of clipped pixels, with the
