@@ -59,6 +59,10 @@ pub struct RangeConfig {
     pub field: Vec<[f64; 2]>,
 }
 
+/// The smallest pupil radius of the synthetic eyes, mm: pupil/iris 0.30 (`wfiris_synth`) of the mean human iris
+/// radius 5.855 mm (domain notes); CASIA-IrisV1's segmented pupils have pupil/iris ≥ 0.32 in 99 % of its images.
+pub const REFLECTION_PUPIL_RADIUS_MM: f64 = 1.75;
+
 /// Weights and limits of the merit function (lower is better).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -78,6 +82,13 @@ pub struct MeritConfig {
     /// Largest geometric RMS spot radius over the range, µm (the specular reflection grows with it).
     pub max_rms_spot_um: f64,
     pub weight_spot: f64,
+    /// The corneal reflection must clip the sensor only inside a pupil of this radius, mm at the eye (paper Sec. 5.B:
+    /// the PSF is bounded so that the reflection does not spill into the iris texture; [`crate::spill`]).
+    pub reflection_pupil_radius_mm: f64,
+    /// Weight per mm² (at the eye) of the clipped reflection outside that pupil, the largest over
+    /// `reflection_points` distances spread evenly over the range (ends included; 0 points: the term is off).
+    pub weight_reflection: f64,
+    pub reflection_points: usize,
     /// Weight of ln(noise gain) of the decoding filters.
     pub weight_noise: f64,
     /// Weight of the decoded MTF's overshoot above 1.05 (ringing).
@@ -177,6 +188,9 @@ impl Default for MeritConfig {
             weight_phase: 1.0,
             max_rms_spot_um: 175.0,
             weight_spot: 1.0,
+            reflection_pupil_radius_mm: REFLECTION_PUPIL_RADIUS_MM,
+            weight_reflection: 0.2,
+            reflection_points: 3,
             weight_noise: 0.02,
             weight_overshoot: 1.0,
             max_pv_sag_um: 40.0,
@@ -284,6 +298,10 @@ impl DesignConfig {
         let r = &self.merit;
         let positive = [
             ("merit.max_rms_spot_um", r.max_rms_spot_um),
+            (
+                "merit.reflection_pupil_radius_mm",
+                r.reflection_pupil_radius_mm,
+            ),
             ("merit.max_pv_sag_um", r.max_pv_sag_um),
             ("merit.max_slope_mrad", r.max_slope_mrad),
             ("merit.phase_limit_rad", r.phase_limit_rad),
@@ -299,6 +317,7 @@ impl DesignConfig {
             ("merit.softmin_temperature", r.softmin_temperature),
             ("merit.weight_phase", r.weight_phase),
             ("merit.weight_spot", r.weight_spot),
+            ("merit.weight_reflection", r.weight_reflection),
             ("merit.weight_noise", r.weight_noise),
             ("merit.weight_overshoot", r.weight_overshoot),
             ("merit.weight_fabrication", r.weight_fabrication),
@@ -312,6 +331,12 @@ impl DesignConfig {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(field, format!("must be ≥ 0, got {v}"));
             }
+        }
+        if r.reflection_points > 64 {
+            return bad(
+                "merit.reflection_points",
+                format!("at most 64 distances, got {}", r.reflection_points),
+            );
         }
         let [lo, hi] = r.band_lpmm;
         if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo < hi) {

@@ -1,6 +1,7 @@
 //! Joint design of a Wavefront Coded phase mask and its decoding filters for the iris recognition task (paper
 //! Sec. 5): a parameterised mask family ([`config::MaskFamily`]), a merit function evaluated from the OTF through
-//! focus, the decoding filters and the fabrication limits ([`merit::Problem`]), a derivative-free optimiser
+//! focus, the decoding filters, the corneal reflection's spill into the iris ([`spill`]) and the fabrication limits
+//! ([`merit::Problem`]), a derivative-free optimiser
 //! ([`optimize::minimize`]), a check of each optimiser run on the task itself — the simulated iris score against
 //! distance — and Monte Carlo tolerancing ([`tolerance`]).
 //!
@@ -26,6 +27,7 @@ pub mod otf;
 pub mod progress;
 pub mod quadrature;
 pub mod run;
+pub mod spill;
 pub mod task;
 pub mod tolerance;
 

@@ -13,7 +13,7 @@
 use num_complex::Complex64;
 use rayon::prelude::*;
 use serde::Serialize;
-use wfiris_capture::Detector;
+use wfiris_capture::{capture_engine_over, Detector};
 use wfiris_decode::bank::{ranges_mm, serving};
 use wfiris_decode::{FilterDesign, Wiener, BANK3_RANGES_IN};
 use wfiris_optics::range::parse_distances_mm;
@@ -24,6 +24,7 @@ use wfiris_optics::{Camera, Material, PsfEngine, PupilPhase};
 use crate::config::{DesignConfig, MeritConfig};
 use crate::error::DesignError;
 use crate::otf::PupilModel;
+use crate::spill::{spill, Spill};
 
 /// Frequencies of the evaluation grid between 0 and the pixel Nyquist frequency.
 const GRID: usize = 24;
@@ -44,6 +45,10 @@ pub struct Terms {
     /// The same, after removing each distance's linear phase (an image shift) when the merit does.
     pub max_residual_phase_rad: f64,
     pub max_rms_spot_um: f64,
+    /// The corneal reflection's clipped area, and its part outside the pupil, mm² at the eye: the largest over the
+    /// distances the merit checks ([`crate::spill`]).
+    pub max_clipped_mm2: f64,
+    pub max_spill_mm2: f64,
     /// Largest white-noise gain of the decoding filters (1-D estimate along fx).
     pub noise_gain: f64,
     pub overshoot: f64,
@@ -55,6 +60,29 @@ pub struct Terms {
 pub struct Evaluation {
     pub merit: f64,
     pub terms: Terms,
+}
+
+impl Evaluation {
+    /// The evaluation of a mask no camera file may hold: [`INFEASIBLE_MERIT`], every term 0.
+    fn infeasible() -> Self {
+        Self {
+            merit: INFEASIBLE_MERIT,
+            terms: Terms {
+                min_mtf: 0.0,
+                softmin_mtf: 0.0,
+                phase_excess: 0.0,
+                max_phase_rad: 0.0,
+                max_residual_phase_rad: 0.0,
+                max_rms_spot_um: 0.0,
+                max_clipped_mm2: 0.0,
+                max_spill_mm2: 0.0,
+                noise_gain: 0.0,
+                overshoot: 0.0,
+                pv_sag_um: 0.0,
+                max_slope_mrad: 0.0,
+            },
+        }
+    }
 }
 
 /// A design problem: the lens, the family, the distances and everything the merit needs, prepared once.
@@ -69,14 +97,22 @@ pub struct Problem {
     /// The field points the merit samples besides the axis, object mm at each distance (empty where the base lens
     /// models no field aberrations: its PSF is the axis' everywhere).
     field_mm: Vec<Vec<(f64, f64)>>,
-    /// For each distance, the bank filters that serve it (ties: several).
+    /// For each distance, the bank filters that serve it (ties: several; the first is applied), and those designed
+    /// over it: the same where it lies within the bank's span (18–28 in: the distances the decoder designs its
+    /// filters over, `--design-distances-in`), none beyond, where the ends filter serves without being designed for.
     groups: Vec<Vec<usize>>,
+    design_groups: Vec<Vec<usize>>,
     freqs_lpmm: Vec<f64>,
     band: Vec<usize>,
     phase_upto: usize,
     texture: Vec<f64>,
     pixel: Vec<f64>,
     noise: f64,
+    /// The capture's detector, and the distances the reflection's spill is checked at.
+    detector: Detector,
+    reflection_mm: Vec<f64>,
+    /// The capture's PSF engine for the start mask at those distances (a candidate it would alias gets its own).
+    spill_engine: Option<PsfEngine>,
     cfg: MeritConfig,
     /// For non-separable masks: an FFT PSF engine (the integrated OTF's 2-D quadrature would cost seconds).
     engine: Option<PsfEngine>,
@@ -104,6 +140,22 @@ impl Problem {
         let sag_um_per_wave = material.waves_to_sag_um(1.0, camera.wavelength_nm());
         let bank = ranges_mm(&BANK3_RANGES_IN);
         let groups = distances_mm.iter().map(|&d| serving(&bank, d)).collect();
+        let span = bank
+            .iter()
+            .flatten()
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), &(a, b)| {
+                (lo.min(a), hi.max(b))
+            });
+        let design_groups = distances_mm
+            .iter()
+            .map(|&d| {
+                if d >= span.0 - 1e-6 && d <= span.1 + 1e-6 {
+                    serving(&bank, d)
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
         let pitch_mm = camera.sensor().pitch_um * 1e-3;
         let nyquist = 0.5 / pitch_mm;
         let freqs_lpmm: Vec<f64> = (0..=GRID)
@@ -132,8 +184,9 @@ impl Problem {
             .collect();
         let pixel = freqs_lpmm.iter().map(|&f| camera.pixel_mtf(f)).collect();
         // The noise of the camera's own light at its focus distance (its `[illumination]` and `[sensor]`).
+        let detector = Detector::default().for_camera(&camera);
         let sigma = filter.noise_sigma(
-            &Detector::default().for_camera(&camera),
+            &detector,
             &wfiris_capture::Exposure::of(&camera, camera.focus_distance_mm()),
         );
         // 256 pupil samples keep the phase step below half a wave for the range's defocus and a few waves of
@@ -148,7 +201,8 @@ impl Problem {
         } else {
             None
         };
-        Ok(Self {
+        let reflection_mm = spread(&distances_mm, m.reflection_points);
+        let mut problem = Self {
             base,
             camera,
             kind: cfg.mask.kind,
@@ -158,15 +212,28 @@ impl Problem {
             distances_mm,
             field_mm,
             groups,
+            design_groups,
             freqs_lpmm,
             band,
             phase_upto,
             texture,
             pixel,
             noise: sigma * sigma,
+            detector,
+            reflection_mm,
+            spill_engine: None,
             cfg: cfg.merit.clone(),
             engine,
-        })
+        };
+        // The capture's engine for the start mask with its coefficients half as large again, so that most
+        // candidates fit it.
+        if !problem.reflection_mm.is_empty() {
+            let roomy: Vec<f64> = cfg.mask.start_waves.iter().map(|c| 1.5 * c).collect();
+            problem.spill_engine = problem.candidate(&roomy).ok().and_then(|c| {
+                capture_engine_over(&c, &problem.detector, &problem.reflection_mm).ok()
+            });
+        }
+        Ok(problem)
     }
 
     /// The camera the mask is designed for (without a mask).
@@ -286,12 +353,13 @@ impl Problem {
     }
 
     /// The 1-D MMSE decoding filter of each bank group, from the system OTFs `h` — decode's [`Wiener`] gain over
-    /// the distances the group serves, equal weights, as bank3's 2-D filters are designed.
+    /// the distances of the bank's span the group serves, equal weights, as bank3's 2-D filters are designed over the
+    /// decoder's design distances.
     pub fn filters(&self, h: &[Vec<Complex64>]) -> Vec<Vec<Complex64>> {
         (0..BANK3_RANGES_IN.len())
             .map(|g| {
                 let members: Vec<usize> = (0..h.len())
-                    .filter(|&k| self.groups[k].contains(&g))
+                    .filter(|&k| self.design_groups[k].contains(&g))
                     .collect();
                 (0..=GRID)
                     .map(|i| {
@@ -377,21 +445,7 @@ impl Problem {
     /// [`INFEASIBLE_MERIT`], which the optimiser never keeps over a feasible one.
     pub fn evaluate(&self, params: &[f64]) -> Evaluation {
         let Ok(camera) = self.candidate(params) else {
-            return Evaluation {
-                merit: INFEASIBLE_MERIT,
-                terms: Terms {
-                    min_mtf: 0.0,
-                    softmin_mtf: 0.0,
-                    phase_excess: 0.0,
-                    max_phase_rad: 0.0,
-                    max_residual_phase_rad: 0.0,
-                    max_rms_spot_um: 0.0,
-                    noise_gain: 0.0,
-                    overshoot: 0.0,
-                    pv_sag_um: 0.0,
-                    max_slope_mrad: 0.0,
-                },
-            };
+            return Evaluation::infeasible();
         };
         let mask = &camera.mask().expect("a candidate has a mask").phase;
         let m = &self.cfg;
@@ -455,11 +509,32 @@ impl Problem {
             .map(|phase| PupilModel::new(phase).rms_spot_radius_um(fno, lambda_um))
             .fold(0.0, f64::max);
         let stats = mask.stats(self.sag_um_per_wave, self.camera.epd_mm() / 2.0, 101);
+        let spills: Option<Vec<Spill>> = self
+            .reflection_mm
+            .par_iter()
+            .map(|&d| {
+                spill(
+                    &camera,
+                    self.spill_engine.as_ref(),
+                    &self.detector,
+                    d,
+                    m.reflection_pupil_radius_mm,
+                )
+                .ok()
+            })
+            .collect();
+        let Some(spills) = spills else {
+            // A PSF the capture cannot sample: no camera file should hold it.
+            return Evaluation::infeasible();
+        };
+        let max_clipped_mm2 = spills.iter().map(|s| s.clipped_mm2).fold(0.0, f64::max);
+        let max_spill_mm2 = spills.iter().map(|s| s.outside_mm2).fold(0.0, f64::max);
 
         let over = |v: f64, limit: f64| (v / limit - 1.0).max(0.0).powi(2);
         let merit = -softmin_mtf
             + m.weight_phase * phase_excess
             + m.weight_spot * over(max_rms_spot_um, m.max_rms_spot_um)
+            + m.weight_reflection * max_spill_mm2
             + m.weight_noise * noise_gain.max(1e-12).ln()
             + m.weight_overshoot * overshoot * overshoot
             + m.weight_fabrication
@@ -474,12 +549,25 @@ impl Problem {
                 max_phase_rad: max_phase,
                 max_residual_phase_rad: max_residual,
                 max_rms_spot_um,
+                max_clipped_mm2,
+                max_spill_mm2,
                 noise_gain,
                 overshoot,
                 pv_sag_um: stats.pv_sag_um,
                 max_slope_mrad: stats.max_slope_mrad,
             },
         }
+    }
+}
+
+/// `n` of `distances` spread evenly, the first and the last included (all of them when `n` is at least as many).
+fn spread(distances: &[f64], n: usize) -> Vec<f64> {
+    let len = distances.len();
+    match n {
+        0 => Vec::new(),
+        _ if n >= len => distances.to_vec(),
+        1 => vec![distances[len / 2]],
+        _ => (0..n).map(|i| distances[i * (len - 1) / (n - 1)]).collect(),
     }
 }
 
