@@ -579,18 +579,20 @@ impl CameraSpec {
     }
 
     /// `traditional` with the mask `wfiris design` finds with its shipped default design file (`docs/design.md`):
-    /// f(x) = 4.028x² + 12.015x³ − 0.415x⁴ − 1.947x⁵ + 0.349x⁷ waves at 780 nm, 33.4 µm PV of PMMA.
+    /// f(x) = 2.529x² + 10.863x³ − 0.461x⁴ − 1.596x⁵ + 0.187x⁷ waves at 780 nm, 30.3 µm PV of PMMA (re-derived on
+    /// 2026-12-24 with the merit's corneal-reflection term; the 2026-12-14 design was 4.028, 12.015, −0.415, −1.947,
+    /// 0.349 waves, 33.4 µm).
     pub fn wfc_designed() -> Self {
         let mut spec = Self::traditional();
         spec.name = "wfc-designed".into();
         spec.description =
             "traditional + the separable polynomial element designed by `wfiris design` (default \
-                            design file): 33 µm PV of PMMA, within the 40 µm fabrication limit"
+                            design file): 30 µm PV of PMMA, within the 40 µm fabrication limit"
                 .into();
         spec.mask = Some(MaskSpec {
             kind: MaskKind::SeparablePolynomial,
             coefficients: vec![
-                0.0, 0.0, 4.027778, 12.01533, -0.415107, -1.947395, 0.0, 0.348811,
+                0.0, 0.0, 2.529218, 10.863263, -0.461207, -1.595942, 0.0, 0.187036,
             ],
             unit: MaskUnit::Waves,
             reference_wavelength_nm: Some(780.0),
