@@ -30,8 +30,8 @@ pub struct Spill {
 
 /// The clipped reflection of `camera` (with its mask) at `distance_mm`, for a pupil of `pupil_radius_mm`; soft
 /// counts (each pixel's share ramps over [`SOFT_LN`] of level and [`SOFT_PX`] of radius). The PSF comes from
-/// `engine` where it samples the phase without aliasing and is the capture's for `detector`
-/// ([`wfiris_capture::capture_engine_over`]), else from an engine planned for it. An error where the camera's PSF
+/// `engine` where it samples the detector's sub-pixel grid and the phase without aliasing (as
+/// [`wfiris_capture::capture_engine_over`] plans it), else from an engine planned for it. An error where the camera's PSF
 /// cannot be sampled at the detector's sub-pixels.
 pub fn spill(
     camera: &Camera,
@@ -41,11 +41,15 @@ pub fn spill(
     pupil_radius_mm: f64,
 ) -> Result<Spill, wfiris_capture::CaptureError> {
     let phase = camera.pupil_phase(distance_mm)?;
-    let psf = match engine.filter(|e| e.check_sampling(&phase).is_ok()) {
+    let k = detector.subpixels.max(1);
+    let on_grid = |e: &&PsfEngine| {
+        (e.dx_um() * k as f64 / camera.sensor().pitch_um - 1.0).abs() < 5e-3
+            && e.check_sampling(&phase).is_ok()
+    };
+    let psf = match engine.filter(on_grid) {
         Some(e) => e.psf(&phase),
         None => capture_engine_over(camera, detector, &[distance_mm])?.psf(&phase),
     };
-    let k = detector.subpixels.max(1);
     let active = wfiris_capture::edge::active_subpixels(camera, k);
     let side = (psf.size() / k + 3) | 1;
     let kernel = pixel_kernel(&psf, k, active, (k / 2, k / 2), side);
