@@ -1065,10 +1065,10 @@ fn simulate<'py>(
 /// searched for eyes, encoded and scored. Returns the dict `wfiris volume --format json` prints for the same
 /// arguments: per camera `optics`, `volume_in3`, its interval, and every cell. With `people` ≥ 2, a population at
 /// every position, a position recognised where its FNMR at `fmr` is at most `max_fnmr`. With `report_dir`, also
-/// writes `wfiris volume --report`'s figures and `volume.html` there. `light` is as `simulate`'s. The defaults are
-/// the CLI's.
+/// writes `wfiris volume --report`'s figures and `volume.html` there. `light` is as `simulate`'s; `yaw_deg` and
+/// `pitch_deg` turn the head at every position (`--yaw-deg`, `--pitch-deg`). The defaults are the CLI's.
 #[pyfunction]
-#[pyo3(signature = (x_mm = None, y_mm = None, distances_in = None, optics = None, sensor = None, trials = 2, impostors = 5, decode = "bank3", seed = 2005, recognizer = None, design_distances_in = None, people = 1, fmr = 1e-3, max_fnmr = 0.01, report_dir = None, light = None))]
+#[pyo3(signature = (x_mm = None, y_mm = None, distances_in = None, optics = None, sensor = None, trials = 2, impostors = 5, decode = "bank3", seed = 2005, recognizer = None, design_distances_in = None, people = 1, fmr = 1e-3, max_fnmr = 0.01, report_dir = None, light = None, yaw_deg = 0.0, pitch_deg = 0.0))]
 #[allow(clippy::too_many_arguments)]
 fn volume<'py>(
     py: Python<'py>,
@@ -1088,6 +1088,8 @@ fn volume<'py>(
     max_fnmr: f64,
     report_dir: Option<PathBuf>,
     light: Option<&Bound<'_, PyDict>>,
+    yaw_deg: f64,
+    pitch_deg: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
     use wfiris_experiment::volume::{
         VolumeGrid, VolumeSpec, DEFAULT_DISTANCES_IN, DEFAULT_OPTICS, DEFAULT_SOURCES,
@@ -1122,6 +1124,8 @@ fn volume<'py>(
         sources: DEFAULT_SOURCES,
         people,
         criteria: wfiris_experiment::population::Criteria { fmr, max_fnmr },
+        yaw_deg,
+        pitch_deg,
     };
     spec.validate(list.len()).map_err(experiment_error)?;
     // A report folder that is a file is refused before any work, as the CLI refuses it.

@@ -116,6 +116,8 @@ def test_a_population_volume_equals_the_cli(cli):
     dict(people=0),
     dict(people=2, max_fnmr=2.0),
     dict(sensor="icx999"),
+    dict(yaw_deg=60),
+    dict(pitch_deg=float("nan")),
 ])
 def test_bad_volume_arguments_are_value_errors(kwargs):
     with pytest.raises(ValueError):
@@ -168,3 +170,12 @@ def test_the_volume_takes_the_same_light(cli):
     assert got != wfiris.volume(**args)
     with pytest.raises(ValueError):
         wfiris.volume(**args, light={"full_well_e": 0})
+
+
+def test_a_turned_head_is_the_clis(cli):
+    args = dict(optics=["traditional"], x_mm=[0], y_mm=[0], distances_in=[21.5], trials=1, impostors=1)
+    got = wfiris.volume(**args, yaw_deg=30, pitch_deg=-10)
+    expected = json.loads(cli("volume", "--optics", "traditional", "--x-mm", "0", "--y-mm", "0", "--distances-in",
+                              "21.5", "--trials", "1", "--impostors", "1", "--yaw-deg", "30", "--pitch-deg", "-10",
+                              "--format", "json"))
+    assert got == expected and got["yaw_deg"] == 30 and got["pitch_deg"] == -10

@@ -68,6 +68,13 @@ pub struct VolumeArgs {
     /// A population's largest false non-match rate for a position to be recognised.
     #[arg(long = "max-fnmr", default_value_t = 0.01)]
     max_fnmr: f64,
+    /// The head's yaw at every position, degrees (positive turns the nose to the frame's right); the eyes keep
+    /// looking at the camera. At most 45 either way.
+    #[arg(long = "yaw-deg", default_value_t = 0.0, allow_hyphen_values = true)]
+    yaw_deg: f64,
+    /// The head's pitch at every position, degrees (positive tilts the chin down). At most 45 either way.
+    #[arg(long = "pitch-deg", default_value_t = 0.0, allow_hyphen_values = true)]
+    pitch_deg: f64,
     /// none, single, bank3 or oracle (masked cameras; plain lenses are not decoded).
     #[arg(long, default_value = "bank3")]
     decode: String,
@@ -130,6 +137,8 @@ pub fn run(args: VolumeArgs) -> CliResult {
             fmr: args.fmr,
             max_fnmr: args.max_fnmr,
         },
+        yaw_deg: args.yaw_deg,
+        pitch_deg: args.pitch_deg,
     };
     spec.validate(cameras.len()).map_err(as_option)?;
     if let Some(dir) = &args.report {

@@ -159,7 +159,15 @@ pub struct VolumeSpec {
     pub people: usize,
     /// The population's operating point (used when `people` ≥ 2).
     pub criteria: Criteria,
+    /// The head's yaw and pitch at every position, degrees ([`HeadPose`]; 0, 0: facing the camera). The enrolled
+    /// eye stays at the cell's position and looks at the camera; the other eye moves with the head.
+    pub yaw_deg: f64,
+    pub pitch_deg: f64,
 }
+
+/// The largest head yaw or pitch a volume run takes, degrees: the eyes must turn back by as much to look at the
+/// camera, and the eye's oculomotor range is about ±45° (Guitton & Volle, J. Neurophysiol. 58:427, 1987).
+pub const MAX_HEAD_TURN_DEG: f64 = 45.0;
 
 impl VolumeSpec {
     /// Checks the grid, the trials (1..=[`crate::settings::MAX_TRIALS`]), impostors (1..=[`MAX_IMPOSTORS`]),
@@ -193,6 +201,14 @@ impl VolumeSpec {
         }
         if self.sources == 0 {
             return invalid("sources", "must be at least 1".into());
+        }
+        for (field, v) in [("yaw-deg", self.yaw_deg), ("pitch-deg", self.pitch_deg)] {
+            if !(v.is_finite() && v.abs() <= MAX_HEAD_TURN_DEG) {
+                return invalid(
+                    field,
+                    format!("must be within ±{MAX_HEAD_TURN_DEG}° (the eyes' range to look back at the camera), got {v}"),
+                );
+            }
         }
         let frames = (cameras as f64)
             * (self.grid.cells() as f64)
@@ -321,6 +337,9 @@ pub struct VolumeReport {
     /// People put at each position, and (for more than one) the population's operating point.
     pub people: usize,
     pub criteria: Option<Criteria>,
+    /// The head's yaw and pitch at every position, degrees.
+    pub yaw_deg: f64,
+    pub pitch_deg: f64,
     pub threshold: f64,
     pub cell_in3: f64,
     pub cameras: Vec<VolumeResult>,
@@ -371,6 +390,7 @@ fn face_scene(
     face: &Face,
     image: u32,
     (x_mm, y_mm): (f64, f64),
+    (yaw_deg, pitch_deg): (f64, f64),
     seed: u64,
 ) -> Result<(Scene, FaceTruth), ExperimentError> {
     let m = camera.magnification(distance_mm)?;
@@ -383,11 +403,14 @@ fn face_scene(
         height: size(sensor.height_px),
         px_per_mm,
     };
-    // The left eye sits half the IPD to the right of the point between the eyes (the subject faces the camera).
+    // The left eye sits half the IPD to the right of the point between the eyes (the subject faces the camera;
+    // a yawed head foreshortens the IPD by cos(yaw)).
     let pose = HeadPose {
-        x_mm: x_mm - 0.5 * face.ipd_mm,
+        x_mm: x_mm - 0.5 * face.ipd_mm * yaw_deg.to_radians().cos(),
         y_mm,
         roll_deg: 0.0,
+        yaw_deg,
+        pitch_deg,
     };
     // The camera adds the enrolled (left) eye's corneal reflection at its true radiance, as the sweep's scenes
     // (a Scene holds one: the right eye, a distractor here, has none).
@@ -581,7 +604,8 @@ pub fn run_volume(
             None => {
                 let image = 1 + ((p + k) as u32 % spec.sources);
                 let scene_seed = trial_seed(seed, d, stream, 0);
-                let s = Arc::new(face_scene(camera, d, face, image, xy, scene_seed)?);
+                let turn = (spec.yaw_deg, spec.pitch_deg);
+                let s = Arc::new(face_scene(camera, d, face, image, xy, turn, scene_seed)?);
                 drawn.push((key, Arc::clone(&s)));
                 s
             }
@@ -854,6 +878,8 @@ pub fn run_volume(
         impostors: spec.impostors,
         people: spec.people,
         criteria: population,
+        yaw_deg: spec.yaw_deg,
+        pitch_deg: spec.pitch_deg,
         threshold,
         cell_in3,
         cameras: results,
@@ -1019,6 +1045,8 @@ mod tests {
             sources: 2,
             people: 1,
             criteria: Criteria::default(),
+            yaw_deg: 0.0,
+            pitch_deg: 0.0,
         };
         assert!(spec(grid()).validate(4).is_ok());
         for (g, what) in [
@@ -1103,6 +1131,28 @@ mod tests {
         .validate(1)
         .unwrap_err();
         assert!(e.to_string().contains("fmr"), "{e}");
+        // A head turned past the eyes' range, or not a number.
+        for (yaw, pitch, what) in [
+            (46.0, 0.0, "yaw-deg"),
+            (f64::NAN, 0.0, "yaw-deg"),
+            (0.0, -50.0, "pitch-deg"),
+        ] {
+            let e = VolumeSpec {
+                yaw_deg: yaw,
+                pitch_deg: pitch,
+                ..spec(grid())
+            }
+            .validate(1)
+            .unwrap_err();
+            assert!(e.to_string().contains(what), "{e}");
+        }
+        assert!(VolumeSpec {
+            yaw_deg: -45.0,
+            pitch_deg: 30.0,
+            ..spec(grid())
+        }
+        .validate(1)
+        .is_ok());
     }
 
     #[test]

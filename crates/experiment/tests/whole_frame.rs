@@ -150,6 +150,7 @@ fn sweep(
                 x_mm: x_mm + half * c,
                 y_mm: y_mm + half * s,
                 roll_deg,
+                ..HeadPose::default()
             };
             (i, face, pose)
         })
@@ -240,16 +241,19 @@ fn a_frame_without_an_eye_has_no_eye() {
             x_mm: 0.0,
             y_mm: 17.0,
             roll_deg: 0.0,
+            ..HeadPose::default()
         },
         HeadPose {
             x_mm: 30.0,
             y_mm: 0.0,
             roll_deg: 0.0,
+            ..HeadPose::default()
         },
         HeadPose {
             x_mm: 0.0,
             y_mm: -40.0,
             roll_deg: 5.0,
+            ..HeadPose::default()
         },
     ]
     .iter()

@@ -200,6 +200,8 @@ pub fn run(out: &Path, progress: &(dyn Fn(Progress) + Sync)) -> Result<PathBuf> 
         sources: DEFAULT_SOURCES,
         people: 1,
         criteria: Default::default(),
+        yaw_deg: 0.0,
+        pitch_deg: 0.0,
     };
     let report = run_volume(&pipeline, &cameras, &settings, &spec, progress)?;
     let mut volume = Vec::new();

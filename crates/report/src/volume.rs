@@ -227,6 +227,8 @@ mod tests {
             impostors: 1,
             people: 1,
             criteria: None,
+            yaw_deg: 0.0,
+            pitch_deg: 0.0,
             threshold: 0.3,
             cell_in3,
             cameras: vec![VolumeResult {

@@ -91,12 +91,19 @@ impl Face {
 
 /// Where the head is: the point midway between the pupils in the object plane, mm from the optical axis (x to the
 /// frame's right, y down, as the frame's pixels), and the head's roll, degrees (positive turns the eyes' line
-/// clockwise in the frame).
+/// clockwise in the frame). Yaw and pitch turn the face about a vertical and a horizontal axis through that point:
+/// positive yaw turns the nose towards the frame's right (the subject's left eye moves away from the camera),
+/// positive pitch tilts the chin down. The face is drawn as a plane seen from afar (orthographic): its features
+/// foreshorten by cos(yaw) across and cos(pitch) down, and the eyes, which keep looking at the camera, do not
+/// (each eye's iris and lids are drawn as seen from the front, at its foreshortened place). |yaw| and |pitch| must
+/// be below 90°.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct HeadPose {
     pub x_mm: f64,
     pub y_mm: f64,
     pub roll_deg: f64,
+    pub yaw_deg: f64,
+    pub pitch_deg: f64,
 }
 
 /// The frame a face is drawn into: its size and the object-plane scale (for a camera: the sensor's pixels ×
@@ -115,6 +122,9 @@ pub struct PlacedEye {
     pub truth: GroundTruth,
     /// Whether the whole limbus circle lies inside the frame.
     pub iris_inside: bool,
+    /// How much nearer the camera than the eyes' midpoint the head's yaw puts this eye, mm (the frame is drawn at
+    /// one scale: a capture blurs it as if both eyes were at one distance).
+    pub depth_mm: f64,
 }
 
 /// What a rendered face holds: its eyes (right, then left), and the pose it was drawn at.
@@ -141,20 +151,29 @@ pub fn render_face(
         let r = pose.roll_deg.to_radians();
         (r.cos(), r.sin())
     };
-    // Object-plane mm about the eyes' midpoint (in the head's own axes) → frame px.
+    // The face's foreshortening across and down (yaw and pitch), never quite edge-on.
+    let (across, down) = (
+        pose.yaw_deg.to_radians().cos().max(0.05),
+        pose.pitch_deg.to_radians().cos().max(0.05),
+    );
+    // Object-plane mm about the eyes' midpoint (in the head's own axes, before foreshortening) → frame px.
     let mid = (
         0.5 * w as f64 + pose.x_mm * s,
         0.5 * h as f64 + pose.y_mm * s,
     );
     let to_frame = |u_mm: f64, v_mm: f64| {
+        let (u, v) = (u_mm * across, v_mm * down);
         (
-            mid.0 + s * (u_mm * cos_r - v_mm * sin_r),
-            mid.1 + s * (u_mm * sin_r + v_mm * cos_r),
+            mid.0 + s * (u * cos_r - v * sin_r),
+            mid.1 + s * (u * sin_r + v * cos_r),
         )
     };
     let to_head = |x: f64, y: f64| {
         let (dx, dy) = ((x - mid.0) / s, (y - mid.1) / s);
-        (dx * cos_r + dy * sin_r, -dx * sin_r + dy * cos_r)
+        (
+            (dx * cos_r + dy * sin_r) / across,
+            (-dx * sin_r + dy * cos_r) / down,
+        )
     };
     let mut rng = rng_for(
         scene.seed,
@@ -218,16 +237,17 @@ pub fn render_face(
     // Each eye is drawn only where its opening (alpha > 0 within 1 + feather of the ellipse) meets the frame, with
     // two pixels for the bilinear sampling.
     let reach = 1.0 + OPENING_FEATHER_MM / OPENING_HALF_MM.1;
+    // (The eye images are in the frame's mm about each eye, not foreshortened: head mm × (across, down).)
     let window_for = |u_mm: f64| {
-        let side = |(lo, hi): (f64, f64), centre: f64, half: f64| {
+        let side = |(lo, hi): (f64, f64), centre: f64, half: f64, f: f64| {
             (
-                (lo - centre).max(-half * reach) * s - 2.0,
-                (hi - centre).min(half * reach) * s + 2.0,
+                ((lo - centre) * f).max(-half * reach) * s - 2.0,
+                ((hi - centre) * f).min(half * reach) * s + 2.0,
             )
         };
         EyeWindow {
-            dx: side(frame_u, u_mm, OPENING_HALF_MM.0),
-            dy: side(frame_v, 0.0, OPENING_HALF_MM.1),
+            dx: side(frame_u, u_mm, OPENING_HALF_MM.0, across),
+            dy: side(frame_v, 0.0, OPENING_HALF_MM.1, down),
         }
     };
     let eyes: Vec<(f64, GreyImage, GroundTruth)> =
@@ -312,7 +332,7 @@ pub fn render_face(
             val += noise.sample(&mut rng);
             // The eyes, through their openings.
             for (u_mm, img, truth) in &eyes {
-                let (du, dv) = (u - u_mm, v);
+                let (du, dv) = ((u - u_mm) * across, v * down);
                 let e =
                     ((du / OPENING_HALF_MM.0).powi(2) + (dv / OPENING_HALF_MM.1).powi(2)).sqrt();
                 let feather = OPENING_FEATHER_MM / OPENING_HALF_MM.1;
@@ -359,7 +379,11 @@ pub fn render_face(
                 && l.y - l.r >= 0.0
                 && l.x + l.r <= (w - 1) as f32
                 && l.y + l.r <= (h - 1) as f32;
-            PlacedEye { truth, iris_inside }
+            PlacedEye {
+                truth,
+                iris_inside,
+                depth_mm: -u_mm * pose.yaw_deg.to_radians().sin(),
+            }
         })
         .collect();
     let img = GreyImage::new(w, h, data).expect("sizes match");
@@ -402,6 +426,7 @@ mod tests {
             x_mm: 6.0,
             y_mm: -4.0,
             roll_deg: 20.0,
+            ..HeadPose::default()
         };
         let (img, truth) = render_face(&face, 2, &pose, &frame, &SceneConfig::default());
         let (r, l) = (truth.eyes[0].truth.limbus, truth.eyes[1].truth.limbus);
@@ -418,6 +443,44 @@ mod tests {
         // Skin away from the eyes, brow above them darker.
         let skin = at(mx as f32, my as f32 + 25.0 * 8.0);
         assert!(skin > 0.5, "{skin}");
+    }
+
+    #[test]
+    fn a_turned_head_brings_its_eyes_closer_in_the_frame_and_one_of_them_nearer_the_camera() {
+        let face = Face::new(2005, 11);
+        let frame = FaceFrame {
+            width: 900,
+            height: 700,
+            px_per_mm: 8.0,
+        };
+        let cfg = SceneConfig::default();
+        let (_, front) = render_face(&face, 2, &HeadPose::default(), &frame, &cfg);
+        for (yaw, pitch) in [(30.0f64, 0.0f64), (-45.0, 0.0), (0.0, 25.0), (20.0, -15.0)] {
+            let pose = HeadPose {
+                yaw_deg: yaw,
+                pitch_deg: pitch,
+                ..HeadPose::default()
+            };
+            let (img, truth) = render_face(&face, 2, &pose, &frame, &cfg);
+            let (r, l) = (&truth.eyes[0], &truth.eyes[1]);
+            // Seen from afar, the pupils' distance foreshortens by cos(yaw); pitch, about the eyes' line, leaves it.
+            let gap_mm = (l.truth.limbus.x - r.truth.limbus.x) as f64 / frame.px_per_mm;
+            let expected = face.ipd_mm * yaw.to_radians().cos();
+            assert!(
+                (gap_mm - expected).abs() < 0.01,
+                "{yaw}°: {gap_mm} against {expected}"
+            );
+            assert!((l.truth.limbus.y - r.truth.limbus.y).abs() < 1e-3);
+            // The eyes look at the camera: their irises are the frontal face's, round, pupils dark.
+            for (e, f) in truth.eyes.iter().zip(&front.eyes) {
+                assert_eq!(e.truth.limbus.r, f.truth.limbus.r);
+                assert_eq!(e.truth.pupil.r, f.truth.pupil.r);
+                assert!(img.sample(e.truth.pupil.x, e.truth.pupil.y).unwrap() < 0.2);
+            }
+            // Positive yaw takes the left eye (the frame's right) away from the camera by half the IPD × sin(yaw).
+            let half = 0.5 * face.ipd_mm * yaw.to_radians().sin();
+            assert!((l.depth_mm + half).abs() < 1e-9 && (r.depth_mm - half).abs() < 1e-9);
+        }
     }
 
     #[test]
@@ -492,6 +555,7 @@ mod tests {
             x_mm: 4.0,
             y_mm: 3.0,
             roll_deg: 6.0,
+            ..HeadPose::default()
         };
         let whole = render_face(
             &face,
