@@ -8,6 +8,7 @@
 //! the frame's saturated pixels. It then subtracts the fit and gives the saturated pixels the local background, so
 //! the decoder sees the scene without the reflection. It reads nothing but the frame and the camera's PSF.
 
+use rayon::prelude::*;
 use wfiris_image::GreyImage;
 use wfiris_optics::{Camera, Psf, PsfEngine};
 
@@ -77,8 +78,9 @@ impl ReflectionModel {
                 .map(|i| distances_mm[i * (n - 1) / (MAX_DISTANCES - 1)])
                 .collect()
         };
+        // Each distance's PSF and kernels on its own thread (the engine's buffers are per thread); the order kept.
         let psfs = picked
-            .iter()
+            .par_iter()
             .map(|&d| {
                 let psf = engine.psf_checked(&camera.pupil_phase(d)?)?;
                 let window = psf.energy_window(0.995);
@@ -86,17 +88,17 @@ impl ReflectionModel {
             })
             .collect::<wfiris_optics::Result<Vec<_>>>()?;
         let side = (psfs.iter().map(|p| p.size()).max().unwrap_or(1) / k + 3) | 1;
-        let mut kernels = Vec::with_capacity(psfs.len() * k * k);
-        for psf in &psfs {
-            for phase_y in 0..k {
-                for phase_x in 0..k {
-                    let kernel = pixel_kernel(psf, k, active, (phase_x, phase_y), side);
+        let kernels = psfs
+            .par_iter()
+            .flat_map_iter(|psf| {
+                (0..k * k).map(move |i| {
+                    let kernel = pixel_kernel(psf, k, active, (i % k, i / k), side);
                     let mut sorted = kernel.clone();
                     sorted.sort_by(|a, b| b.total_cmp(a));
-                    kernels.push((kernel, sorted));
-                }
-            }
-        }
+                    (kernel, sorted)
+                })
+            })
+            .collect();
         Ok(Self { side, kernels })
     }
 
