@@ -70,14 +70,7 @@ impl ReflectionModel {
     ) -> wfiris_optics::Result<Self> {
         let k = subpixels.max(1);
         let active = wfiris_capture::edge::active_subpixels(camera, k);
-        let n = distances_mm.len();
-        let picked: Vec<f64> = if n <= MAX_DISTANCES {
-            distances_mm.to_vec()
-        } else {
-            (0..MAX_DISTANCES)
-                .map(|i| distances_mm[i * (n - 1) / (MAX_DISTANCES - 1)])
-                .collect()
-        };
+        let picked = spread_evenly(distances_mm, MAX_DISTANCES);
         // Each distance's PSF and kernels on its own thread (the engine's buffers are per thread); the order kept.
         let psfs = picked
             .par_iter()
@@ -211,6 +204,18 @@ impl ReflectionModel {
             data[y * w + x] = fit.background;
         }
         Some(out)
+    }
+}
+
+/// `n` of `distances` spread evenly, the first and the last included (all of them when `n` is at least as many; the
+/// middle one for 1).
+pub fn spread_evenly(distances: &[f64], n: usize) -> Vec<f64> {
+    let len = distances.len();
+    match n {
+        0 => Vec::new(),
+        _ if n >= len => distances.to_vec(),
+        1 => vec![distances[len / 2]],
+        _ => (0..n).map(|i| distances[i * (len - 1) / (n - 1)]).collect(),
     }
 }
 

@@ -15,6 +15,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use wfiris_capture::{capture_engine_over, Detector};
 use wfiris_decode::bank::{ranges_mm, serving};
+use wfiris_decode::reflection::spread_evenly;
 use wfiris_decode::{FilterDesign, Wiener, BANK3_RANGES_IN};
 use wfiris_optics::range::parse_distances_mm;
 use wfiris_optics::spec::{CameraSpec, MaskKind, MaskSpec, MaskUnit, SensorSpec};
@@ -201,7 +202,7 @@ impl Problem {
         } else {
             None
         };
-        let reflection_mm = spread(&distances_mm, m.reflection_points);
+        let reflection_mm = spread_evenly(&distances_mm, m.reflection_points);
         let mut problem = Self {
             base,
             camera,
@@ -557,17 +558,6 @@ impl Problem {
                 max_slope_mrad: stats.max_slope_mrad,
             },
         }
-    }
-}
-
-/// `n` of `distances` spread evenly, the first and the last included (all of them when `n` is at least as many).
-fn spread(distances: &[f64], n: usize) -> Vec<f64> {
-    let len = distances.len();
-    match n {
-        0 => Vec::new(),
-        _ if n >= len => distances.to_vec(),
-        1 => vec![distances[len / 2]],
-        _ => (0..n).map(|i| distances[i * (len - 1) / (n - 1)]).collect(),
     }
 }
 

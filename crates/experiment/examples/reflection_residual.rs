@@ -9,7 +9,8 @@
 //! Printed per distance, means over the eyes: the clipped pixels; the raw frame's RMS difference (white = 1) over
 //! the clipped pixels and over the unclipped ones within 12 px of them; the decoded frames' RMS difference within
 //! the limbus; the pupil and limbus centre errors of the frame with the reflection against the frame without it;
-//! and the score of the code with the reflection against the code without it (1 = the same bits).
+//! and the score of the code with the reflection against the code without it (1 = the same bits; a capture either
+//! frame fails to encode counts 0).
 
 use wfiris_capture::{capture_engine_over, Scene};
 use wfiris_decode::ReflectionModel;
@@ -139,8 +140,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 sums[4] += (p.x - pb.x).hypot(p.y - pb.y) as f64;
                 sums[5] += (l.x - lb.x).hypot(l.y - lb.y) as f64;
                 sums[6] += lit.score(&Some(eb.code.clone()), &ea.code);
-            } else {
-                sums[6] += 0.0;
             }
         }
         let n = eyes.len() as f64;
