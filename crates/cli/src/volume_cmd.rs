@@ -5,12 +5,13 @@ use std::path::PathBuf;
 
 use clap::Args;
 use wfiris_decode::DecodeMode;
+use wfiris_experiment::eyes::{real_face_eyes, NOMINAL_IRIS_DIAMETER_MM};
 use wfiris_experiment::population::Criteria;
 use wfiris_experiment::volume::{
     VolumeGrid, VolumeReport, VolumeSpec, DEFAULT_DISTANCES_IN, DEFAULT_OPTICS, DEFAULT_SOURCES,
     DEFAULT_X_MM, DEFAULT_Y_MM,
 };
-use wfiris_experiment::{run_volume, Settings};
+use wfiris_experiment::{run_volume_with, Settings};
 use wfiris_optics::range::parse_number_list;
 use wfiris_optics::units::MM_PER_IN;
 
@@ -75,6 +76,11 @@ pub struct VolumeArgs {
     /// The head's pitch at every position, degrees (positive tilts the chin down). At most 45 either way.
     #[arg(long = "pitch-deg", default_value_t = 0.0, allow_hyphen_values = true)]
     pitch_deg: f64,
+    /// Real eyes to set into the faces: a folder of eye folders (the evaluation layout, e.g. CASIA-IrisV1). Person
+    /// k's left eye, enrolled from its first image, is the k-th eye; its other eye the (people + k)-th; the
+    /// impostors the ones after (2 × people + impostors eyes are needed). Default: the faces' synthetic eyes.
+    #[arg(long)]
+    eyes: Option<PathBuf>,
     /// none, single, bank3 or oracle (masked cameras; plain lenses are not decoded).
     #[arg(long, default_value = "bank3")]
     decode: String,
@@ -144,9 +150,30 @@ pub fn run(args: VolumeArgs) -> CliResult {
     if let Some(dir) = &args.report {
         check_writable_dir(dir)?;
     }
+    let real = args
+        .eyes
+        .as_deref()
+        .map(|dir| {
+            real_face_eyes(
+                &pipeline.config().segment,
+                dir,
+                NOMINAL_IRIS_DIAMETER_MM,
+                2 * spec.people + spec.impostors,
+            )
+        })
+        .transpose()
+        .map_err(as_option)?;
     let bar = bar();
     let progress = |p: wfiris_experiment::Progress| show(&bar, p.stage, p.done, p.total);
-    let report = run_volume(&pipeline, &cameras, &settings, &spec, &progress).map_err(as_option)?;
+    let report = run_volume_with(
+        &pipeline,
+        &cameras,
+        &settings,
+        &spec,
+        real.as_deref(),
+        &progress,
+    )
+    .map_err(as_option)?;
     bar.finish_and_clear();
     if let Some(dir) = &args.report {
         let page = wfiris_report::volume::write_volume_report(dir, &report)?;
@@ -215,6 +242,7 @@ fn table(r: &VolumeReport) -> String {
         r.threshold,
         r.threshold
     );
+    let _ = writeln!(out, "Eyes: {}.", r.eyes);
     if let Some(c) = &r.criteria {
         let _ = writeln!(
             out,

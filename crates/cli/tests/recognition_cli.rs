@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{assert_bad_input, assert_error, scratch, wfiris};
+use common::{assert_bad_input, assert_error, in_ci, scratch, shared_data, wfiris};
 
 use std::path::Path;
 
@@ -437,31 +437,6 @@ fn evaluate_folds_are_checked_before_any_work_and_split_by_eye() {
     assert!(table.contains("001L–001R"), "{table}");
     assert!(table.contains("4 impostor pairs"), "{table}");
     std::fs::remove_dir_all(dir).ok();
-}
-
-/// `../shared/data/REL`, or `None` after printing why the test skips; a CI run must have it.
-fn shared_data(rel: &str, what: &str) -> Option<std::path::PathBuf> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data")
-        .join(rel);
-    if path.exists() {
-        return Some(path);
-    }
-    assert!(
-        !in_ci(),
-        "CI must have ../shared/data/{rel} ({})",
-        path.display()
-    );
-    println!(
-        "skipped: {} not found ({what} is not shipped with wfiris)",
-        path.display()
-    );
-    None
-}
-
-/// Whether this is a CI run (`CI` set, and not to false or 0).
-fn in_ci() -> bool {
-    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "false" && v != "0")
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{assert_bad_input, wfiris};
+use common::{assert_bad_input, scratch, shared_data, wfiris};
 
 /// The JSON a successful run printed (its stderr in the failure message otherwise).
 fn json_of(out: &std::process::Output) -> serde_json::Value {
@@ -339,7 +339,59 @@ fn bad_grids_are_one_line_and_exit_2() {
         (&["volume", "--yaw-deg", "nan"][..], "--yaw-deg"),
         // A report folder that is a file is refused before any work.
         (&["volume", "--report", "Cargo.toml"][..], "not a folder"),
+        // Real eyes from a folder that is not there.
+        (&["volume", "--eyes", "no/such/eyes"][..], "no/such/eyes"),
     ] {
         assert_bad_input(&wfiris(args), needle);
     }
+    // A folder of eye folders none of whose files is an eye image: how many eyes the run needs, and how many it has.
+    let dir = scratch("volume-eyes");
+    for eye in ["001", "002", "003"] {
+        std::fs::create_dir_all(dir.join(eye)).unwrap();
+        std::fs::write(dir.join(eye).join("001_1_1.bmp"), b"not an image").unwrap();
+    }
+    let out = wfiris(&["volume", "--eyes", dir.to_str().unwrap()]);
+    assert_bad_input(&out, "needs 7 eye folders with segmentable images, has 0");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn real_eyes_set_into_the_face_are_recognised_in_focus_only() {
+    let Some(casia) = shared_data("casia-iris-v1", "CASIA-IrisV1") else {
+        return;
+    };
+    // CASIA's eye 001 as person 1's left eye, 002 as its right, 003–007 the impostors; the plain lens on its 1/3-in
+    // sensor, the eye on the axis: in focus at 21.5 in, and 3 in past its 3-in depth of field at 24.5 in.
+    let v = json_of(&wfiris(&[
+        "volume",
+        "--eyes",
+        casia.to_str().unwrap(),
+        "--optics",
+        "traditional",
+        "--x-mm",
+        "0",
+        "--y-mm",
+        "0",
+        "--distances-in",
+        "21.5,24.5",
+        "--format",
+        "json",
+    ]));
+    let eyes = v["eyes"].as_str().unwrap();
+    assert!(
+        eyes.contains("enrolled 001–001") && eyes.contains("impostors 003–007"),
+        "{eyes}"
+    );
+    let cells = v["cameras"][0]["cells"].as_array().unwrap();
+    let (focus, past) = (&cells[0], &cells[1]);
+    assert!(focus["iris_inside"].as_bool().unwrap(), "{focus}");
+    // In focus the real eye is found within a tenth of its radius (≈ 130 px here) of where its segmented circle was
+    // put (an estimate: a real image holds no truth), and recognised well above the threshold.
+    for offset in focus["found_offset_px"].as_array().unwrap() {
+        let (dx, dy) = (offset[0].as_f64().unwrap(), offset[1].as_f64().unwrap());
+        assert!(dx.hypot(dy) < 13.0, "{focus}");
+    }
+    assert!(focus["recognised"].as_bool().unwrap(), "{focus}");
+    assert!(focus["genuine_mean"].as_f64().unwrap() > 0.5, "{focus}");
+    assert!(!past["recognised"].as_bool().unwrap(), "{past}");
 }

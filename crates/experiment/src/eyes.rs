@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use wfiris_capture::Scene;
 use wfiris_image::GreyImage;
 use wfiris_iris::{segment, SegmentConfig};
+use wfiris_synth::periocular::GivenEye;
 use wfiris_synth::{EyeIdentity, SceneConfig, Side};
 
 use crate::error::ExperimentError;
@@ -322,6 +323,94 @@ pub fn real_pair(
         },
         first,
     ))
+}
+
+/// A real eye to set into a face ([`wfiris_synth::periocular::render_face_with`]): its enrolment reference and its
+/// probe images with the circles the segmenter found in them (estimates, not truth: a real image holds no truth).
+#[derive(Debug, Clone)]
+pub struct RealFaceEye {
+    pub name: String,
+    /// Its first image, enrolled as the sweep enrols a real eye ([`real_eye`]).
+    pub reference: Scene,
+    /// The other images of its first session (the first image if it has none), each with its scale and segmented
+    /// pupil and limbus.
+    pub probes: Vec<GivenEye>,
+    /// Its iris radius as modelled ([`modelled_iris_diameter_mm`] / 2), mm.
+    pub iris_radius_mm: f64,
+}
+
+/// The first `count` eye folders of `dir` (the evaluation layout, sorted by name) that have a segmentable image, as
+/// eyes to set into faces, each scaled as [`Population::from_folder`] scales it (its iris diameter modelled about
+/// `iris_mm`). Fewer than `count` such folders is an error that says how many there are.
+pub fn real_face_eyes(
+    segment_cfg: &SegmentConfig,
+    dir: &Path,
+    iris_mm: f64,
+    count: usize,
+) -> Result<Vec<RealFaceEye>, ExperimentError> {
+    check_iris_diameter_mm(iris_mm)?;
+    let err = |reason: String| ExperimentError::Eyes {
+        path: dir.to_path_buf(),
+        reason,
+    };
+    let folders = sorted_entries(dir, true).map_err(|e| err(e.to_string()))?;
+    let mut out = Vec::with_capacity(count);
+    for folder in &folders {
+        if out.len() == count {
+            break;
+        }
+        let name = folder
+            .file_name()
+            .map_or(String::new(), |n| n.to_string_lossy().to_string());
+        let own_mm = modelled_iris_diameter_mm(iris_mm, &name);
+        let Ok(files) = sorted_entries(folder, false) else {
+            continue;
+        };
+        let mut images: Vec<(PathBuf, Scene, GivenEye)> = Vec::new();
+        for f in files {
+            let Ok(img) = GreyImage::open(&f) else {
+                continue;
+            };
+            let Ok(seg) = segment(&img, segment_cfg) else {
+                continue;
+            };
+            let scene = Scene::from_iris(img.clone(), 2.0 * seg.limbus.r as f64, own_mm)?
+                .with_corneal_apex(seg.pupil.x as f64, seg.pupil.y as f64);
+            let given = GivenEye {
+                px_per_mm: 1.0 / scene.mm_per_px,
+                image: img,
+                pupil: seg.pupil,
+                limbus: seg.limbus,
+            };
+            images.push((f, scene, given));
+        }
+        if images.is_empty() {
+            continue;
+        }
+        let (first_path, reference, first_given) = images.remove(0);
+        let session = session_of(&first_path);
+        let mut probes: Vec<GivenEye> = images
+            .into_iter()
+            .filter(|(p, ..)| session.is_none() || session_of(p) == session)
+            .map(|(.., g)| g)
+            .collect();
+        if probes.is_empty() {
+            probes.push(first_given);
+        }
+        out.push(RealFaceEye {
+            name,
+            reference,
+            probes,
+            iris_radius_mm: 0.5 * own_mm,
+        });
+    }
+    if out.len() < count {
+        return Err(err(format!(
+            "needs {count} eye folders with segmentable images, has {}",
+            out.len()
+        )));
+    }
+    Ok(out)
 }
 
 /// A population: each eye with its enrolment reference, a description, and the images that could not be used.

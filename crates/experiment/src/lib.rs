@@ -68,4 +68,6 @@ pub use settings::Settings;
 pub use sweep::{
     depth_of_field, run_camera, run_cameras, run_synthetic, CameraResult, Row, SweepReport,
 };
-pub use volume::{run_volume, VolumeCell, VolumeGrid, VolumeReport, VolumeResult, VolumeSpec};
+pub use volume::{
+    run_volume, run_volume_with, VolumeCell, VolumeGrid, VolumeReport, VolumeResult, VolumeSpec,
+};

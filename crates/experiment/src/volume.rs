@@ -33,11 +33,11 @@ use wfiris_iris::locate::{locate_eyes, LocateConfig};
 use wfiris_iris::{IrisCode, Pipeline};
 use wfiris_optics::units::MM_PER_IN;
 use wfiris_optics::{Camera, Psf};
-use wfiris_synth::periocular::{render_face, Face, FaceFrame, FaceTruth, HeadPose};
+use wfiris_synth::periocular::{render_face_with, Face, FaceEyes, FaceFrame, FaceTruth, HeadPose};
 use wfiris_synth::{EyeIdentity, SceneConfig, Side};
 
 use crate::error::ExperimentError;
-use crate::eyes::{synthetic_eye, synthetic_scene, NOMINAL_IRIS_DIAMETER_MM};
+use crate::eyes::{synthetic_eye, synthetic_scene, RealFaceEye, NOMINAL_IRIS_DIAMETER_MM};
 use crate::intervals::{clopper_pearson, percentile_interval, resample_indices, Interval};
 use crate::intervals::{BOOTSTRAP_REPLICATES, CONFIDENCE};
 use crate::localisation::decoded_shift_px;
@@ -332,6 +332,8 @@ struct Shot {
 #[derive(Debug, Clone, Serialize)]
 pub struct VolumeReport {
     pub grid: VolumeGrid,
+    /// Whose eyes were put at the positions: synthetic faces, or real eyes set into them ([`run_volume_with`]).
+    pub eyes: String,
     pub trials: usize,
     pub impostors: usize,
     /// People put at each position, and (for more than one) the population's operating point.
@@ -384,10 +386,12 @@ pub fn locate_config_for(
 
 /// The face scene of the enrolled eye at (x, y) mm for `camera` at `distance_mm`: the field of view and a
 /// pixel's margin, drawn at [`SCENE_PX_PER_MM`] or 1.25 × the sensor's sampling at the eye, whichever is finer.
+#[allow(clippy::too_many_arguments)]
 fn face_scene(
     camera: &Camera,
     distance_mm: f64,
     face: &Face,
+    given: FaceEyes<'_>,
     image: u32,
     (x_mm, y_mm): (f64, f64),
     (yaw_deg, pitch_deg): (f64, f64),
@@ -419,7 +423,7 @@ fn face_scene(
         specular_spot: false,
         ..SceneConfig::default()
     };
-    let (image, truth) = render_face(face, image, &pose, &frame, &cfg);
+    let (image, truth) = render_face_with(face, given, image, &pose, &frame, &cfg);
     let scene = Scene {
         image,
         mm_per_px: 1.0 / px_per_mm,
@@ -466,7 +470,38 @@ pub fn run_volume(
     spec: &VolumeSpec,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<VolumeReport, ExperimentError> {
+    run_volume_with(pipeline, cameras, settings, spec, None, progress)
+}
+
+/// [`run_volume`] with real eyes set into the faces where `real` is given ([`crate::eyes::real_face_eyes`]; at
+/// least 2 × `spec.people` + `spec.impostors` of them): person k's left eye, enrolled from its first image and
+/// probed with the others of its session, is real eye k; its right eye, a distractor no one enrolls, is real eye
+/// people + k; the further impostors are real eyes 2 × people + j. The face round them (its skin, brows, IPD) is
+/// person k's synthetic face. A real eye's "truth" in the frame, by which its localisation is judged, is its
+/// segmented circles moved and scaled: an estimate.
+pub fn run_volume_with(
+    pipeline: &Pipeline,
+    cameras: &[Camera],
+    settings: &Settings,
+    spec: &VolumeSpec,
+    real: Option<&[RealFaceEye]>,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<VolumeReport, ExperimentError> {
     spec.validate(cameras.len())?;
+    if let Some(real) = real {
+        let need = 2 * spec.people + spec.impostors;
+        if real.len() < need {
+            return Err(ExperimentError::Invalid {
+                field: "eyes",
+                reason: format!(
+                    "{} people and {} impostors need {need} real eyes (each person's two and the impostors'), got {}",
+                    spec.people,
+                    spec.impostors,
+                    real.len()
+                ),
+            });
+        }
+    }
     let grid = &spec.grid;
     let settings = Settings {
         distances_mm: grid.distances_mm.clone(),
@@ -495,18 +530,35 @@ pub fn run_volume(
         )
     };
     // Every person's enrolment, then the further impostors' (persons people + 1, …): for one person, persons 2, 3, ….
-    let enrolled: Vec<IrisCode> = faces
-        .par_iter()
-        .map(|f| enrol_of(&f.left))
+    // A real eye is enrolled from its first image, as the sweep enrols it.
+    let enrol_real = |eye: &RealFaceEye| {
+        enroll(
+            pipeline,
+            &crate::eyes::EyeSource {
+                name: eye.name.clone(),
+                scenes: vec![eye.reference.clone()],
+                iris_diameter_mm: NOMINAL_IRIS_DIAMETER_MM,
+                true_iris_diameter_mm: Some(2.0 * eye.iris_radius_mm),
+            },
+            &settings,
+        )
+    };
+    let enrolled: Vec<IrisCode> = (0..spec.people)
+        .into_par_iter()
+        .map(|k| match real {
+            Some(real) => enrol_real(&real[k]),
+            None => enrol_of(&faces[k].left),
+        })
         .collect::<Result<_, _>>()?;
     let impostors: Vec<IrisCode> = (0..spec.impostors)
         .into_par_iter()
-        .map(|k| {
-            enrol_of(&EyeIdentity::new(
+        .map(|k| match real {
+            Some(real) => enrol_real(&real[2 * spec.people + k]),
+            None => enrol_of(&EyeIdentity::new(
                 seed,
                 (spec.people + 1 + k) as u32,
                 Side::Left,
-            ))
+            )),
         })
         .collect::<Result<_, _>>()?;
     let rigs: Vec<(Rig<'_>, LocateConfig)> = cameras
@@ -587,7 +639,16 @@ pub fn run_volume(
         let stream = p + k * positions.len();
         let camera = rig.camera;
         let sensor = camera.sensor();
-        if !iris_can_be_in_frame(camera, d, xy, face.left.iris_radius_mm)? {
+        // The eyes set into person k's face: its own synthetic ones, or real eyes k (enrolled) and people + k.
+        let given = real.map_or(FaceEyes::default(), |real| {
+            let (own, other) = (&real[k], &real[spec.people + k]);
+            FaceEyes {
+                left: Some(&own.probes[(p + k) % own.probes.len()]),
+                right: Some(&other.probes[0]),
+            }
+        });
+        let iris_radius_mm = real.map_or(face.left.iris_radius_mm, |r| r[k].iris_radius_mm);
+        if !iris_can_be_in_frame(camera, d, xy, iris_radius_mm)? {
             // No pixel of the enrolled iris reaches the sensor: not recognised, nothing to capture.
             let n = done.fetch_add(spec.trials, Ordering::Relaxed) + spec.trials;
             progress(Progress::new("volume", n, total));
@@ -605,7 +666,9 @@ pub fn run_volume(
                 let image = 1 + ((p + k) as u32 % spec.sources);
                 let scene_seed = trial_seed(seed, d, stream, 0);
                 let turn = (spec.yaw_deg, spec.pitch_deg);
-                let s = Arc::new(face_scene(camera, d, face, image, xy, turn, scene_seed)?);
+                let s = Arc::new(face_scene(
+                    camera, d, face, given, image, xy, turn, scene_seed,
+                )?);
                 drawn.push((key, Arc::clone(&s)));
                 s
             }
@@ -872,8 +935,22 @@ pub fn run_volume(
             },
         )
         .collect();
+    let eyes = match real {
+        Some(real) => {
+            let (p, i) = (spec.people, spec.impostors);
+            let span = |a: usize, b: usize| format!("{}–{}", real[a].name, real[b - 1].name);
+            format!(
+                "real eyes set into synthetic faces: enrolled {}, the other eyes {}, impostors {}",
+                span(0, p),
+                span(p, 2 * p),
+                span(2 * p, 2 * p + i)
+            )
+        }
+        None => format!("synthetic faces, persons 1–{} of seed {seed}", spec.people),
+    };
     Ok(VolumeReport {
         grid: grid.clone(),
+        eyes,
         trials: spec.trials,
         impostors: spec.impostors,
         people: spec.people,
@@ -1220,5 +1297,45 @@ mod tests {
         let e = locate_config_for(&camera, &[6.0 * MM_PER_IN, 100.0 * MM_PER_IN], &pipeline)
             .unwrap_err();
         assert!(e.to_string().contains("too deep"), "{e}");
+    }
+
+    #[test]
+    fn too_few_real_eyes_for_the_people_and_impostors_are_refused_before_any_work() {
+        let pipeline = Pipeline::new(wfiris_iris::IrisConfig::default()).unwrap();
+        let camera = Camera::preset("traditional").unwrap();
+        let cfg = synthetic_scene(3);
+        let (image, truth) = wfiris_synth::render(&EyeIdentity::new(3, 1, Side::Left), 0, &cfg);
+        let eye = RealFaceEye {
+            name: "001".into(),
+            reference: Scene {
+                image: image.clone(),
+                mm_per_px: 1.0 / cfg.px_per_mm,
+                corneal_apex_px: None,
+            },
+            probes: vec![wfiris_synth::periocular::GivenEye {
+                image,
+                px_per_mm: cfg.px_per_mm,
+                pupil: truth.pupil,
+                limbus: truth.limbus,
+            }],
+            iris_radius_mm: 5.9,
+        };
+        let spec = VolumeSpec {
+            grid: grid(),
+            trials: 1,
+            impostors: 3,
+            sources: 1,
+            people: 2,
+            criteria: Criteria::default(),
+            yaw_deg: 0.0,
+            pitch_deg: 0.0,
+        };
+        // Two people and three impostors need 2 × 2 + 3 = 7 eyes.
+        let six = vec![eye; 6];
+        let settings = Settings::paper_with(spec.grid.distances_mm.clone(), 1);
+        let e = run_volume_with(&pipeline, &[camera], &settings, &spec, Some(&six), &|_| {})
+            .unwrap_err();
+        assert!(e.to_string().contains("need 7 real eyes"), "{e}");
+        assert!(e.is_bad_input());
     }
 }

@@ -223,6 +223,7 @@ mod tests {
         }
         let cell_in3 = grid.cell_in3();
         VolumeReport {
+            eyes: "synthetic faces".into(),
             trials: 1,
             impostors: 1,
             people: 1,

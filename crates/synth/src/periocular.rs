@@ -136,10 +136,143 @@ pub struct FaceTruth {
     pub eyes: Vec<PlacedEye>,
 }
 
+/// An eye given as an image instead of drawn: a real eye photographed at best focus (an eye of CASIA-IrisV1, say),
+/// its scale, and where its pupil and limbus lie in it. For a real image those circles are the segmenter's, an
+/// estimate: a face's truth for such an eye is that estimate, moved and scaled.
+#[derive(Debug, Clone)]
+pub struct GivenEye {
+    pub image: GreyImage,
+    pub px_per_mm: f64,
+    pub pupil: Circle,
+    pub limbus: Circle,
+}
+
+/// The eyes a face is drawn with: its own synthetic ones ([`Face::right`], [`Face::left`]) where `None`, given
+/// images in their place where `Some`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FaceEyes<'a> {
+    pub right: Option<&'a GivenEye>,
+    pub left: Option<&'a GivenEye>,
+}
+
+/// The soft edge a given eye's image is blended into the skin with, inside the image's border, mm (a CASIA-IrisV1
+/// image spans ≈ 19 × 16 mm, less than the synthetic eyes' opening of 34 × 24 mm).
+pub const GIVEN_EYE_FEATHER_MM: f64 = 1.5;
+
 /// Draws capture number `image` of `face` at `pose` into `frame`. `scene` gives the eyes' variation, sensor noise,
 /// seed and specular spot ([`SceneConfig`]); its size and scale are replaced by the frame's.
 pub fn render_face(
     face: &Face,
+    image: u32,
+    pose: &HeadPose,
+    frame: &FaceFrame,
+    scene: &SceneConfig,
+) -> (GreyImage, FaceTruth) {
+    render_face_with(face, FaceEyes::default(), image, pose, frame, scene)
+}
+
+/// The median of an image's outermost `ring` pixels all round: the skin a given eye's image ends on.
+fn border_median(img: &GreyImage, ring: usize) -> f64 {
+    let (w, h) = (img.width(), img.height());
+    let mut v: Vec<f32> = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .filter(|&(x, y)| x < ring || y < ring || x + ring >= w || y + ring >= h)
+        .map(|(x, y)| img.at(x, y))
+        .collect();
+    if v.is_empty() {
+        return 0.5;
+    }
+    v.sort_by(f32::total_cmp);
+    v[v.len() / 2] as f64
+}
+
+/// A given eye resampled to `s` px/mm over `window` (px about its limbus centre, as [`render_window`] draws): the
+/// image, its geometry, and its blending weight (1 inside, falling to 0 over [`GIVEN_EYE_FEATHER_MM`] at the
+/// source image's border). Where the frame is coarser than the source, each pixel averages the source over its
+/// footprint.
+fn resample_given(
+    given: &GivenEye,
+    s: f64,
+    window: EyeWindow,
+    (person, side, image): (u32, Side, u32),
+) -> (GreyImage, GroundTruth, GreyImage) {
+    let (x0, y0) = (window.dx.0.floor(), window.dy.0.floor());
+    let w = ((window.dx.1.ceil() - x0).max(0.0) as usize + 1).max(2);
+    let h = ((window.dy.1.ceil() - y0).max(0.0) as usize + 1).max(2);
+    let ratio = given.px_per_mm / s;
+    // Samples per output pixel along each axis: enough to cover the source pixels it spans.
+    let taps = ratio.ceil().max(1.0) as usize;
+    let (sw, sh) = (given.image.width() as f64, given.image.height() as f64);
+    let feather_px = GIVEN_EYE_FEATHER_MM * given.px_per_mm;
+    let (mut data, mut alpha) = (vec![0.0f32; w * h], vec![0.0f32; w * h]);
+    for j in 0..h {
+        for i in 0..w {
+            let (dx, dy) = (x0 + i as f64, y0 + j as f64);
+            let (cx, cy) = (
+                given.limbus.x as f64 + dx * ratio,
+                given.limbus.y as f64 + dy * ratio,
+            );
+            let edge = cx.min(cy).min(sw - 1.0 - cx).min(sh - 1.0 - cy);
+            let a = (edge / feather_px).clamp(0.0, 1.0);
+            if a <= 0.0 {
+                continue;
+            }
+            let (mut sum, mut n) = (0.0f64, 0usize);
+            for ty in 0..taps {
+                for tx in 0..taps {
+                    let off = |t: usize| ((t as f64 + 0.5) / taps as f64 - 0.5) * ratio;
+                    if let Some(v) = given
+                        .image
+                        .sample((cx + off(tx)) as f32, (cy + off(ty)) as f32)
+                    {
+                        sum += v as f64;
+                        n += 1;
+                    }
+                }
+            }
+            if n > 0 {
+                data[j * w + i] = (sum / n as f64) as f32;
+                alpha[j * w + i] = a as f32;
+            }
+        }
+    }
+    let to_out = |c: Circle| Circle {
+        x: (-x0 + (c.x - given.limbus.x) as f64 / ratio) as f32,
+        y: (-y0 + (c.y - given.limbus.y) as f64 / ratio) as f32,
+        r: (c.r as f64 / ratio) as f32,
+    };
+    let (pupil, limbus) = (to_out(given.pupil), to_out(given.limbus));
+    // A given eye's lids are not known: they are put clear of its iris.
+    let clear = |sign: f32| wfiris_image::Eyelid {
+        apex_x: limbus.x,
+        apex_y: limbus.y + sign * 2.0 * limbus.r,
+        curvature: 0.0,
+    };
+    let truth = GroundTruth {
+        person,
+        side,
+        image,
+        pupil,
+        limbus,
+        upper_lid: clear(-1.0),
+        lower_lid: clear(1.0),
+        rotation_deg: 0.0,
+        px_per_mm: s,
+        iris_diameter_mm: 2.0 * given.limbus.r as f64 / given.px_per_mm,
+    };
+    (
+        GreyImage::new(w, h, data).expect("sizes match"),
+        truth,
+        GreyImage::new(w, h, alpha).expect("sizes match"),
+    )
+}
+
+/// [`render_face`] with given images in place of either or both of the face's synthetic eyes ([`FaceEyes`]). The
+/// skin takes the median level of the given images' borders, so that each blends into it; the face's other
+/// features, its noise and the frame's geometry are those [`render_face`] draws.
+pub fn render_face_with(
+    face: &Face,
+    given: FaceEyes<'_>,
     image: u32,
     pose: &HeadPose,
     frame: &FaceFrame,
@@ -181,7 +314,20 @@ pub fn render_face(
         Side::Right,
         (1 << 51) + image as u64,
     );
-    let skin = rng.gen_range(0.6..0.74);
+    let mut skin = rng.gen_range(0.6..0.74);
+    let given_levels: Vec<f64> = [given.right, given.left]
+        .into_iter()
+        .flatten()
+        .map(|g| {
+            border_median(
+                &g.image,
+                (g.image.width().min(g.image.height()) / 20).max(1),
+            )
+        })
+        .collect();
+    if !given_levels.is_empty() {
+        skin = given_levels.iter().sum::<f64>() / given_levels.len() as f64;
+    }
     let background = rng.gen_range(0.08..0.2);
     let brow_level = rng.gen_range(0.22..0.35);
     // Skin shading: a few low-frequency waves (5–40 mm), ±3 % in all.
@@ -250,14 +396,24 @@ pub fn render_face(
             dy: side(frame_v, 0.0, OPENING_HALF_MM.1, down),
         }
     };
-    let eyes: Vec<(f64, GreyImage, GroundTruth)> =
-        [(&face.right, -half_ipd), (&face.left, half_ipd)]
-            .into_iter()
-            .map(|(eye, u_mm)| {
-                let (img, truth) = render_window(eye, image, &eye_scene, Some(window_for(u_mm)));
-                (u_mm, img, truth)
-            })
-            .collect();
+    type PlacedImage = (f64, GreyImage, GroundTruth, Option<GreyImage>);
+    let eyes: Vec<PlacedImage> = [
+        (&face.right, given.right, -half_ipd),
+        (&face.left, given.left, half_ipd),
+    ]
+    .into_iter()
+    .map(|(eye, given, u_mm)| match given {
+        None => {
+            let (img, truth) = render_window(eye, image, &eye_scene, Some(window_for(u_mm)));
+            (u_mm, img, truth, None)
+        }
+        Some(g) => {
+            let (img, truth, alpha) =
+                resample_given(g, s, window_for(u_mm), (face.person, eye.side, image));
+            (u_mm, img, truth, Some(alpha))
+        }
+    })
+    .collect();
 
     let noise = Normal::new(0.0, scene.noise_sigma.max(1e-9)).expect("finite sigma");
     // The shading's phase k·(u, v) + φ is linear in the frame's x and y: a·x + b·y + c. Its sine is
@@ -331,17 +487,23 @@ pub fn render_face(
             val = background * (1.0 - on_face) + val * on_face;
             val += noise.sample(&mut rng);
             // The eyes, through their openings.
-            for (u_mm, img, truth) in &eyes {
+            for (u_mm, img, truth, given_alpha) in &eyes {
                 let (du, dv) = ((u - u_mm) * across, v * down);
                 let e =
                     ((du / OPENING_HALF_MM.0).powi(2) + (dv / OPENING_HALF_MM.1).powi(2)).sqrt();
                 let feather = OPENING_FEATHER_MM / OPENING_HALF_MM.1;
-                let alpha = (1.0 - (e - 1.0) / feather).clamp(0.0, 1.0);
+                let mut alpha = (1.0 - (e - 1.0) / feather).clamp(0.0, 1.0);
                 if alpha <= 0.0 {
                     continue;
                 }
                 let px = truth.limbus.x as f64 + du * s;
                 let py = truth.limbus.y as f64 + dv * s;
+                if let Some(a) = given_alpha {
+                    alpha *= a.sample(px as f32, py as f32).unwrap_or(0.0) as f64;
+                    if alpha <= 0.0 {
+                        continue;
+                    }
+                }
                 if let Some(p) = img.sample(px as f32, py as f32) {
                     val = val * (1.0 - alpha) + p as f64 * alpha;
                 }
@@ -351,7 +513,7 @@ pub fn render_face(
     }
     let placed = eyes
         .into_iter()
-        .map(|(u_mm, _, t)| {
+        .map(|(u_mm, _, t, _)| {
             let (cx, cy) = to_frame(u_mm, 0.0);
             let moved = |c: Circle| {
                 let (dx, dy) = ((c.x - t.limbus.x) as f64, (c.y - t.limbus.y) as f64);
@@ -481,6 +643,99 @@ mod tests {
             let half = 0.5 * face.ipd_mm * yaw.to_radians().sin();
             assert!((l.depth_mm + half).abs() < 1e-9 && (r.depth_mm - half).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn a_given_eye_is_set_where_the_pose_puts_the_eye_at_the_frames_scale() {
+        // A synthetic eye rendered at 20 px/mm stands in for a real image: its circles are known exactly.
+        let source_cfg = SceneConfig {
+            width: 320,
+            height: 280,
+            px_per_mm: 20.0,
+            noise_sigma: 0.0,
+            ..SceneConfig::default()
+        };
+        let (src, src_truth) = crate::render(&EyeIdentity::new(77, 3, Side::Left), 1, &source_cfg);
+        let given = GivenEye {
+            image: src.clone(),
+            px_per_mm: 20.0,
+            pupil: src_truth.pupil,
+            limbus: src_truth.limbus,
+        };
+        let face = Face::new(2005, 5);
+        let frame = FaceFrame {
+            width: 900,
+            height: 600,
+            px_per_mm: 26.0,
+        };
+        let pose = HeadPose {
+            x_mm: -0.5 * face.ipd_mm + 2.0,
+            y_mm: 1.5,
+            ..HeadPose::default()
+        };
+        let quiet = SceneConfig {
+            noise_sigma: 0.0,
+            ..SceneConfig::default()
+        };
+        let eyes = FaceEyes {
+            left: Some(&given),
+            right: None,
+        };
+        let (img, truth) = render_face_with(&face, eyes, 1, &pose, &frame, &quiet);
+        let left = &truth.eyes[1].truth;
+        assert_eq!(left.side, Side::Left);
+        // Its limbus centre is the left eye's place (2, 1.5) mm from the frame's centre, its radii scaled 26/20.
+        let (ex, ey) = (450.0 + 2.0 * 26.0, 300.0 + 1.5 * 26.0);
+        assert!((left.limbus.x - ex).abs() < 1e-3 && (left.limbus.y - ey).abs() < 1e-3);
+        assert!((left.limbus.r / src_truth.limbus.r - 1.3).abs() < 1e-5);
+        assert!((left.pupil.r / src_truth.pupil.r - 1.3).abs() < 1e-5);
+        let (pdx, pdy) = (
+            left.pupil.x - left.limbus.x,
+            src_truth.pupil.y - src_truth.limbus.y,
+        );
+        assert!((pdx - 1.3 * (src_truth.pupil.x - src_truth.limbus.x)).abs() < 1e-3);
+        assert!((left.pupil.y - left.limbus.y - 1.3 * pdy).abs() < 1e-3);
+        assert!((left.iris_diameter_mm - 2.0 * src_truth.limbus.r as f64 / 20.0).abs() < 1e-9);
+        // The frame's pixels over the iris are the source's, resampled: close to the source at the same place, and
+        // far from it one iris-texture scale away.
+        let diff = |shift: f32| {
+            let (mut sum, mut n) = (0.0f64, 0);
+            for y in
+                (left.limbus.y - left.limbus.r) as usize..(left.limbus.y + left.limbus.r) as usize
+            {
+                for x in (left.limbus.x - left.limbus.r) as usize
+                    ..(left.limbus.x + left.limbus.r) as usize
+                {
+                    let (dx, dy) = (x as f32 - left.limbus.x, y as f32 - left.limbus.y);
+                    if dx.hypot(dy) > 0.9 * left.limbus.r {
+                        continue;
+                    }
+                    let (sx, sy) = (
+                        src_truth.limbus.x + dx / 1.3 + shift,
+                        src_truth.limbus.y + dy / 1.3,
+                    );
+                    if let Some(v) = src.sample(sx, sy) {
+                        sum += (img.at(x, y) - v).abs() as f64;
+                        n += 1;
+                    }
+                }
+            }
+            sum / n as f64
+        };
+        let (here, moved) = (diff(0.0), diff(4.0));
+        assert!(here < 0.01 && moved > 3.0 * here, "{here} {moved}");
+        // The skin round it takes the source's border level; past the source's edge the frame is skin, not eye.
+        let border = border_median(&src, 14);
+        let below_src = left.limbus.y + 1.3 * (280.0 - src_truth.limbus.y) + 2.0 * 26.0;
+        let skin = img.at(left.limbus.x as usize, below_src as usize) as f64;
+        assert!((skin - border).abs() < 0.05, "{skin} against {border}");
+        // The right eye (outside this frame) is the face's own synthetic eye, where render_face puts it.
+        let (_, own_truth) = render_face(&face, 1, &pose, &frame, &quiet);
+        assert_eq!(own_truth.eyes[0].truth.limbus, truth.eyes[0].truth.limbus);
+        assert_eq!(
+            own_truth.eyes[0].truth.iris_diameter_mm,
+            truth.eyes[0].truth.iris_diameter_mm
+        );
     }
 
     #[test]

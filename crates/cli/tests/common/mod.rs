@@ -42,3 +42,28 @@ pub fn assert_error(out: &Output, code: i32, needle: &str) {
     assert!(stderr.contains(needle), "'{needle}' not in: {stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+/// `../shared/data/REL`, or `None` after printing why the test skips; a CI run must have it.
+pub fn shared_data(rel: &str, what: &str) -> Option<std::path::PathBuf> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data")
+        .join(rel);
+    if path.exists() {
+        return Some(path);
+    }
+    assert!(
+        !in_ci(),
+        "CI must have ../shared/data/{rel} ({})",
+        path.display()
+    );
+    println!(
+        "skipped: {} not found ({what} is not shipped with wfiris)",
+        path.display()
+    );
+    None
+}
+
+/// Whether this is a CI run (`CI` set, and not to false or 0).
+pub fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "false" && v != "0")
+}
