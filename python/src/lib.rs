@@ -1066,9 +1066,10 @@ fn simulate<'py>(
 /// arguments: per camera `optics`, `volume_in3`, its interval, and every cell. With `people` ≥ 2, a population at
 /// every position, a position recognised where its FNMR at `fmr` is at most `max_fnmr`. With `report_dir`, also
 /// writes `wfiris volume --report`'s figures and `volume.html` there. `light` is as `simulate`'s; `yaw_deg` and
-/// `pitch_deg` turn the head at every position (`--yaw-deg`, `--pitch-deg`). The defaults are the CLI's.
+/// `pitch_deg` turn the head at every position (`--yaw-deg`, `--pitch-deg`); `eyes`, a folder of eye folders, sets
+/// real eyes into the faces (`--eyes`: 2 × people + impostors of them). The defaults are the CLI's.
 #[pyfunction]
-#[pyo3(signature = (x_mm = None, y_mm = None, distances_in = None, optics = None, sensor = None, trials = 2, impostors = 5, decode = "bank3", seed = 2005, recognizer = None, design_distances_in = None, people = 1, fmr = 1e-3, max_fnmr = 0.01, report_dir = None, light = None, yaw_deg = 0.0, pitch_deg = 0.0))]
+#[pyo3(signature = (x_mm = None, y_mm = None, distances_in = None, optics = None, sensor = None, trials = 2, impostors = 5, decode = "bank3", seed = 2005, recognizer = None, design_distances_in = None, people = 1, fmr = 1e-3, max_fnmr = 0.01, report_dir = None, light = None, yaw_deg = 0.0, pitch_deg = 0.0, eyes = None))]
 #[allow(clippy::too_many_arguments)]
 fn volume<'py>(
     py: Python<'py>,
@@ -1090,6 +1091,7 @@ fn volume<'py>(
     light: Option<&Bound<'_, PyDict>>,
     yaw_deg: f64,
     pitch_deg: f64,
+    eyes: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
     use wfiris_experiment::volume::{
         VolumeGrid, VolumeSpec, DEFAULT_DISTANCES_IN, DEFAULT_OPTICS, DEFAULT_SOURCES,
@@ -1132,8 +1134,31 @@ fn volume<'py>(
     if let Some(dir) = &report_dir {
         wfiris_report::check_report_dir(dir).map_err(design::report_error)?;
     }
+    let real = match &eyes {
+        Some(dir) => Some(
+            py.detach(|| {
+                wfiris_experiment::eyes::real_face_eyes(
+                    &pipeline.config().segment,
+                    dir,
+                    wfiris_experiment::eyes::NOMINAL_IRIS_DIAMETER_MM,
+                    2 * spec.people + spec.impostors,
+                )
+            })
+            .map_err(experiment_error)?,
+        ),
+        None => None,
+    };
     let report = py
-        .detach(|| wfiris_experiment::run_volume(&pipeline, &list, &settings, &spec, &|_| {}))
+        .detach(|| {
+            wfiris_experiment::run_volume_with(
+                &pipeline,
+                &list,
+                &settings,
+                &spec,
+                real.as_deref(),
+                &|_| {},
+            )
+        })
         .map_err(experiment_error)?;
     if let Some(dir) = &report_dir {
         py.detach(|| wfiris_report::volume::write_volume_report(dir, &report))

@@ -179,3 +179,16 @@ def test_a_turned_head_is_the_clis(cli):
                               "21.5", "--trials", "1", "--impostors", "1", "--yaw-deg", "30", "--pitch-deg", "-10",
                               "--format", "json"))
     assert got == expected and got["yaw_deg"] == 30 and got["pitch_deg"] == -10
+
+
+def test_real_eyes_in_the_face_are_the_clis(cli, casia, tmp_path):
+    args = dict(optics=["traditional"], x_mm=[0], y_mm=[0], distances_in=[21.5], trials=1, impostors=1)
+    got = wfiris.volume(**args, eyes=str(casia))
+    expected = json.loads(cli("volume", "--optics", "traditional", "--x-mm", "0", "--y-mm", "0", "--distances-in",
+                              "21.5", "--trials", "1", "--impostors", "1", "--eyes", str(casia), "--format", "json"))
+    assert got == expected and got["eyes"].startswith("real eyes")
+    assert got["cameras"][0]["cells"][0]["recognised"]
+    # Too few eye folders for the people and impostors: a ValueError that says how many are needed.
+    (tmp_path / "001").mkdir()
+    with pytest.raises(ValueError, match="needs 3 eye folders"):
+        wfiris.volume(**args, eyes=str(tmp_path))
