@@ -8,8 +8,8 @@ use wfiris_decode::DecodeMode;
 use wfiris_experiment::eyes::{real_face_eyes, NOMINAL_IRIS_DIAMETER_MM};
 use wfiris_experiment::population::Criteria;
 use wfiris_experiment::volume::{
-    VolumeGrid, VolumeReport, VolumeSpec, DEFAULT_DISTANCES_IN, DEFAULT_OPTICS, DEFAULT_SOURCES,
-    DEFAULT_X_MM, DEFAULT_Y_MM,
+    FieldDecoding, VolumeGrid, VolumeReport, VolumeSpec, DEFAULT_DISTANCES_IN, DEFAULT_OPTICS,
+    DEFAULT_SOURCES, DEFAULT_X_MM, DEFAULT_Y_MM,
 };
 use wfiris_experiment::{run_volume_with, Settings};
 use wfiris_optics::range::parse_number_list;
@@ -84,6 +84,11 @@ pub struct VolumeArgs {
     /// none, single, bank3 or oracle (masked cameras; plain lenses are not decoded).
     #[arg(long, default_value = "bank3")]
     decode: String,
+    /// For cameras whose file models field aberrations: axis (every frame through the axis' filters), located
+    /// (each eye found decoded again through filters designed at its field point, read from the frame) or oracle
+    /// (at the enrolled eye's true field point: a comparison, not a device).
+    #[arg(long = "field-decoding", default_value = "axis")]
+    field_decoding: String,
     #[arg(long, default_value_t = 2005)]
     seed: u64,
     #[arg(long, value_enum, default_value_t = Format::Table)]
@@ -108,6 +113,12 @@ pub fn run(args: VolumeArgs) -> CliResult {
         CliError::input(format!(
             "--decode: unknown mode '{}' (none, single, bank3, oracle)",
             args.decode
+        ))
+    })?;
+    let field_decoding = FieldDecoding::parse(&args.field_decoding).ok_or_else(|| {
+        CliError::input(format!(
+            "--field-decoding: unknown '{}' (axis, located, oracle)",
+            args.field_decoding
         ))
     })?;
     let grid = VolumeGrid {
@@ -145,6 +156,7 @@ pub fn run(args: VolumeArgs) -> CliResult {
         },
         yaw_deg: args.yaw_deg,
         pitch_deg: args.pitch_deg,
+        field_decoding,
     };
     spec.validate(cameras.len()).map_err(as_option)?;
     if let Some(dir) = &args.report {

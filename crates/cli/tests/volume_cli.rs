@@ -339,6 +339,10 @@ fn bad_grids_are_one_line_and_exit_2() {
         (&["volume", "--yaw-deg", "nan"][..], "--yaw-deg"),
         // A report folder that is a file is refused before any work.
         (&["volume", "--report", "Cargo.toml"][..], "not a folder"),
+        (
+            &["volume", "--field-decoding", "magic"][..],
+            "--field-decoding",
+        ),
         // Real eyes from a folder that is not there.
         (&["volume", "--eyes", "no/such/eyes"][..], "no/such/eyes"),
     ] {
@@ -353,6 +357,41 @@ fn bad_grids_are_one_line_and_exit_2() {
     let out = wfiris(&["volume", "--eyes", dir.to_str().unwrap()]);
     assert_bad_input(&out, "needs 7 eye folders with segmentable images, has 0");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_field_dependent_decoding_changes_nothing_for_a_lens_corrected_over_its_field() {
+    // The presets model no field aberrations: every field point's PSF is the axis', so the filters designed at the
+    // eye's field point are the axis' and the frames decode as before.
+    let run = |mode: &str| {
+        let mut v = json_of(&wfiris(&[
+            "volume",
+            "--optics",
+            "wfc-designed",
+            "--x-mm",
+            "15",
+            "--y-mm",
+            "0",
+            "--distances-in",
+            "24.5",
+            "--trials",
+            "1",
+            "--impostors",
+            "1",
+            "--field-decoding",
+            mode,
+            "--format",
+            "json",
+        ]));
+        assert_eq!(v["field_decoding"], mode);
+        v["field_decoding"] = serde_json::Value::Null;
+        v
+    };
+    let axis = run("axis");
+    assert!(axis["cameras"][0]["cells"][0]["captured"]
+        .as_bool()
+        .unwrap());
+    assert_eq!(run("oracle"), axis);
 }
 
 #[test]

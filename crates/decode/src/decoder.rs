@@ -12,7 +12,7 @@ use wfiris_optics::{Camera, PsfEngine};
 use crate::bank::{group_distances, nearest_group, ranges_mm, FilterBank, BANK3_RANGES_IN};
 use crate::distance::DistanceEstimator;
 use crate::error::DecodeError;
-use crate::filter::{design, DecodingFilter, FilterDesign, PlannedFilter};
+use crate::filter::{design, design_at, DecodingFilter, FilterDesign, PlannedFilter};
 use crate::mode::DecodeMode;
 use crate::reflection::ReflectionModel;
 
@@ -37,7 +37,7 @@ pub struct Decoded {
 }
 
 /// How a distance picks a filter.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 enum Selection {
     None,
     Single,
@@ -176,6 +176,44 @@ impl Decoder {
             }),
             estimator: None,
             plans: Arc::default(),
+        })
+    }
+
+    /// The same decoder with every filter (and the scout) designed again, over the same distances, from the PSFs at
+    /// the object point `field_mm` from the axis ([`crate::filter::design_at`]): a decoding that depends on where
+    /// the eye is in the field. The reflection model and the estimator are shared (the reflection's PSFs stay the
+    /// axis'); `engine`, `detector` and `design_cfg` must be those the decoder was built with.
+    pub fn at_field_point(
+        &self,
+        camera: &Camera,
+        engine: &PsfEngine,
+        field_mm: (f64, f64),
+        detector: &Detector,
+        design_cfg: &FilterDesign,
+    ) -> Result<Self, DecodeError> {
+        if self.mode == DecodeMode::None {
+            return Ok(self.clone());
+        }
+        let jobs: Vec<&[f64]> = self
+            .filters
+            .list
+            .iter()
+            .chain(&self.filters.scout)
+            .map(|f| f.distances_mm.as_slice())
+            .collect();
+        let mut list = jobs
+            .par_iter()
+            .map(|ds| design_at(camera, engine, ds, Some(field_mm), detector, design_cfg))
+            .collect::<wfiris_optics::Result<Vec<_>>>()?;
+        let scout = self.filters.scout.is_some().then(|| list.pop()).flatten();
+        Ok(Self {
+            filters: Arc::new(Filters {
+                list,
+                selection: self.filters.selection.clone(),
+                scout,
+            }),
+            plans: Arc::default(),
+            ..self.clone()
         })
     }
 

@@ -86,6 +86,25 @@ pub fn pixel_psf(
     side: usize,
 ) -> wfiris_optics::Result<Vec<f32>> {
     let psf = engine.psf_checked(&camera.pupil_phase(distance_mm)?)?;
+    Ok(binned(&psf, subpixels, side))
+}
+
+/// [`pixel_psf`] at the object point `field_mm` (x, y) from the axis ([`Camera::pupil_phase_at`]: the camera file's
+/// field aberrations there; the axis' PSF for a camera that models none).
+pub fn pixel_psf_at(
+    camera: &Camera,
+    engine: &PsfEngine,
+    distance_mm: f64,
+    field_mm: (f64, f64),
+    subpixels: usize,
+    side: usize,
+) -> wfiris_optics::Result<Vec<f32>> {
+    let psf = engine.psf_checked(&camera.pupil_phase_at(distance_mm, field_mm)?)?;
+    Ok(binned(&psf, subpixels, side))
+}
+
+/// A sub-pixel PSF integrated over `subpixels`² blocks into a `side`² array centred on the chief ray.
+fn binned(psf: &wfiris_optics::Psf, subpixels: usize, side: usize) -> Vec<f32> {
     let (m, k) = (psf.size(), subpixels.max(1));
     let c = (m / 2) as isize;
     let mut out = vec![0.0f32; side * side];
@@ -106,7 +125,7 @@ pub fn pixel_psf(
             out[y as usize * side + x as usize] += v;
         }
     }
-    Ok(out)
+    out
 }
 
 /// A square 2-D FFT planned once: rows, a cache-blocked transpose, rows again, transposed back.
@@ -151,6 +170,19 @@ pub fn design(
     detector: &Detector,
     cfg: &FilterDesign,
 ) -> wfiris_optics::Result<DecodingFilter> {
+    design_at(camera, engine, distances_mm, None, detector, cfg)
+}
+
+/// [`design`] from the PSFs at the object point `field_mm` (x, y) from the axis (the axis' for `None`): the filter
+/// of a decoding that depends on where in the field the eye is, for a camera file with field aberrations.
+pub fn design_at(
+    camera: &Camera,
+    engine: &PsfEngine,
+    distances_mm: &[f64],
+    field_mm: Option<(f64, f64)>,
+    detector: &Detector,
+    cfg: &FilterDesign,
+) -> wfiris_optics::Result<DecodingFilter> {
     let n = cfg.design_px.max(16);
     let fft = Fft2::new(n);
     let mut scratch = Vec::new();
@@ -163,7 +195,10 @@ pub fn design(
     };
     let w = 1.0 / distances_mm.len().max(1) as f32;
     for &d in distances_mm {
-        let psf = pixel_psf(camera, engine, d, detector.subpixels, n)?;
+        let psf = match field_mm {
+            None => pixel_psf(camera, engine, d, detector.subpixels, n)?,
+            Some(xy) => pixel_psf_at(camera, engine, d, xy, detector.subpixels, n)?,
+        };
         // Put the centre (n/2, n/2) at the origin so that the filter corrects the PSF's shift too.
         let mut h: Vec<Complex32> = (0..n * n)
             .map(|i| {

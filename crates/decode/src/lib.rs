@@ -51,7 +51,9 @@ pub use distance::{
     distance_from_iris_mm, DistanceEstimator, IrisDiameter, KnownDistance, LocatedIris,
 };
 pub use error::DecodeError;
-pub use filter::{design, pixel_psf, DecodingFilter, FilterDesign, PlannedFilter};
+pub use filter::{
+    design, design_at, pixel_psf, pixel_psf_at, DecodingFilter, FilterDesign, PlannedFilter,
+};
 pub use frames::{FrameDecoder, FrameReader, FrameSettings};
 pub use mode::DecodeMode;
 pub use otf::decoded_otf_x;

@@ -3,8 +3,8 @@
 
 use wfiris_capture::{blur, capture_engine, Detector, Scene};
 use wfiris_decode::{
-    decoded_otf_x, design, distance_from_iris_mm, DecodingFilter, FilterBank, FilterDesign,
-    BANK3_RANGES_IN,
+    decoded_otf_x, design, design_at, distance_from_iris_mm, DecodingFilter, FilterBank,
+    FilterDesign, BANK3_RANGES_IN,
 };
 use wfiris_iris::{segment, GreyImage, SegmentConfig};
 use wfiris_optics::units::MM_PER_IN;
@@ -357,4 +357,59 @@ fn the_corneal_reflection_is_fitted_and_taken_out_of_a_masked_cameras_frame() {
         // A frame with nothing clipped is left alone.
         assert!(model.remove(&GreyImage::filled(64, 64, 0.5)).is_none());
     }
+}
+
+#[test]
+fn a_filter_designed_at_the_eyes_field_point_restores_it_better_than_the_axis_filter() {
+    use wfiris_optics::spec::{CameraSpec, FieldSpec};
+    // `wfc-cubic` as a thin singlet (stop at the lens) on the 2/3-in sensor: at the corner of its field at 22 in
+    // the singlet's astigmatism and field curvature change the PSF, which the axis' filter was not designed for.
+    let mut spec: CameraSpec = Camera::preset("wfc-cubic").unwrap().spec().clone();
+    spec.name = "wfc-cubic-singlet".into();
+    spec.lens.field = Some(FieldSpec::thin_lens());
+    let camera = Camera::from_spec(&spec)
+        .unwrap()
+        .on_sensor_preset("icx285")
+        .unwrap();
+    let det = Detector::default();
+    let engine = capture_engine(&camera, &det).unwrap();
+    let (scene, _) = scene();
+    let cfg = FilterDesign::default();
+    let d = 22.0 * MM_PER_IN;
+    let corner = (40.0, 30.0);
+    let delta = Psf::from_samples(1, engine.dx_um(), vec![1.0]).unwrap();
+    let sharp = blur(&camera, &delta, &scene, d, &det).unwrap();
+    let psf = engine.psf(&camera.pupil_phase_at(d, corner).unwrap());
+    let raw = det.expose(
+        &blur(&camera, &psf, &scene, d, &det).unwrap(),
+        &wfiris_capture::Exposure::of(&camera, d),
+        5,
+    );
+    let range: Vec<f64> = (0..=8)
+        .map(|i| (20.0 + 0.5 * i as f64) * MM_PER_IN)
+        .collect();
+    let axis = design(&camera, &engine, &range, &det, &cfg).unwrap();
+    let there = design_at(&camera, &engine, &range, Some(corner), &det, &cfg).unwrap();
+    // The frame is 267 × 236 px: its edges (replicated past the frame by the filter) are left out.
+    let margin = 30;
+    let (e_axis, e_there) = (
+        rms_central(&axis.apply(&raw), &sharp, margin),
+        rms_central(&there.apply(&raw), &sharp, margin),
+    );
+    println!("corner: rms axis filter {e_axis:.4}, the corner's {e_there:.4}");
+    // The MMSE filter for the corner's PSF is the better estimate of the corner's sharp image.
+    assert!(e_there < 0.95 * e_axis, "{e_there} vs {e_axis}");
+    // At the axis, and for a camera whose file models no field aberrations anywhere, it is the axis' filter.
+    let at_axis = design_at(&camera, &engine, &range, Some((0.0, 0.0)), &det, &cfg).unwrap();
+    assert_eq!(at_axis.kernel, axis.kernel);
+    let plain = Camera::preset("wfc-cubic").unwrap();
+    let plain_engine = capture_engine(&plain, &det).unwrap();
+    assert_eq!(
+        design_at(&plain, &plain_engine, &range, Some(corner), &det, &cfg)
+            .unwrap()
+            .kernel,
+        design(&plain, &plain_engine, &range, &det, &cfg)
+            .unwrap()
+            .kernel
+    );
 }

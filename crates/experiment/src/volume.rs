@@ -21,18 +21,20 @@
 //! PSF), and the relative illumination (cos⁴ and vignetting) everywhere. Not modelled yet (docs/volume.md): head
 //! yaw and pitch.
 
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 use serde::Serialize;
 use wfiris_capture::{Exposure, FieldBlur, Scene};
-use wfiris_decode::{DecodeMode, FilterChoice, KnownDistance, LocatedIris};
+use wfiris_decode::{DecodeMode, Decoder, FilterChoice, KnownDistance, LocatedIris};
 use wfiris_image::Circle;
-use wfiris_iris::locate::{locate_eyes, LocateConfig};
+use wfiris_image::GreyImage;
+use wfiris_iris::locate::{locate_eyes, FoundEye, LocateConfig};
 use wfiris_iris::{IrisCode, Pipeline};
 use wfiris_optics::units::MM_PER_IN;
-use wfiris_optics::{Camera, Psf};
+use wfiris_optics::{Camera, Psf, PsfEngine};
 use wfiris_synth::periocular::{render_face_with, Face, FaceEyes, FaceFrame, FaceTruth, HeadPose};
 use wfiris_synth::{EyeIdentity, SceneConfig, Side};
 
@@ -163,7 +165,41 @@ pub struct VolumeSpec {
     /// eye stays at the cell's position and looks at the camera; the other eye moves with the head.
     pub yaw_deg: f64,
     pub pitch_deg: f64,
+    /// How frames of a camera with field aberrations are decoded ([`FieldDecoding`]).
+    pub field_decoding: FieldDecoding,
 }
+
+/// How a volume run decodes the frames of a camera whose file models field aberrations (`[lens.field]`; for any
+/// other camera every field point's PSF is the axis', and all three are the same).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FieldDecoding {
+    /// Every frame through the filters designed from the axis' PSFs, the decoder as built.
+    #[default]
+    Axis,
+    /// Each eye found in the axis-decoded frame is decoded again through filters designed at its field point — read
+    /// from where it was found and the estimated distance, as a device would, and rounded to
+    /// [`FIELD_DECODING_STEP_MM`] — then found again there and encoded.
+    Located,
+    /// An oracle, for comparison only: as `Located`, at the enrolled eye's true field point (the cell's x, y).
+    Oracle,
+}
+
+impl FieldDecoding {
+    /// `axis`, `located` or `oracle`.
+    pub fn parse(text: &str) -> Option<Self> {
+        match text {
+            "axis" => Some(Self::Axis),
+            "located" => Some(Self::Located),
+            "oracle" => Some(Self::Oracle),
+            _ => None,
+        }
+    }
+}
+
+/// The field points a field-dependent decoding designs filters at, mm in the object plane: a lattice this fine
+/// (at the 2/3-in sensor's 89 × 67 mm field at 21.5 in, 18 × 14 points; each designed once, when first met).
+pub const FIELD_DECODING_STEP_MM: f64 = 5.0;
 
 /// The largest head yaw or pitch a volume run takes, degrees: the eyes must turn back by as much to look at the
 /// camera, and the eye's oculomotor range is about ±45° (Guitton & Volle, J. Neurophysiol. 58:427, 1987).
@@ -342,6 +378,8 @@ pub struct VolumeReport {
     /// The head's yaw and pitch at every position, degrees.
     pub yaw_deg: f64,
     pub pitch_deg: f64,
+    /// How frames of cameras with field aberrations were decoded.
+    pub field_decoding: FieldDecoding,
     pub threshold: f64,
     pub cell_in3: f64,
     pub cameras: Vec<VolumeResult>,
@@ -438,6 +476,21 @@ fn face_scene(
 
 /// What makes two cameras' scenes of one position the same: the magnification, the pitch and the sensor's size.
 type SceneKey = (u64, u64, u32, u32);
+
+/// Where in the object plane at `distance_mm` a circle found in `camera`'s frame lies, mm from the axis (the image is
+/// upright, the axis at the sensor's centre): what a device reads from the frame and its distance estimate.
+fn object_point_mm(
+    camera: &Camera,
+    distance_mm: f64,
+    c: Circle,
+) -> Result<(f64, f64), ExperimentError> {
+    let s = camera.sensor();
+    let mm_per_px = s.pitch_um * 1e-3 / camera.magnification(distance_mm)?;
+    Ok((
+        (c.x as f64 - 0.5 * (s.width_px as f64 - 1.0)) * mm_per_px,
+        (c.y as f64 - 0.5 * (s.height_px as f64 - 1.0)) * mm_per_px,
+    ))
+}
 
 /// Whether any of the iris of radius `r_mm` at (x, y) mm in the object plane at `distance_mm` falls on `camera`'s
 /// sensor (the image is upright: an object at +(x, y) is imaged at +m·(x, y) from the sensor's centre).
@@ -569,6 +622,58 @@ pub fn run_volume_with(
             Ok((Rig::from_parts(pipeline, camera, &settings, parts), locate))
         })
         .collect::<Result<_, ExperimentError>>()?;
+    // A field-dependent decoding's design engines (the decoder's own, over the filters' distances), for the cameras
+    // whose file models field aberrations and which are decoded; and its decoders, by camera and field point.
+    let field_engines: Vec<Option<PsfEngine>> = rigs
+        .iter()
+        .map(|(rig, _)| {
+            let aware = spec.field_decoding != FieldDecoding::Axis
+                && rig.camera.has_field_model()
+                && rig.decoder().mode() != DecodeMode::None;
+            aware
+                .then(|| {
+                    wfiris_capture::capture_engine_over(
+                        rig.camera,
+                        &rig.detector,
+                        settings.filter_distances_mm(),
+                    )
+                })
+                .transpose()
+        })
+        .collect::<Result<_, _>>()?;
+    type FieldKey = (usize, i64, i64);
+    let field_decoders: Mutex<HashMap<FieldKey, Arc<Decoder>>> = Mutex::default();
+    let field_decoder = |ci: usize, engine: &PsfEngine, xy: (f64, f64)| {
+        let q = (
+            (xy.0 / FIELD_DECODING_STEP_MM).round() as i64,
+            (xy.1 / FIELD_DECODING_STEP_MM).round() as i64,
+        );
+        if let Some(d) = field_decoders
+            .lock()
+            .expect("not poisoned")
+            .get(&(ci, q.0, q.1))
+        {
+            return Ok::<_, ExperimentError>(Arc::clone(d));
+        }
+        // Designed outside the lock (two threads may design one point once each; neither waits).
+        let rig = &rigs[ci].0;
+        let point = (
+            q.0 as f64 * FIELD_DECODING_STEP_MM,
+            q.1 as f64 * FIELD_DECODING_STEP_MM,
+        );
+        let d = Arc::new(rig.decoder().at_field_point(
+            rig.camera,
+            engine,
+            point,
+            &rig.detector,
+            &settings.filter,
+        )?);
+        field_decoders
+            .lock()
+            .expect("not poisoned")
+            .insert((ci, q.0, q.1), Arc::clone(&d));
+        Ok(d)
+    };
     let threshold = pipeline.config().matching.threshold;
     let total = grid.cells() * spec.trials * cameras.len() * spec.people;
     let done = AtomicUsize::new(0);
@@ -701,17 +806,16 @@ pub fn run_volume_with(
             }
         };
         let light = Exposure::of(camera, d);
-        let decoder = match rig.decoder().mode() {
-            DecodeMode::Bank3 => rig.decoder().with_estimator(Arc::new(LocatedIris::new(
+        let estimating = |dec: &Decoder| match dec.mode() {
+            DecodeMode::Bank3 => dec.with_estimator(Arc::new(LocatedIris::new(
                 camera,
                 locate.clone(),
                 NOMINAL_IRIS_DIAMETER_MM,
             ))),
-            DecodeMode::Oracle => rig
-                .decoder()
-                .with_estimator(Arc::new(KnownDistance::oracle(d))),
-            DecodeMode::None | DecodeMode::Single => rig.decoder().clone(),
+            DecodeMode::Oracle => dec.with_estimator(Arc::new(KnownDistance::oracle(d))),
+            DecodeMode::None | DecodeMode::Single => dec.clone(),
         };
+        let decoder = estimating(rig.decoder());
         // The others' enrolments: the population's other people, then the further impostors.
         let others: Vec<&IrisCode> = enrolled
             .iter()
@@ -722,10 +826,13 @@ pub fn run_volume_with(
             .collect();
         (0..spec.trials)
             .map(|t| {
-                let raw = rig
-                    .detector
-                    .expose(&clean, &light, trial_seed(seed, d, stream, t));
-                let decoded = decoder.decode(rig.as_read(raw))?;
+                let raw = rig.as_read(rig.detector.expose(
+                    &clean,
+                    &light,
+                    trial_seed(seed, d, stream, t),
+                ));
+                let again = field_engines[ci].as_ref().map(|_| raw.clone());
+                let decoded = decoder.decode(raw)?;
                 let wrong = match (decoder.mode(), decoded.filter) {
                     (DecodeMode::Bank3, FilterChoice::Filter(i)) => {
                         decoder.filter_index_for(d) != Some(i)
@@ -756,15 +863,59 @@ pub fn run_volume_with(
                         .map(|f| [(f.limbus.x - t.x) as f64, (f.limbus.y - t.y) as f64])
                         .min_by(|a, b| a[0].hypot(a[1]).total_cmp(&b[0].hypot(b[1])))
                 });
-                let codes: Vec<Option<IrisCode>> = found
-                    .iter()
-                    .map(|f| {
-                        pipeline
-                            .encode_found(&decoded.image, f)
-                            .ok()
-                            .map(|e| e.code)
-                    })
-                    .collect();
+                let codes: Vec<Option<IrisCode>> = match (&field_engines[ci], again) {
+                    (Some(engine), Some(raw)) => {
+                        // Each eye decoded again at its field point: the frame through that point's filters (once
+                        // per point), the eye found again there (the nearest within a quarter of its radius), and
+                        // encoded from it.
+                        let mut redecoded: Vec<((i64, i64), GreyImage, Vec<FoundEye>)> = Vec::new();
+                        let mut codes = Vec::with_capacity(found.len());
+                        for f in &found {
+                            let xy = match spec.field_decoding {
+                                FieldDecoding::Oracle => xy,
+                                _ => object_point_mm(
+                                    camera,
+                                    decoded.distance_mm.unwrap_or(camera.focus_distance_mm()),
+                                    f.limbus,
+                                )?,
+                            };
+                            let q = (
+                                (xy.0 / FIELD_DECODING_STEP_MM).round() as i64,
+                                (xy.1 / FIELD_DECODING_STEP_MM).round() as i64,
+                            );
+                            if !redecoded.iter().any(|(k, ..)| *k == q) {
+                                let dec = estimating(field_decoder(ci, engine, xy)?.as_ref());
+                                let image = dec.decode(raw.clone())?.image;
+                                let eyes = locate_eyes(&image, locate)
+                                    .map_err(ExperimentError::EyeImage)?;
+                                redecoded.push((q, image, eyes));
+                            }
+                            let (_, image, eyes) = redecoded
+                                .iter()
+                                .find(|(k, ..)| *k == q)
+                                .expect("decoded above");
+                            let gap = |g: &FoundEye| {
+                                (g.limbus.x - f.limbus.x).hypot(g.limbus.y - f.limbus.y)
+                            };
+                            let again = eyes
+                                .iter()
+                                .filter(|g| gap(g) < 0.25 * f.limbus.r)
+                                .min_by(|a, b| gap(a).total_cmp(&gap(b)))
+                                .unwrap_or(f);
+                            codes.push(pipeline.encode_found(image, again).ok().map(|e| e.code));
+                        }
+                        codes
+                    }
+                    _ => found
+                        .iter()
+                        .map(|f| {
+                            pipeline
+                                .encode_found(&decoded.image, f)
+                                .ok()
+                                .map(|e| e.code)
+                        })
+                        .collect(),
+                };
                 // Each score is the best of every eye found against the enrolment.
                 let best = |t: &IrisCode| codes.iter().map(|c| rig.score(c, t)).fold(0.0, f64::max);
                 let genuine = best(&enrolled[k]);
@@ -957,6 +1108,7 @@ pub fn run_volume_with(
         criteria: population,
         yaw_deg: spec.yaw_deg,
         pitch_deg: spec.pitch_deg,
+        field_decoding: spec.field_decoding,
         threshold,
         cell_in3,
         cameras: results,
@@ -1124,6 +1276,7 @@ mod tests {
             criteria: Criteria::default(),
             yaw_deg: 0.0,
             pitch_deg: 0.0,
+            field_decoding: FieldDecoding::Axis,
         };
         assert!(spec(grid()).validate(4).is_ok());
         for (g, what) in [
@@ -1329,6 +1482,7 @@ mod tests {
             criteria: Criteria::default(),
             yaw_deg: 0.0,
             pitch_deg: 0.0,
+            field_decoding: FieldDecoding::Axis,
         };
         // Two people and three impostors need 2 × 2 + 3 = 7 eyes.
         let six = vec![eye; 6];

@@ -202,6 +202,7 @@ pub fn run(out: &Path, progress: &(dyn Fn(Progress) + Sync)) -> Result<PathBuf> 
         criteria: Default::default(),
         yaw_deg: 0.0,
         pitch_deg: 0.0,
+        field_decoding: Default::default(),
     };
     let report = run_volume(&pipeline, &cameras, &settings, &spec, progress)?;
     let mut volume = Vec::new();

@@ -230,6 +230,7 @@ mod tests {
             criteria: None,
             yaw_deg: 0.0,
             pitch_deg: 0.0,
+            field_decoding: Default::default(),
             threshold: 0.3,
             cell_in3,
             cameras: vec![VolumeResult {
