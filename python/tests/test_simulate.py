@@ -192,3 +192,14 @@ def test_real_eyes_in_the_face_are_the_clis(cli, casia, tmp_path):
     (tmp_path / "001").mkdir()
     with pytest.raises(ValueError, match="needs 3 eye folders"):
         wfiris.volume(**args, eyes=str(tmp_path))
+
+
+def test_field_decoding_is_the_clis_and_a_bad_one_is_a_value_error(cli):
+    args = dict(optics=["wfc-designed"], x_mm=[15], y_mm=[0], distances_in=[24.5], trials=1, impostors=1)
+    got = wfiris.volume(**args, field_decoding="oracle")
+    expected = json.loads(cli("volume", "--optics", "wfc-designed", "--x-mm", "15", "--y-mm", "0", "--distances-in",
+                              "24.5", "--trials", "1", "--impostors", "1", "--field-decoding", "oracle",
+                              "--format", "json"))
+    assert got == expected and got["field_decoding"] == "oracle"
+    with pytest.raises(ValueError, match="field_decoding"):
+        wfiris.volume(**args, field_decoding="magic")
