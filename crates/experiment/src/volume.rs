@@ -18,8 +18,10 @@
 //! clips it, and fitted and taken out by the decoder, as in the sweep; the other eye has none (a `Scene` holds one).
 //! Each frame is blurred as the camera blurs over its field ([`FieldBlur`]): the PSF of each object point where the
 //! camera file models field aberrations (`[lens.field]`; a patch grid, the presets have none and keep the axis'
-//! PSF), and the relative illumination (cos⁴ and vignetting) everywhere. Not modelled yet (docs/volume.md): head
-//! yaw and pitch.
+//! PSF), and the relative illumination (cos⁴ and vignetting) everywhere. The head may be turned (yaw, pitch); real
+//! eyes may be set into the faces ([`run_volume_with`]); a camera with field aberrations may be decoded at each
+//! eye's field point ([`FieldDecoding`]). Not modelled (docs/volume.md): the turned head's other eye at its own
+//! depth.
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicUsize, Ordering};

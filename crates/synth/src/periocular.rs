@@ -155,9 +155,11 @@ pub struct FaceEyes<'a> {
     pub left: Option<&'a GivenEye>,
 }
 
-/// The soft edge a given eye's image is blended into the skin with, inside the image's border, mm (a CASIA-IrisV1
-/// image spans ≈ 19 × 16 mm, less than the synthetic eyes' opening of 34 × 24 mm).
-pub const GIVEN_EYE_FEATHER_MM: f64 = 1.5;
+/// The soft edge a given eye's image is blended into the skin with, outside the image's border, mm: the image is
+/// mirrored across its border over this width, its weight falling from 1 to 0 (a CASIA-IrisV1 image spans ≈ 19 ×
+/// 16 mm, less than the synthetic eyes' opening of 34 × 24 mm, and its iris may come within 1.5 mm of its border,
+/// so the blend lies outside it; the synthetic eyes' opening has the same 3 mm).
+pub const GIVEN_EYE_FEATHER_MM: f64 = 3.0;
 
 /// Draws capture number `image` of `face` at `pose` into `frame`. `scene` gives the eyes' variation, sensor noise,
 /// seed and specular spot ([`SceneConfig`]); its size and scale are replaced by the frame's.
@@ -187,8 +189,8 @@ fn border_median(img: &GreyImage, ring: usize) -> f64 {
 }
 
 /// A given eye resampled to `s` px/mm over `window` (px about its limbus centre, as [`render_window`] draws): the
-/// image, its geometry, and its blending weight (1 inside, falling to 0 over [`GIVEN_EYE_FEATHER_MM`] at the
-/// source image's border). Where the frame is coarser than the source, each pixel averages the source over its
+/// image, its geometry, and its blending weight (1 inside the source image, falling to 0 over
+/// [`GIVEN_EYE_FEATHER_MM`] outside its border, where the image is mirrored). Where the frame is coarser than the source, each pixel averages the source over its
 /// footprint.
 fn resample_given(
     given: &GivenEye,
@@ -212,19 +214,27 @@ fn resample_given(
                 given.limbus.x as f64 + dx * ratio,
                 given.limbus.y as f64 + dy * ratio,
             );
-            let edge = cx.min(cy).min(sw - 1.0 - cx).min(sh - 1.0 - cy);
-            let a = (edge / feather_px).clamp(0.0, 1.0);
+            // How far outside the image the point is, px (0 inside), and its mirror image inside.
+            let outside = (-cx)
+                .max(cx - (sw - 1.0))
+                .max(0.0)
+                .hypot((-cy).max(cy - (sh - 1.0)).max(0.0));
+            let a = (1.0 - outside / feather_px).clamp(0.0, 1.0);
             if a <= 0.0 {
                 continue;
             }
+            let mirror = |v: f64, n: f64| {
+                let v = if v < 0.0 { -v } else { v };
+                if v > n - 1.0 { 2.0 * (n - 1.0) - v } else { v }.clamp(0.0, n - 1.0)
+            };
             let (mut sum, mut n) = (0.0f64, 0usize);
             for ty in 0..taps {
                 for tx in 0..taps {
                     let off = |t: usize| ((t as f64 + 0.5) / taps as f64 - 0.5) * ratio;
-                    if let Some(v) = given
-                        .image
-                        .sample((cx + off(tx)) as f32, (cy + off(ty)) as f32)
-                    {
+                    if let Some(v) = given.image.sample(
+                        mirror(cx + off(tx), sw) as f32,
+                        mirror(cy + off(ty), sh) as f32,
+                    ) {
                         sum += v as f64;
                         n += 1;
                     }
@@ -726,8 +736,8 @@ mod tests {
         assert!(here < 0.01 && moved > 3.0 * here, "{here} {moved}");
         // The skin round it takes the source's border level; past the source's edge the frame is skin, not eye.
         let border = border_median(&src, 14);
-        let below_src = left.limbus.y + 1.3 * (280.0 - src_truth.limbus.y) + 2.0 * 26.0;
-        let skin = img.at(left.limbus.x as usize, below_src as usize) as f64;
+        let right_of_src = left.limbus.x + 1.3 * (320.0 - src_truth.limbus.x) + 4.0 * 26.0;
+        let skin = img.at(right_of_src as usize, left.limbus.y as usize) as f64;
         assert!((skin - border).abs() < 0.05, "{skin} against {border}");
         // The right eye (outside this frame) is the face's own synthetic eye, where render_face puts it.
         let (_, own_truth) = render_face(&face, 1, &pose, &frame, &quiet);
