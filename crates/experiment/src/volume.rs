@@ -203,6 +203,14 @@ impl FieldDecoding {
 /// (at the 2/3-in sensor's 89 × 67 mm field at 21.5 in, 18 × 14 points; each designed once, when first met).
 pub const FIELD_DECODING_STEP_MM: f64 = 5.0;
 
+/// The lattice point of [`FIELD_DECODING_STEP_MM`] nearest `xy` mm, in steps.
+fn field_lattice(xy: (f64, f64)) -> (i64, i64) {
+    (
+        (xy.0 / FIELD_DECODING_STEP_MM).round() as i64,
+        (xy.1 / FIELD_DECODING_STEP_MM).round() as i64,
+    )
+}
+
 /// The largest head yaw or pitch a volume run takes, degrees: the eyes must turn back by as much to look at the
 /// camera, and the eye's oculomotor range is about ±45° (Guitton & Volle, J. Neurophysiol. 58:427, 1987).
 pub const MAX_HEAD_TURN_DEG: f64 = 45.0;
@@ -646,10 +654,7 @@ pub fn run_volume_with(
     type FieldKey = (usize, i64, i64);
     let field_decoders: Mutex<HashMap<FieldKey, Arc<Decoder>>> = Mutex::default();
     let field_decoder = |ci: usize, engine: &PsfEngine, xy: (f64, f64)| {
-        let q = (
-            (xy.0 / FIELD_DECODING_STEP_MM).round() as i64,
-            (xy.1 / FIELD_DECODING_STEP_MM).round() as i64,
-        );
+        let q = field_lattice(xy);
         if let Some(d) = field_decoders
             .lock()
             .expect("not poisoned")
@@ -881,10 +886,7 @@ pub fn run_volume_with(
                                     f.limbus,
                                 )?,
                             };
-                            let q = (
-                                (xy.0 / FIELD_DECODING_STEP_MM).round() as i64,
-                                (xy.1 / FIELD_DECODING_STEP_MM).round() as i64,
-                            );
+                            let q = field_lattice(xy);
                             if !redecoded.iter().any(|(k, ..)| *k == q) {
                                 let dec = estimating(field_decoder(ci, engine, xy)?.as_ref());
                                 let image = dec.decode(raw.clone())?.image;
