@@ -432,13 +432,24 @@ pub fn capture_engine_over(
     detector: &Detector,
     distances_mm: &[f64],
 ) -> Result<PsfEngine> {
-    // The fewest pupil samples at which no distance's phase aliases.
+    let phases = distances_mm
+        .iter()
+        .map(|&d| camera.pupil_phase(d))
+        .collect::<wfiris_optics::Result<Vec<_>>>()?;
+    capture_engine_for(camera, detector, &phases)
+}
+
+/// [`capture_engine_over`] for any pupil phases of `camera` (those at points off the axis too, where its file models
+/// field aberrations: [`Camera::pupil_phase_at`]): enough pupil samples that none of them aliases.
+pub fn capture_engine_for(
+    camera: &Camera,
+    detector: &Detector,
+    phases: &[wfiris_optics::PupilPhase],
+) -> Result<PsfEngine> {
+    // The fewest pupil samples at which no phase aliases.
     let mut need = 0;
-    for &d in distances_mm {
-        need = need.max(wfiris_optics::psf::pupil_samples_for(
-            &camera.pupil_phase(d)?,
-            2,
-        ));
+    for phase in phases {
+        need = need.max(wfiris_optics::psf::pupil_samples_for(phase, 2));
     }
     let mut n = camera.spec().sampling.pupil_samples.max(need);
     // The engine's own pupil samples land within 10 % of the N asked for: ask for 10 % more than the phase needs.

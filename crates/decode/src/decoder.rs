@@ -179,15 +179,16 @@ impl Decoder {
         })
     }
 
-    /// The same decoder with every filter (and the scout) designed again, over the same distances, from the PSFs at
-    /// the object point `field_mm` from the axis ([`crate::filter::design_at`]): a decoding that depends on where
-    /// the eye is in the field. The reflection model and the estimator are shared (the reflection's PSFs stay the
-    /// axis'); `engine`, `detector` and `design_cfg` must be those the decoder was built with.
+    /// The same decoder with every filter (and the scout) designed again, over the same distances, from the PSFs of
+    /// the object points imaged at `image_mm` from the sensor's centre ([`crate::filter::design_at`]): a decoding
+    /// that depends on where in the frame the eye is. The reflection model and the estimator are shared (the
+    /// reflection's PSFs stay the axis'); `detector` and `design_cfg` must be those the decoder was built with, and
+    /// `engine` must sample the phase there without aliasing.
     pub fn at_field_point(
         &self,
         camera: &Camera,
         engine: &PsfEngine,
-        field_mm: (f64, f64),
+        image_mm: (f64, f64),
         detector: &Detector,
         design_cfg: &FilterDesign,
     ) -> Result<Self, DecodeError> {
@@ -203,7 +204,7 @@ impl Decoder {
             .collect();
         let mut list = jobs
             .par_iter()
-            .map(|ds| design_at(camera, engine, ds, Some(field_mm), detector, design_cfg))
+            .map(|ds| design_at(camera, engine, ds, Some(image_mm), detector, design_cfg))
             .collect::<wfiris_optics::Result<Vec<_>>>()?;
         let scout = self.filters.scout.is_some().then(|| list.pop()).flatten();
         Ok(Self {

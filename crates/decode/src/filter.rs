@@ -173,13 +173,14 @@ pub fn design(
     design_at(camera, engine, distances_mm, None, detector, cfg)
 }
 
-/// [`design`] from the PSFs at the object point `field_mm` (x, y) from the axis (the axis' for `None`): the filter
-/// of a decoding that depends on where in the field the eye is, for a camera file with field aberrations.
+/// [`design`] from the PSFs of the object points imaged at `image_mm` (x, y) from the sensor's centre (the axis' for
+/// `None`): at each distance d the object point image_mm / m(d) (the image is upright). The filter of a decoding
+/// that depends on where in the frame the eye is, for a camera file with field aberrations.
 pub fn design_at(
     camera: &Camera,
     engine: &PsfEngine,
     distances_mm: &[f64],
-    field_mm: Option<(f64, f64)>,
+    image_mm: Option<(f64, f64)>,
     detector: &Detector,
     cfg: &FilterDesign,
 ) -> wfiris_optics::Result<DecodingFilter> {
@@ -195,9 +196,12 @@ pub fn design_at(
     };
     let w = 1.0 / distances_mm.len().max(1) as f32;
     for &d in distances_mm {
-        let psf = match field_mm {
+        let psf = match image_mm {
             None => pixel_psf(camera, engine, d, detector.subpixels, n)?,
-            Some(xy) => pixel_psf_at(camera, engine, d, xy, detector.subpixels, n)?,
+            Some((x, y)) => {
+                let m = camera.magnification(d)?;
+                pixel_psf_at(camera, engine, d, (x / m, y / m), detector.subpixels, n)?
+            }
         };
         // Put the centre (n/2, n/2) at the origin so that the filter corrects the PSF's shift too.
         let mut h: Vec<Complex32> = (0..n * n)

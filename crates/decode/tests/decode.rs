@@ -362,7 +362,7 @@ fn the_corneal_reflection_is_fitted_and_taken_out_of_a_masked_cameras_frame() {
 #[test]
 fn a_filter_designed_at_the_eyes_field_point_restores_it_better_than_the_axis_filter() {
     use wfiris_optics::spec::{CameraSpec, FieldSpec};
-    // `wfc-cubic` as a thin singlet (stop at the lens) on the 2/3-in sensor: at the corner of its field at 22 in
+    // `wfc-cubic` as a thin singlet (stop at the lens) on the 2/3-in sensor: near the corner of its frame at 22 in
     // the singlet's astigmatism and field curvature change the PSF, which the axis' filter was not designed for.
     let mut spec: CameraSpec = Camera::preset("wfc-cubic").unwrap().spec().clone();
     spec.name = "wfc-cubic-singlet".into();
@@ -376,10 +376,16 @@ fn a_filter_designed_at_the_eyes_field_point_restores_it_better_than_the_axis_fi
     let (scene, _) = scene();
     let cfg = FilterDesign::default();
     let d = 22.0 * MM_PER_IN;
-    let corner = (40.0, 30.0);
+    // Near the corner of the 8.8 × 6.6 mm sensor: the object point imaged there at 22 in.
+    let corner = (4.0, 3.0);
+    let m = camera.magnification(d).unwrap();
     let delta = Psf::from_samples(1, engine.dx_um(), vec![1.0]).unwrap();
     let sharp = blur(&camera, &delta, &scene, d, &det).unwrap();
-    let psf = engine.psf(&camera.pupil_phase_at(d, corner).unwrap());
+    let psf = engine.psf(
+        &camera
+            .pupil_phase_at(d, (corner.0 / m, corner.1 / m))
+            .unwrap(),
+    );
     let raw = det.expose(
         &blur(&camera, &psf, &scene, d, &det).unwrap(),
         &wfiris_capture::Exposure::of(&camera, d),

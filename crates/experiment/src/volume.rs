@@ -179,11 +179,12 @@ pub enum FieldDecoding {
     /// Every frame through the filters designed from the axis' PSFs, the decoder as built.
     #[default]
     Axis,
-    /// Each eye found in the axis-decoded frame is decoded again through filters designed at its field point — read
-    /// from where it was found and the estimated distance, as a device would, and rounded to
-    /// [`FIELD_DECODING_STEP_MM`] — then found again there and encoded.
+    /// Each eye found in the axis-decoded frame is decoded again through filters designed where it was found in the
+    /// frame (rounded to [`FIELD_DECODING_STEP_MM`] on the sensor; at each filter distance, the object point imaged
+    /// there), then found again there and encoded.
     Located,
-    /// An oracle, for comparison only: as `Located`, at the enrolled eye's true field point (the cell's x, y).
+    /// An oracle, for comparison only: as `Located`, where the enrolled eye's true position (the cell's x, y) is
+    /// imaged.
     Oracle,
 }
 
@@ -199,11 +200,12 @@ impl FieldDecoding {
     }
 }
 
-/// The field points a field-dependent decoding designs filters at, mm in the object plane: a lattice this fine
-/// (at the 2/3-in sensor's 89 × 67 mm field at 21.5 in, 18 × 14 points; each designed once, when first met).
-pub const FIELD_DECODING_STEP_MM: f64 = 5.0;
+/// The image points a field-dependent decoding designs filters at, mm on the sensor from its centre: a lattice this
+/// fine (0.5 mm is 5 mm in the object plane at 21.5 in; the 2/3-in sensor's 8.8 × 6.6 mm holds 19 × 15 points, each
+/// designed once, when first met).
+pub const FIELD_DECODING_STEP_MM: f64 = 0.5;
 
-/// The lattice point of [`FIELD_DECODING_STEP_MM`] nearest `xy` mm, in steps.
+/// The lattice point of [`FIELD_DECODING_STEP_MM`] nearest the image point `xy` mm, in steps.
 fn field_lattice(xy: (f64, f64)) -> (i64, i64) {
     (
         (xy.0 / FIELD_DECODING_STEP_MM).round() as i64,
@@ -487,19 +489,23 @@ fn face_scene(
 /// What makes two cameras' scenes of one position the same: the magnification, the pitch and the sensor's size.
 type SceneKey = (u64, u64, u32, u32);
 
-/// Where in the object plane at `distance_mm` a circle found in `camera`'s frame lies, mm from the axis (the image is
-/// upright, the axis at the sensor's centre): what a device reads from the frame and its distance estimate.
-fn object_point_mm(
-    camera: &Camera,
-    distance_mm: f64,
-    c: Circle,
-) -> Result<(f64, f64), ExperimentError> {
+/// Where a circle found in `camera`'s frame lies on the sensor, mm from its centre (the optical axis).
+fn image_point_mm(camera: &Camera, c: Circle) -> (f64, f64) {
     let s = camera.sensor();
-    let mm_per_px = s.pitch_um * 1e-3 / camera.magnification(distance_mm)?;
-    Ok((
+    let mm_per_px = s.pitch_um * 1e-3;
+    (
         (c.x as f64 - 0.5 * (s.width_px as f64 - 1.0)) * mm_per_px,
         (c.y as f64 - 0.5 * (s.height_px as f64 - 1.0)) * mm_per_px,
-    ))
+    )
+}
+
+/// The sensor's half-width and half-height, mm.
+fn sensor_half_mm(camera: &Camera) -> (f64, f64) {
+    let s = camera.sensor();
+    (
+        0.5 * s.width_px as f64 * s.pitch_um * 1e-3,
+        0.5 * s.height_px as f64 * s.pitch_um * 1e-3,
+    )
 }
 
 /// Whether any of the iris of radius `r_mm` at (x, y) mm in the object plane at `distance_mm` falls on `camera`'s
@@ -641,18 +647,32 @@ pub fn run_volume_with(
                 && rig.camera.has_field_model()
                 && rig.decoder().mode() != DecodeMode::None;
             aware
-                .then(|| {
-                    wfiris_capture::capture_engine_over(
-                        rig.camera,
+                .then(|| -> Result<PsfEngine, ExperimentError> {
+                    // Sampled for the phase at the field's corners (10 % past them, for the lattice's rounding) at
+                    // every filter distance, where the field aberrations are largest.
+                    let camera = rig.camera;
+                    let mut phases = Vec::new();
+                    for &d in settings.filter_distances_mm() {
+                        let m = camera.magnification(d)?;
+                        let (hx, hy) = sensor_half_mm(camera);
+                        let (hx, hy) = (hx / m, hy / m);
+                        phases.push(camera.pupil_phase(d)?);
+                        for (sx, sy) in [(1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)] {
+                            phases.push(camera.pupil_phase_at(d, (1.1 * sx * hx, 1.1 * sy * hy))?);
+                        }
+                    }
+                    Ok(wfiris_capture::capture_engine_for(
+                        camera,
                         &rig.detector,
-                        settings.filter_distances_mm(),
-                    )
+                        &phases,
+                    )?)
                 })
                 .transpose()
         })
         .collect::<Result<_, _>>()?;
     type FieldKey = (usize, i64, i64);
     let field_decoders: Mutex<HashMap<FieldKey, Arc<Decoder>>> = Mutex::default();
+    // The decoder for image point `xy`, mm from the sensor's centre (its lattice point's).
     let field_decoder = |ci: usize, engine: &PsfEngine, xy: (f64, f64)| {
         let q = field_lattice(xy);
         if let Some(d) = field_decoders
@@ -879,12 +899,11 @@ pub fn run_volume_with(
                         let mut codes = Vec::with_capacity(found.len());
                         for f in &found {
                             let xy = match spec.field_decoding {
-                                FieldDecoding::Oracle => xy,
-                                _ => object_point_mm(
-                                    camera,
-                                    decoded.distance_mm.unwrap_or(camera.focus_distance_mm()),
-                                    f.limbus,
-                                )?,
+                                FieldDecoding::Oracle => {
+                                    let m = camera.magnification(d)?;
+                                    (xy.0 * m, xy.1 * m)
+                                }
+                                _ => image_point_mm(camera, f.limbus),
                             };
                             let q = field_lattice(xy);
                             if !redecoded.iter().any(|(k, ..)| *k == q) {
