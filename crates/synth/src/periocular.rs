@@ -6,7 +6,8 @@
 //! [`GroundTruth`] in the frame's pixels. Each eye is [`render`](crate::render)ed as the eye-sized images are (its texture,
 //! variation, lids, lashes) and set into the skin through a soft-edged opening; the brows (dark strands) and the
 //! nostrils (dark round blobs) are there to be mistaken for eyes. The subject faces the camera, so the right eye is
-//! on the frame's left.
+//! on the frame's left. [`render_face_with`] sets given images ([`GivenEye`]: real eyes, say) in place of either
+//! synthetic eye ([`FaceEyes`]).
 //!
 //! ```
 //! use wfiris_synth::periocular::{render_face, Face, FaceFrame, HeadPose};
