@@ -191,8 +191,8 @@ fn border_median(img: &GreyImage, ring: usize) -> f64 {
 
 /// A given eye resampled to `s` px/mm over `window` (px about its limbus centre, as [`render_window`] draws): the
 /// image, its geometry, and its blending weight (1 inside the source image, falling to 0 over
-/// [`GIVEN_EYE_FEATHER_MM`] outside its border, where the image is mirrored). Where the frame is coarser than the source, each pixel averages the source over its
-/// footprint.
+/// [`GIVEN_EYE_FEATHER_MM`] outside its border, where the image is mirrored). Where the frame is coarser than the
+/// source, each pixel averages the source over its footprint.
 fn resample_given(
     given: &GivenEye,
     s: f64,
