@@ -1096,15 +1096,11 @@ fn volume<'py>(
     field_decoding: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     use wfiris_experiment::volume::{
-        FieldDecoding, VolumeGrid, VolumeSpec, DEFAULT_DISTANCES_IN, DEFAULT_OPTICS,
+        real_eyes_for, FieldDecoding, VolumeGrid, VolumeSpec, DEFAULT_DISTANCES_IN, DEFAULT_OPTICS,
         DEFAULT_SOURCES, DEFAULT_X_MM, DEFAULT_Y_MM,
     };
     let pipeline = recognizer_pipeline(recognizer.as_deref())?;
-    let field_decoding = FieldDecoding::parse(field_decoding).ok_or_else(|| {
-        PyValueError::new_err(format!(
-            "field_decoding: unknown '{field_decoding}' (axis, located, oracle)"
-        ))
-    })?;
+    let field_decoding = FieldDecoding::parse(field_decoding).map_err(experiment_error)?;
     let axis = |v: Option<Vec<f64>>, default: &str| -> PyResult<Vec<f64>> {
         match v {
             Some(v) => Ok(v),
@@ -1144,15 +1140,8 @@ fn volume<'py>(
     }
     let real = match &eyes {
         Some(dir) => Some(
-            py.detach(|| {
-                wfiris_experiment::eyes::real_face_eyes(
-                    &pipeline.config().segment,
-                    dir,
-                    wfiris_experiment::eyes::NOMINAL_IRIS_DIAMETER_MM,
-                    2 * spec.people + spec.impostors,
-                )
-            })
-            .map_err(experiment_error)?,
+            py.detach(|| real_eyes_for(&spec, &pipeline.config().segment, dir))
+                .map_err(experiment_error)?,
         ),
         None => None,
     };

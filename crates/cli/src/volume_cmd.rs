@@ -5,11 +5,10 @@ use std::path::PathBuf;
 
 use clap::Args;
 use wfiris_decode::DecodeMode;
-use wfiris_experiment::eyes::{real_face_eyes, NOMINAL_IRIS_DIAMETER_MM};
 use wfiris_experiment::population::Criteria;
 use wfiris_experiment::volume::{
-    FieldDecoding, VolumeGrid, VolumeReport, VolumeSpec, DEFAULT_DISTANCES_IN, DEFAULT_OPTICS,
-    DEFAULT_SOURCES, DEFAULT_X_MM, DEFAULT_Y_MM,
+    real_eyes_for, FieldDecoding, VolumeGrid, VolumeReport, VolumeSpec, DEFAULT_DISTANCES_IN,
+    DEFAULT_OPTICS, DEFAULT_SOURCES, DEFAULT_X_MM, DEFAULT_Y_MM,
 };
 use wfiris_experiment::{run_volume_with, Settings};
 use wfiris_optics::range::parse_number_list;
@@ -115,12 +114,7 @@ pub fn run(args: VolumeArgs) -> CliResult {
             args.decode
         ))
     })?;
-    let field_decoding = FieldDecoding::parse(&args.field_decoding).ok_or_else(|| {
-        CliError::input(format!(
-            "--field-decoding: unknown '{}' (axis, located, oracle)",
-            args.field_decoding
-        ))
-    })?;
+    let field_decoding = FieldDecoding::parse(&args.field_decoding).map_err(as_option)?;
     let grid = VolumeGrid {
         xs_mm: axis_mm("--x-mm", &args.x_mm)?,
         ys_mm: axis_mm("--y-mm", &args.y_mm)?,
@@ -165,14 +159,7 @@ pub fn run(args: VolumeArgs) -> CliResult {
     let real = args
         .eyes
         .as_deref()
-        .map(|dir| {
-            real_face_eyes(
-                &pipeline.config().segment,
-                dir,
-                NOMINAL_IRIS_DIAMETER_MM,
-                2 * spec.people + spec.impostors,
-            )
-        })
+        .map(|dir| real_eyes_for(&spec, &pipeline.config().segment, dir))
         .transpose()
         .map_err(as_option)?;
     let bar = bar();

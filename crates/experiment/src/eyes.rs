@@ -366,7 +366,8 @@ pub fn real_face_eyes(
         let Ok(files) = sorted_entries(folder, false) else {
             continue;
         };
-        let mut images: Vec<(PathBuf, Scene, GivenEye)> = Vec::new();
+        // Each image's scale is its own: its segmented limbus spans the eye's modelled diameter.
+        let mut images: Vec<(PathBuf, GivenEye)> = Vec::new();
         for f in files {
             let Ok(img) = GreyImage::open(&f) else {
                 continue;
@@ -374,25 +375,29 @@ pub fn real_face_eyes(
             let Ok(seg) = segment(&img, segment_cfg) else {
                 continue;
             };
-            let scene = Scene::from_iris(img.clone(), 2.0 * seg.limbus.r as f64, own_mm)?
-                .with_corneal_apex(seg.pupil.x as f64, seg.pupil.y as f64);
             let given = GivenEye {
-                px_per_mm: 1.0 / scene.mm_per_px,
+                px_per_mm: 2.0 * seg.limbus.r as f64 / own_mm,
                 image: img,
                 pupil: seg.pupil,
                 limbus: seg.limbus,
             };
-            images.push((f, scene, given));
+            images.push((f, given));
         }
         if images.is_empty() {
             continue;
         }
-        let (first_path, reference, first_given) = images.remove(0);
+        let (first_path, first_given) = images.remove(0);
+        let reference = Scene::from_iris(
+            first_given.image.clone(),
+            2.0 * first_given.limbus.r as f64,
+            own_mm,
+        )?
+        .with_corneal_apex(first_given.pupil.x as f64, first_given.pupil.y as f64);
         let session = session_of(&first_path);
         let mut probes: Vec<GivenEye> = images
             .into_iter()
-            .filter(|(p, ..)| session.is_none() || session_of(p) == session)
-            .map(|(.., g)| g)
+            .filter(|(p, _)| session.is_none() || session_of(p) == session)
+            .map(|(_, g)| g)
             .collect();
         if probes.is_empty() {
             probes.push(first_given);

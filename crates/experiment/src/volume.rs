@@ -41,7 +41,9 @@ use wfiris_synth::periocular::{render_face_with, Face, FaceEyes, FaceFrame, Face
 use wfiris_synth::{EyeIdentity, SceneConfig, Side};
 
 use crate::error::ExperimentError;
-use crate::eyes::{synthetic_eye, synthetic_scene, RealFaceEye, NOMINAL_IRIS_DIAMETER_MM};
+use crate::eyes::{
+    real_face_eyes, synthetic_eye, synthetic_scene, RealFaceEye, NOMINAL_IRIS_DIAMETER_MM,
+};
 use crate::intervals::{clopper_pearson, percentile_interval, resample_indices, Interval};
 use crate::intervals::{BOOTSTRAP_REPLICATES, CONFIDENCE};
 use crate::localisation::decoded_shift_px;
@@ -189,13 +191,16 @@ pub enum FieldDecoding {
 }
 
 impl FieldDecoding {
-    /// `axis`, `located` or `oracle`.
-    pub fn parse(text: &str) -> Option<Self> {
+    /// `axis`, `located` or `oracle`; anything else is an error that lists them.
+    pub fn parse(text: &str) -> Result<Self, ExperimentError> {
         match text {
-            "axis" => Some(Self::Axis),
-            "located" => Some(Self::Located),
-            "oracle" => Some(Self::Oracle),
-            _ => None,
+            "axis" => Ok(Self::Axis),
+            "located" => Ok(Self::Located),
+            "oracle" => Ok(Self::Oracle),
+            _ => Err(ExperimentError::Invalid {
+                field: "field_decoding",
+                reason: format!("unknown '{text}' (axis, located, oracle)"),
+            }),
         }
     }
 }
@@ -210,6 +215,28 @@ fn field_lattice(xy: (f64, f64)) -> (i64, i64) {
     (
         (xy.0 / FIELD_DECODING_STEP_MM).round() as i64,
         (xy.1 / FIELD_DECODING_STEP_MM).round() as i64,
+    )
+}
+
+impl VolumeSpec {
+    /// How many real eyes [`run_volume_with`] needs: each person's two and the further impostors'.
+    pub fn real_eyes_needed(&self) -> usize {
+        2 * self.people + self.impostors
+    }
+}
+
+/// The real eyes of the folder `dir` a run of `spec` sets into its faces ([`real_face_eyes`], scaled about the
+/// nominal iris diameter): the first [`VolumeSpec::real_eyes_needed`] eye folders with a segmentable image.
+pub fn real_eyes_for(
+    spec: &VolumeSpec,
+    segment_cfg: &wfiris_iris::SegmentConfig,
+    dir: &std::path::Path,
+) -> Result<Vec<RealFaceEye>, ExperimentError> {
+    real_face_eyes(
+        segment_cfg,
+        dir,
+        NOMINAL_IRIS_DIAMETER_MM,
+        spec.real_eyes_needed(),
     )
 }
 
@@ -558,7 +585,7 @@ pub fn run_volume_with(
 ) -> Result<VolumeReport, ExperimentError> {
     spec.validate(cameras.len())?;
     if let Some(real) = real {
-        let need = 2 * spec.people + spec.impostors;
+        let need = spec.real_eyes_needed();
         if real.len() < need {
             return Err(ExperimentError::Invalid {
                 field: "eyes",
