@@ -15,6 +15,26 @@ fn json_of(out: &std::process::Output) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
+/// `wfiris volume --format json` through `optics` with the enrolled eye at (`x_mm`, 0) and `distances_in`, and the
+/// `extra` options.
+fn one_row(optics: &str, x_mm: &str, distances_in: &str, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "volume",
+        "--optics",
+        optics,
+        "--x-mm",
+        x_mm,
+        "--y-mm",
+        "0",
+        "--distances-in",
+        distances_in,
+        "--format",
+        "json",
+    ];
+    args.extend_from_slice(extra);
+    json_of(&wfiris(&args))
+}
+
 #[test]
 fn the_plain_lens_recognises_the_eye_in_focus_and_in_the_field_only() {
     // traditional on its 1/3-in sensor: at 21.5 in the field is 47 × 36 mm, so an eye 40 mm off the axis is
@@ -279,23 +299,7 @@ fn a_turned_head_keeps_the_enrolled_eye_where_the_grid_puts_it_and_recognised() 
     // The plain lens in focus, the enrolled (left) eye on the axis. Turned by 40°, the face's IPD foreshortens to
     // cos 40° = 0.77 of itself (the right eye comes 15 mm nearer in the frame, `wfiris_synth::periocular`'s test);
     // the enrolled eye stays on the axis, looking at the camera, and is found there and recognised.
-    let run = |yaw: &str| {
-        json_of(&wfiris(&[
-            "volume",
-            "--optics",
-            "traditional",
-            "--x-mm",
-            "0",
-            "--y-mm",
-            "0",
-            "--distances-in",
-            "21.5",
-            "--yaw-deg",
-            yaw,
-            "--format",
-            "json",
-        ]))
-    };
+    let run = |yaw: &str| one_row("traditional", "0", "21.5", &["--yaw-deg", yaw]);
     for yaw in ["0", "40", "-40"] {
         let v = run(yaw);
         assert_eq!(v["yaw_deg"].as_f64().unwrap(), yaw.parse::<f64>().unwrap());
@@ -364,25 +368,19 @@ fn a_field_dependent_decoding_changes_nothing_for_a_lens_corrected_over_its_fiel
     // The presets model no field aberrations: every field point's PSF is the axis', so the filters designed at the
     // eye's field point are the axis' and the frames decode as before.
     let run = |mode: &str| {
-        let mut v = json_of(&wfiris(&[
-            "volume",
-            "--optics",
+        let mut v = one_row(
             "wfc-designed",
-            "--x-mm",
             "15",
-            "--y-mm",
-            "0",
-            "--distances-in",
             "24.5",
-            "--trials",
-            "1",
-            "--impostors",
-            "1",
-            "--field-decoding",
-            mode,
-            "--format",
-            "json",
-        ]));
+            &[
+                "--trials",
+                "1",
+                "--impostors",
+                "1",
+                "--field-decoding",
+                mode,
+            ],
+        );
         assert_eq!(v["field_decoding"], mode);
         v["field_decoding"] = serde_json::Value::Null;
         v
@@ -401,21 +399,12 @@ fn real_eyes_set_into_the_face_are_recognised_in_focus_only() {
     };
     // CASIA's eye 001 as person 1's left eye, 002 as its right, 003–007 the impostors; the plain lens on its 1/3-in
     // sensor, the eye on the axis: in focus at 21.5 in, and 3 in past its 3-in depth of field at 24.5 in.
-    let v = json_of(&wfiris(&[
-        "volume",
-        "--eyes",
-        casia.to_str().unwrap(),
-        "--optics",
+    let v = one_row(
         "traditional",
-        "--x-mm",
         "0",
-        "--y-mm",
-        "0",
-        "--distances-in",
         "21.5,24.5",
-        "--format",
-        "json",
-    ]));
+        &["--eyes", casia.to_str().unwrap()],
+    );
     let eyes = v["eyes"].as_str().unwrap();
     assert!(
         eyes.contains("enrolled 001–001") && eyes.contains("impostors 003–007"),

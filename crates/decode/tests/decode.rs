@@ -41,6 +41,26 @@ fn rms_central(a: &GreyImage, b: &GreyImage, margin: usize) -> f64 {
     (s / n as f64).sqrt()
 }
 
+/// The scene sampled by the sensor without blur, and a noisy capture of it through `psf` (noise seed `seed`).
+fn sharp_and_raw(
+    camera: &Camera,
+    engine: &wfiris_optics::PsfEngine,
+    psf: &Psf,
+    scene: &Scene,
+    d: f64,
+    det: &Detector,
+    seed: u64,
+) -> (GreyImage, GreyImage) {
+    let delta = Psf::from_samples(1, engine.dx_um(), vec![1.0]).unwrap();
+    let sharp = blur(camera, &delta, scene, d, det).unwrap();
+    let raw = det.expose(
+        &blur(camera, psf, scene, d, det).unwrap(),
+        &wfiris_capture::Exposure::of(camera, d),
+        seed,
+    );
+    (sharp, raw)
+}
+
 #[test]
 fn decoding_brings_a_wavefront_coded_capture_closer_to_the_sharp_image() {
     let camera = Camera::preset("wfc-cubic").unwrap();
@@ -50,14 +70,8 @@ fn decoding_brings_a_wavefront_coded_capture_closer_to_the_sharp_image() {
     let cfg = FilterDesign::default();
     for d_in in [19.0, 24.0, 27.0] {
         let d = d_in * MM_PER_IN;
-        let delta = Psf::from_samples(1, engine.dx_um(), vec![1.0]).unwrap();
-        let sharp = blur(&camera, &delta, &scene, d, &det).unwrap();
         let psf = engine.psf(&camera.pupil_phase(d).unwrap());
-        let raw = det.expose(
-            &blur(&camera, &psf, &scene, d, &det).unwrap(),
-            &wfiris_capture::Exposure::of(&camera, d),
-            3,
-        );
+        let (sharp, raw) = sharp_and_raw(&camera, &engine, &psf, &scene, d, &det, 3);
         let range: Vec<f64> = (0..=20)
             .map(|i| (18.0 + 0.5 * i as f64) * MM_PER_IN)
             .collect();
@@ -379,18 +393,12 @@ fn a_filter_designed_at_the_eyes_field_point_restores_it_better_than_the_axis_fi
     // Near the corner of the 8.8 × 6.6 mm sensor: the object point imaged there at 22 in.
     let corner = (4.0, 3.0);
     let m = camera.magnification(d).unwrap();
-    let delta = Psf::from_samples(1, engine.dx_um(), vec![1.0]).unwrap();
-    let sharp = blur(&camera, &delta, &scene, d, &det).unwrap();
     let psf = engine.psf(
         &camera
             .pupil_phase_at(d, (corner.0 / m, corner.1 / m))
             .unwrap(),
     );
-    let raw = det.expose(
-        &blur(&camera, &psf, &scene, d, &det).unwrap(),
-        &wfiris_capture::Exposure::of(&camera, d),
-        5,
-    );
+    let (sharp, raw) = sharp_and_raw(&camera, &engine, &psf, &scene, d, &det, 5);
     let range: Vec<f64> = (0..=8)
         .map(|i| (20.0 + 0.5 * i as f64) * MM_PER_IN)
         .collect();
