@@ -94,8 +94,11 @@ fn blurred(
 /// that are displaced without being outliers and pull the centre vertically; the upper lid covers more of the iris
 /// than the lower one, hence the smaller reach above (the operator's lateral arcs are asymmetric the same way).
 /// Chosen on synthetic persons 1–6 through `traditional` (152 → 176 of 180 captures localised over 18.5–25.5 in;
-/// 60°/35° gave 177, 45°/45° 166, 90° 152) and checked on persons 7–18 (docs/recognition.md).
-const LIMBUS_RAYS_BELOW_DEG: f32 = 60.0;
+/// 60°/35° gave 177, 45°/45° 166, 90° 152) and checked on persons 7–18 (docs/recognition.md). Below widened from
+/// 60° to 75° on 2026-12-24, chosen on persons 1–6 (`traditional` 176 → 178 of 180, `wfc-cubic` 250 → 252 of 252;
+/// 90° gave 172 and 251) and checked on persons 7–18 (175 → 178 and 177 → 177; 252 → 252 and 251 → 252): the
+/// lower limbus, which the lower lid rarely covers, is what fixes the centre's height.
+const LIMBUS_RAYS_BELOW_DEG: f32 = 75.0;
 const LIMBUS_RAYS_ABOVE_DEG: f32 = 45.0;
 
 /// The blurred limbus' ray directions: of 120 over the circle, those within [`LIMBUS_RAYS_BELOW_DEG`] of horizontal
