@@ -1067,10 +1067,10 @@ fn simulate<'py>(
 /// every position, a position recognised where its FNMR at `fmr` is at most `max_fnmr`. With `report_dir`, also
 /// writes `wfiris volume --report`'s figures and `volume.html` there. `light` is as `simulate`'s; `yaw_deg` and
 /// `pitch_deg` turn the head at every position (`--yaw-deg`, `--pitch-deg`); `eyes`, a folder of eye folders, sets
-/// real eyes into the faces (`--eyes`: 2 × people + impostors of them); `field_decoding` is `--field-decoding`.
-/// The defaults are the CLI's.
+/// real eyes into the faces (`--eyes`: 2 × people + impostors of them); `field_decoding` is `--field-decoding`;
+/// `enrol_captures` is `--enrol-captures`. The defaults are the CLI's.
 #[pyfunction]
-#[pyo3(signature = (x_mm = None, y_mm = None, distances_in = None, optics = None, sensor = None, trials = 2, impostors = 5, decode = "bank3", seed = 2005, recognizer = None, design_distances_in = None, people = 1, fmr = 1e-3, max_fnmr = 0.01, report_dir = None, light = None, yaw_deg = 0.0, pitch_deg = 0.0, eyes = None, field_decoding = "axis"))]
+#[pyo3(signature = (x_mm = None, y_mm = None, distances_in = None, optics = None, sensor = None, trials = 2, impostors = 5, decode = "bank3", seed = 2005, recognizer = None, design_distances_in = None, people = 1, fmr = 1e-3, max_fnmr = 0.01, report_dir = None, light = None, yaw_deg = 0.0, pitch_deg = 0.0, eyes = None, field_decoding = "axis", enrol_captures = 1))]
 #[allow(clippy::too_many_arguments)]
 fn volume<'py>(
     py: Python<'py>,
@@ -1094,6 +1094,7 @@ fn volume<'py>(
     pitch_deg: f64,
     eyes: Option<PathBuf>,
     field_decoding: &str,
+    enrol_captures: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
     use wfiris_experiment::volume::{
         real_eyes_for, FieldDecoding, VolumeGrid, VolumeSpec, DEFAULT_DISTANCES_IN, DEFAULT_OPTICS,
@@ -1132,6 +1133,7 @@ fn volume<'py>(
         yaw_deg,
         pitch_deg,
         field_decoding,
+        enrol_captures,
     };
     spec.validate(list.len()).map_err(experiment_error)?;
     // A report folder that is a file is refused before any work, as the CLI refuses it.

@@ -183,11 +183,15 @@ def test_a_turned_head_is_the_clis(cli):
 
 def test_real_eyes_in_the_face_are_the_clis(cli, casia, tmp_path):
     args = dict(optics=["traditional"], x_mm=[0], y_mm=[0], distances_in=[21.5], trials=1, impostors=1)
-    got = wfiris.volume(**args, eyes=str(casia))
+    # Enrolled from two captures: the first image and one of the other session.
+    got = wfiris.volume(**args, eyes=str(casia), enrol_captures=2)
     expected = json.loads(cli("volume", "--optics", "traditional", "--x-mm", "0", "--y-mm", "0", "--distances-in",
-                              "21.5", "--trials", "1", "--impostors", "1", "--eyes", str(casia), "--format", "json"))
-    assert got == expected and got["eyes"].startswith("real eyes")
+                              "21.5", "--trials", "1", "--impostors", "1", "--eyes", str(casia),
+                              "--enrol-captures", "2", "--format", "json"))
+    assert got == expected and got["eyes"].startswith("real eyes") and got["enrol_captures"] == 2
     assert got["cameras"][0]["cells"][0]["recognised"]
+    with pytest.raises(ValueError, match="enrol_captures"):
+        wfiris.volume(**args, enrol_captures=0)
     # Too few eye folders for the people and impostors: a ValueError that says how many are needed.
     (tmp_path / "001").mkdir()
     with pytest.raises(ValueError, match="needs 3 eye folders"):

@@ -88,6 +88,11 @@ pub struct VolumeArgs {
     /// (at the enrolled eye's true field point: a comparison, not a device).
     #[arg(long = "field-decoding", default_value = "axis")]
     field_decoding: String,
+    /// Best-focus captures each person is enrolled with (1–16); every eye found scores the best over them.
+    /// Synthetic faces' eyes draw them from images of their own, real eyes (--eyes) from their first image and then
+    /// their other sessions' images (never the probes), each capture with its own noise.
+    #[arg(long, default_value_t = 1)]
+    enrol_captures: usize,
     #[arg(long, default_value_t = 2005)]
     seed: u64,
     #[arg(long, value_enum, default_value_t = Format::Table)]
@@ -151,6 +156,7 @@ pub fn run(args: VolumeArgs) -> CliResult {
         yaw_deg: args.yaw_deg,
         pitch_deg: args.pitch_deg,
         field_decoding,
+        enrol_captures: args.enrol_captures,
     };
     spec.validate(cameras.len()).map_err(as_option)?;
     if let Some(dir) = &args.report {

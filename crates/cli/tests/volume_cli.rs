@@ -310,6 +310,54 @@ fn a_turned_head_keeps_the_enrolled_eye_where_the_grid_puts_it_and_recognised() 
     }
 }
 
+/// An enrolment of three captures holds the single capture's template (capture 0 is the same capture) and two more,
+/// and every score is the best over them: no frame's genuine or impostor score can fall, and with two more templates
+/// some genuine score rises.
+#[test]
+fn more_enrolment_captures_never_lower_a_score() {
+    let run = |captures: &str| {
+        one_row(
+            "traditional",
+            "0",
+            "21.5,24.5",
+            &[
+                "--trials",
+                "2",
+                "--impostors",
+                "2",
+                "--enrol-captures",
+                captures,
+            ],
+        )
+    };
+    let (one, three) = (run("1"), run("3"));
+    assert_eq!(one["enrol_captures"], 1);
+    assert_eq!(three["enrol_captures"], 3);
+    let cells = |v: &serde_json::Value| v["cameras"][0]["cells"].as_array().unwrap().clone();
+    let scores = |c: &serde_json::Value, key: &str| -> Vec<f64> {
+        c[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s.as_f64().unwrap())
+            .collect()
+    };
+    let mut rose = 0;
+    for (a, b) in cells(&one).iter().zip(&cells(&three)) {
+        for key in ["genuine", "impostor_max"] {
+            let (sa, sb) = (scores(a, key), scores(b, key));
+            assert_eq!(sa.len(), 2, "{a}");
+            for (x, y) in sa.iter().zip(&sb) {
+                assert!(y >= x, "{key}: {y} < {x} with more templates\n{a}\n{b}");
+                if key == "genuine" && y > x {
+                    rose += 1;
+                }
+            }
+        }
+    }
+    assert!(rose > 0, "no genuine score rose with two more templates");
+}
+
 #[test]
 fn bad_grids_are_one_line_and_exit_2() {
     for (args, needle) in [
@@ -349,6 +397,11 @@ fn bad_grids_are_one_line_and_exit_2() {
         ),
         // Real eyes from a folder that is not there.
         (&["volume", "--eyes", "no/such/eyes"][..], "no/such/eyes"),
+        (&["volume", "--enrol-captures", "0"][..], "--enrol-captures"),
+        (
+            &["volume", "--enrol-captures", "17"][..],
+            "--enrol-captures",
+        ),
     ] {
         assert_bad_input(&wfiris(args), needle);
     }

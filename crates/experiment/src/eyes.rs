@@ -330,8 +330,9 @@ pub fn real_pair(
 #[derive(Debug, Clone)]
 pub struct RealFaceEye {
     pub name: String,
-    /// Its first image, enrolled as the sweep enrols a real eye ([`real_eye`]).
-    pub reference: Scene,
+    /// Its enrolment references, as the sweep's for a real eye ([`real_eye_references`]): its first image (the
+    /// single-capture enrolment), then the images of its other sessions.
+    pub references: Vec<Scene>,
     /// The other images of its first session (the first image if it has none), each with its scale and segmented
     /// pupil and limbus.
     pub probes: Vec<GivenEye>,
@@ -387,24 +388,27 @@ pub fn real_face_eyes(
             continue;
         }
         let (first_path, first_given) = images.remove(0);
-        let reference = Scene::from_iris(
-            first_given.image.clone(),
-            2.0 * first_given.limbus.r as f64,
-            own_mm,
-        )?
-        .with_corneal_apex(first_given.pupil.x as f64, first_given.pupil.y as f64);
+        let scene_of = |g: &GivenEye| -> Result<Scene, ExperimentError> {
+            Ok(
+                Scene::from_iris(g.image.clone(), 2.0 * g.limbus.r as f64, own_mm)?
+                    .with_corneal_apex(g.pupil.x as f64, g.pupil.y as f64),
+            )
+        };
         let session = session_of(&first_path);
-        let mut probes: Vec<GivenEye> = images
+        let (same, other): (Vec<_>, Vec<_>) = images
             .into_iter()
-            .filter(|(p, _)| session.is_none() || session_of(p) == session)
-            .map(|(_, g)| g)
-            .collect();
+            .partition(|(p, _)| session.is_none() || session_of(p) == session);
+        let mut references = vec![scene_of(&first_given)?];
+        for (_, g) in &other {
+            references.push(scene_of(g)?);
+        }
+        let mut probes: Vec<GivenEye> = same.into_iter().map(|(_, g)| g).collect();
         if probes.is_empty() {
             probes.push(first_given);
         }
         out.push(RealFaceEye {
             name,
-            reference,
+            references,
             probes,
             iris_radius_mm: 0.5 * own_mm,
         });

@@ -42,14 +42,15 @@ use wfiris_synth::{EyeIdentity, SceneConfig, Side};
 
 use crate::error::ExperimentError;
 use crate::eyes::{
-    real_face_eyes, synthetic_eye, synthetic_scene, RealFaceEye, NOMINAL_IRIS_DIAMETER_MM,
+    real_face_eyes, synthetic_eye, synthetic_eye_scene, synthetic_scene, RealFaceEye,
+    ENROLMENT_IMAGE_BASE, NOMINAL_IRIS_DIAMETER_MM,
 };
 use crate::intervals::{clopper_pearson, percentile_interval, resample_indices, Interval};
 use crate::intervals::{BOOTSTRAP_REPLICATES, CONFIDENCE};
 use crate::localisation::decoded_shift_px;
 use crate::population::{threshold_at_fmr, Criteria};
 use crate::progress::Progress;
-use crate::rig::{enroll, trial_seed, Rig, RigParts};
+use crate::rig::{check_enrol_captures, enroll_captures, trial_seed, Rig, RigParts};
 use crate::settings::Settings;
 
 /// The face scene's sampling in the object plane, px/mm, or 1.25 × the sensor's sampling at the eye where that is
@@ -171,6 +172,10 @@ pub struct VolumeSpec {
     pub pitch_deg: f64,
     /// How frames of a camera with field aberrations are decoded ([`FieldDecoding`]).
     pub field_decoding: FieldDecoding,
+    /// Templates each enrolment holds (1..=[`crate::MAX_ENROL_CAPTURES`]): best-focus captures of the eye's
+    /// enrolment references through `traditional` ([`enroll_captures`]), every score the best over them. One is the
+    /// sweep's single-capture enrolment.
+    pub enrol_captures: usize,
 }
 
 /// How a volume run decodes the frames of a camera whose file models field aberrations (`[lens.field]`; for any
@@ -277,6 +282,7 @@ impl VolumeSpec {
         if self.sources == 0 {
             return invalid("sources", "must be at least 1".into());
         }
+        check_enrol_captures(self.enrol_captures)?;
         for (field, v) in [("yaw-deg", self.yaw_deg), ("pitch-deg", self.pitch_deg)] {
             if !(v.is_finite() && v.abs() <= MAX_HEAD_TURN_DEG) {
                 return invalid(
@@ -419,6 +425,8 @@ pub struct VolumeReport {
     pub pitch_deg: f64,
     /// How frames of cameras with field aberrations were decoded.
     pub field_decoding: FieldDecoding,
+    /// Templates per enrolment, every score the best over them.
+    pub enrol_captures: usize,
     pub threshold: f64,
     pub cell_in3: f64,
     pub cameras: Vec<VolumeResult>,
@@ -614,39 +622,42 @@ pub fn run_volume_with(
         .map(|k| Face::new(seed, k))
         .collect();
     let scene_cfg = synthetic_scene(seed);
-    let enrol_of = |eye: &EyeIdentity| -> Result<IrisCode, ExperimentError> {
-        let (source, reference) = synthetic_eye(eye, 1, &scene_cfg);
-        enroll(
+    // A synthetic eye's enrolment references are the population sweep's: its image 0, then images
+    // ENROLMENT_IMAGE_BASE + 1, + 2, … (never probes).
+    let enrol_of = |eye: &EyeIdentity| -> Result<Vec<IrisCode>, ExperimentError> {
+        let (source, first) = synthetic_eye(eye, 1, &scene_cfg);
+        let mut references = vec![first];
+        references.extend(
+            (1..spec.enrol_captures as u32)
+                .map(|k| synthetic_eye_scene(eye, ENROLMENT_IMAGE_BASE + k, &scene_cfg)),
+        );
+        enroll_captures(
             pipeline,
-            &crate::eyes::EyeSource {
-                scenes: vec![reference],
-                ..source
-            },
+            &source.name,
+            &references,
+            spec.enrol_captures,
             &settings,
         )
     };
     // Every person's enrolment, then the further impostors' (persons people + 1, …): for one person, persons 2, 3, ….
-    // A real eye is enrolled from its first image, as the sweep enrols it.
+    // A real eye is enrolled from its first image, then its other sessions' images, as the sweep enrols it.
     let enrol_real = |eye: &RealFaceEye| {
-        enroll(
+        enroll_captures(
             pipeline,
-            &crate::eyes::EyeSource {
-                name: eye.name.clone(),
-                scenes: vec![eye.reference.clone()],
-                iris_diameter_mm: NOMINAL_IRIS_DIAMETER_MM,
-                true_iris_diameter_mm: Some(2.0 * eye.iris_radius_mm),
-            },
+            &eye.name,
+            &eye.references,
+            spec.enrol_captures,
             &settings,
         )
     };
-    let enrolled: Vec<IrisCode> = (0..spec.people)
+    let enrolled: Vec<Vec<IrisCode>> = (0..spec.people)
         .into_par_iter()
         .map(|k| match real {
             Some(real) => enrol_real(&real[k]),
             None => enrol_of(&faces[k].left),
         })
         .collect::<Result<_, _>>()?;
-    let impostors: Vec<IrisCode> = (0..spec.impostors)
+    let impostors: Vec<Vec<IrisCode>> = (0..spec.impostors)
         .into_par_iter()
         .map(|k| match real {
             Some(real) => enrol_real(&real[2 * spec.people + k]),
@@ -871,7 +882,7 @@ pub fn run_volume_with(
         };
         let decoder = estimating(rig.decoder());
         // The others' enrolments: the population's other people, then the further impostors.
-        let others: Vec<&IrisCode> = enrolled
+        let others: Vec<&Vec<IrisCode>> = enrolled
             .iter()
             .enumerate()
             .filter(|(j, _)| *j != k)
@@ -966,8 +977,13 @@ pub fn run_volume_with(
                         })
                         .collect(),
                 };
-                // Each score is the best of every eye found against the enrolment.
-                let best = |t: &IrisCode| codes.iter().map(|c| rig.score(c, t)).fold(0.0, f64::max);
+                // Each score is the best of every eye found against every template of the enrolment.
+                let best = |t: &[IrisCode]| {
+                    codes
+                        .iter()
+                        .map(|c| rig.score_best(c, t))
+                        .fold(0.0, f64::max)
+                };
                 let genuine = best(&enrolled[k]);
                 let impostor_scores: Vec<f64> = others.iter().map(|t| best(t)).collect();
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
@@ -1159,6 +1175,7 @@ pub fn run_volume_with(
         yaw_deg: spec.yaw_deg,
         pitch_deg: spec.pitch_deg,
         field_decoding: spec.field_decoding,
+        enrol_captures: spec.enrol_captures,
         threshold,
         cell_in3,
         cameras: results,
@@ -1327,6 +1344,7 @@ mod tests {
             yaw_deg: 0.0,
             pitch_deg: 0.0,
             field_decoding: FieldDecoding::Axis,
+            enrol_captures: 1,
         };
         assert!(spec(grid()).validate(4).is_ok());
         for (g, what) in [
@@ -1510,11 +1528,11 @@ mod tests {
         let (image, truth) = wfiris_synth::render(&EyeIdentity::new(3, 1, Side::Left), 0, &cfg);
         let eye = RealFaceEye {
             name: "001".into(),
-            reference: Scene {
+            references: vec![Scene {
                 image: image.clone(),
                 mm_per_px: 1.0 / cfg.px_per_mm,
                 corneal_apex_px: None,
-            },
+            }],
             probes: vec![wfiris_synth::periocular::GivenEye {
                 image,
                 px_per_mm: cfg.px_per_mm,
@@ -1533,6 +1551,7 @@ mod tests {
             yaw_deg: 0.0,
             pitch_deg: 0.0,
             field_decoding: FieldDecoding::Axis,
+            enrol_captures: 1,
         };
         // Two people and three impostors need 2 × 2 + 3 = 7 eyes.
         let six = vec![eye; 6];

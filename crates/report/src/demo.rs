@@ -203,6 +203,7 @@ pub fn run(out: &Path, progress: &(dyn Fn(Progress) + Sync)) -> Result<PathBuf> 
         yaw_deg: 0.0,
         pitch_deg: 0.0,
         field_decoding: Default::default(),
+        enrol_captures: 1,
     };
     let report = run_volume(&pipeline, &cameras, &settings, &spec, progress)?;
     let mut volume = Vec::new();

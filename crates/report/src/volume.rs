@@ -231,6 +231,7 @@ mod tests {
             yaw_deg: 0.0,
             pitch_deg: 0.0,
             field_decoding: Default::default(),
+            enrol_captures: 1,
             threshold: 0.3,
             cell_in3,
             cameras: vec![VolumeResult {
