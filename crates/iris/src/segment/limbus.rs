@@ -96,7 +96,7 @@ fn blurred(
 /// Chosen on synthetic persons 1–6 through `traditional` (152 → 176 of 180 captures localised over 18.5–25.5 in;
 /// 60°/35° gave 177, 45°/45° 166, 90° 152) and checked on persons 7–18 (docs/recognition.md). Below widened from
 /// 60° to 75° on 2026-12-24, chosen on persons 1–6 (`traditional` 176 → 178 of 180, `wfc-cubic` 250 → 252 of 252;
-/// 90° gave 172 and 251) and checked on persons 7–18 (175 → 178 and 177 → 177; 252 → 252 and 251 → 252): the
+/// 90° gave 172 and 251) and checked on persons 7–30 (all 30: 882 → 887 of 900 and 1,257 → 1,260 of 1,260): the
 /// lower limbus, which the lower lid rarely covers, is what fixes the centre's height.
 const LIMBUS_RAYS_BELOW_DEG: f32 = 75.0;
 const LIMBUS_RAYS_ABOVE_DEG: f32 = 45.0;
