@@ -5,8 +5,9 @@
 //! score ≥ the threshold and every impostor score below it. The volume is the recognised cells × the cell's volume.
 //!
 //! The face is person 1 of the seed ([`Face::new`]); its left eye is the synthetic pair's enrolled eye, enrolled as
-//! the sweep enrols it (a best-focus capture of its eye-sized image 0 through `traditional`, [`enroll`]). A frame's
-//! genuine score is the best of every eye found against the enrolment (the face's right eye, a different iris, is
+//! the sweep enrols it (a best-focus capture of its eye-sized image 0 through `traditional`, and with
+//! `enrol_captures` > 1 of its images 1001, 1002, …; [`enroll_captures`]). A frame's genuine score is the best of
+//! every eye found against every template of the enrolment (the face's right eye, a different iris, is
 //! among them when it is in the frame, as it would be for a device); its impostor score is the best of every eye
 //! found against the enrolments of other people's left eyes (persons 2, 3, …). `bank3` estimates the distance from
 //! the strongest eye's iris diameter in the scout-decoded frame, assuming the nominal 11.71 mm ([`LocatedIris`]):
