@@ -151,6 +151,19 @@ pub fn synthetic_pair(sources: u32, seed: u64) -> (EyeSource, EyeSource, Scene) 
     (left, right, enrol)
 }
 
+/// An eye's other images split by session: those of `first`'s session (all of them where names carry no session),
+/// then the others, each in order.
+fn by_session<T>(first: &Path, images: Vec<(PathBuf, T)>) -> (Vec<T>, Vec<T>) {
+    let session = session_of(first);
+    let (same, other): (Vec<_>, Vec<_>) = images
+        .into_iter()
+        .partition(|(p, _)| session.is_none() || session_of(p) == session);
+    (
+        same.into_iter().map(|(_, t)| t).collect(),
+        other.into_iter().map(|(_, t)| t).collect(),
+    )
+}
+
 /// CASIA-style names NNN_S_K.ext: the session S, if the name has that shape.
 fn session_of(path: &Path) -> Option<String> {
     let stem = path.file_stem()?.to_str()?;
@@ -260,13 +273,9 @@ pub fn real_eye_references(
 ) -> (EyeSource, Vec<Scene>) {
     let mut own = images;
     let (first_path, first) = own.remove(0);
-    let session = session_of(&first_path);
-    let (same, other): (Vec<_>, Vec<_>) = own
-        .into_iter()
-        .partition(|(p, _)| session.is_none() || session_of(p) == session);
-    let same: Vec<Scene> = same.into_iter().map(|(_, s)| s).collect();
+    let (same, other) = by_session(&first_path, own);
     let mut references = vec![first.clone()];
-    references.extend(other.into_iter().map(|(_, s)| s));
+    references.extend(other);
     let probes = if same.is_empty() {
         vec![first.clone()]
     } else {
@@ -394,15 +403,11 @@ pub fn real_face_eyes(
                     .with_corneal_apex(g.pupil.x as f64, g.pupil.y as f64),
             )
         };
-        let session = session_of(&first_path);
-        let (same, other): (Vec<_>, Vec<_>) = images
-            .into_iter()
-            .partition(|(p, _)| session.is_none() || session_of(p) == session);
+        let (mut probes, other) = by_session(&first_path, images);
         let mut references = vec![scene_of(&first_given)?];
-        for (_, g) in &other {
+        for g in &other {
             references.push(scene_of(g)?);
         }
-        let mut probes: Vec<GivenEye> = same.into_iter().map(|(_, g)| g).collect();
         if probes.is_empty() {
             probes.push(first_given);
         }
